@@ -1,0 +1,1 @@
+"""bpfps: dual-manipulator path planning with BPFPS-RRT on Pinocchio + Coal."""

@@ -1,0 +1,133 @@
+"""Every exception bpfps raises, each carrying the offending values.
+
+Misuse of the API (a configuration of the wrong shape, a value outside a joint's range,
+an unknown name, a malformed model file, an option outside its range) raises one of
+these. Planning *failure* is never an exception: it is reported in a ``PlanResult``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+
+class BpfpsError(Exception):
+    """Base class of every error raised by bpfps."""
+
+
+class ConfigurationShapeError(BpfpsError, ValueError):
+    """A configuration has the wrong shape or length."""
+
+    def __init__(self, what: str, expected: int, got: tuple[int, ...]) -> None:
+        self.what = what
+        self.expected = expected
+        self.got = got
+        super().__init__(
+            f"{what}: expected a 1-D array of {expected} values, got an array of shape {got}"
+        )
+
+
+class NonFiniteConfigurationError(BpfpsError, ValueError):
+    """A configuration holds NaN or infinite values."""
+
+    def __init__(self, what: str, indices: list[int], values: list[float]) -> None:
+        self.what = what
+        self.indices = indices
+        self.values = values
+        pairs = ", ".join(f"[{i}]={v}" for i, v in zip(indices, values, strict=True))
+        super().__init__(f"{what}: values must be finite, got {pairs}")
+
+
+class JointLimitError(BpfpsError, ValueError):
+    """A joint value lies outside the joint's range.
+
+    Attributes give the arm, the joint, the value and the range, all in radians.
+    """
+
+    def __init__(self, arm: str, joint: str, value: float, lower: float, upper: float) -> None:
+        self.arm = arm
+        self.joint = joint
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+        super().__init__(
+            f"arm {arm!r}, joint {joint!r}: value {value:.6g} rad ({np.degrees(value):.4g} deg) "
+            f"is outside its range [{lower:.6g}, {upper:.6g}] rad "
+            f"([{np.degrees(lower):.4g}, {np.degrees(upper):.4g}] deg)"
+        )
+
+
+class OutOfBoundsError(BpfpsError, ValueError):
+    """A state lies outside the bounds of a planning space."""
+
+    def __init__(self, what: str, index: int, value: float, lower: float, upper: float) -> None:
+        self.what = what
+        self.index = index
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+        super().__init__(
+            f"{what}: coordinate [{index}] = {value:.6g} is outside the bounds "
+            f"[{lower:.6g}, {upper:.6g}]"
+        )
+
+
+class UnknownNameError(BpfpsError, KeyError):
+    """A group, obstacle, frame, scenario or planner name that does not exist."""
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        super().__init__(f"unknown {kind} {name!r}; valid names: {', '.join(self.valid) or '-'}")
+
+    def __str__(self) -> str:  # KeyError would quote the message otherwise
+        return str(self.args[0])
+
+
+class DuplicateNameError(BpfpsError, ValueError):
+    """An obstacle (or other named item) is added under a name that is already taken."""
+
+    def __init__(self, kind: str, name: str) -> None:
+        self.kind = kind
+        self.name = name
+        super().__init__(f"{kind} {name!r} already exists; remove it first or pick another name")
+
+
+class ModelFileError(BpfpsError, ValueError):
+    """A URDF/SRDF/scenario file is malformed, unsafe or inconsistent."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
+class OptionError(BpfpsError, ValueError):
+    """An option or argument value outside its allowed range."""
+
+    def __init__(self, name: str, value: object, allowed: str) -> None:
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{name} = {value!r} is not allowed: {allowed}")
+
+
+def as_configuration(q: object, size: int, what: str = "configuration") -> np.ndarray:
+    """Return ``q`` as a float64 vector of ``size`` values, or raise.
+
+    Raises:
+        ConfigurationShapeError: if ``q`` is not 1-D of length ``size``.
+        NonFiniteConfigurationError: if ``q`` holds NaN or inf.
+    """
+    try:
+        arr = np.asarray(q, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationShapeError(what, size, ()) from exc
+    if arr.shape != (size,):
+        raise ConfigurationShapeError(what, size, tuple(arr.shape))
+    if not np.all(np.isfinite(arr)):
+        bad = [int(i) for i in np.flatnonzero(~np.isfinite(arr))]
+        raise NonFiniteConfigurationError(what, bad, [float(arr[i]) for i in bad])
+    return arr

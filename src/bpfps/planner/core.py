@@ -1,0 +1,216 @@
+"""What a planner sees: a state space, a validity/motion checker, a problem and a result.
+
+This is the OMPL split. A planner never touches geometry: it samples, measures and
+interpolates through a :class:`BoxSpace` and asks a :class:`ValidityChecker` whether a
+state or a straight motion is free. The same planner code therefore serves a 3-D point
+among spheres, one 6-DOF arm and the 12-DOF pair.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from bpfps.errors import OptionError, OutOfBoundsError, as_configuration
+
+RngLike = np.random.Generator | int | None
+
+
+def make_rng(rng: RngLike) -> np.random.Generator:
+    """Normalise a seed or generator to a ``numpy.random.Generator`` (never global state)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is not None and not isinstance(rng, int | np.integer):
+        raise OptionError("rng", rng, "a numpy.random.Generator, an int seed or None")
+    return np.random.default_rng(rng)
+
+
+class BoxSpace:
+    """A Euclidean box: joint space of revolute joints with limits, or a point space.
+
+    Args:
+        lower: lower bound of each coordinate (radians for joints, any unit for points).
+        upper: upper bound of each coordinate, same unit.
+        names: optional coordinate names, used in error messages.
+
+    Raises:
+        OptionError: if the bounds are not finite, of equal length, with lower < upper.
+    """
+
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        names: list[str] | None = None,
+    ) -> None:
+        lo = np.asarray(lower, dtype=np.float64).ravel()
+        hi = np.asarray(upper, dtype=np.float64).ravel()
+        if lo.shape != hi.shape or lo.size == 0:
+            raise OptionError("bounds", (lo.shape, hi.shape), "lower and upper of equal length")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+            raise OptionError("bounds", (lo.tolist(), hi.tolist()), "finite with lower < upper")
+        self.lower = lo
+        self.upper = hi
+        self.dim = lo.size
+        self.names = list(names) if names is not None else [str(i) for i in range(self.dim)]
+        self.extent = float(np.linalg.norm(hi - lo))
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniform sample in the box."""
+        return rng.uniform(self.lower, self.upper)
+
+    @staticmethod
+    def distance(a: np.ndarray, b: np.ndarray) -> float:
+        """Euclidean distance between two states."""
+        return float(np.linalg.norm(b - a))
+
+    @staticmethod
+    def interpolate(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+        """The state at fraction ``t`` of the straight motion from ``a`` to ``b``."""
+        return a + t * (b - a)
+
+    def contains(self, q: np.ndarray) -> bool:
+        """True when every coordinate of ``q`` lies within the bounds (inclusive)."""
+        return bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+
+    def check_state(self, q: object, what: str = "state") -> np.ndarray:
+        """Return ``q`` as a vector of this space, or raise.
+
+        Raises:
+            ConfigurationShapeError, NonFiniteConfigurationError: wrong shape or NaN/inf.
+            OutOfBoundsError: a coordinate outside the bounds (which one, value, bounds).
+        """
+        arr = as_configuration(q, self.dim, what)
+        bad = np.flatnonzero((arr < self.lower) | (arr > self.upper))
+        if bad.size:
+            i = int(bad[0])
+            raise OutOfBoundsError(
+                f"{what} ({self.names[i]})", i, float(arr[i]), self.lower[i], self.upper[i]
+            )
+        return arr
+
+
+@runtime_checkable
+class ValidityChecker(Protocol):
+    """State and motion validity, and the clearance that potential fields use.
+
+    ``queries`` counts the collision/distance queries made so far (each a call into
+    the geometry back-end); planners report the difference over a run.
+    """
+
+    queries: int
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when ``q`` is free (every checked pair farther apart than the margin)."""
+        ...
+
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True when the straight motion from ``a`` to ``b`` is free (``a`` assumed valid)."""
+        ...
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Distance to the nearest obstacle minus the safety margin (negative in contact)."""
+        ...
+
+    def repulsion(self, q: np.ndarray) -> np.ndarray:
+        """Unit direction in the space that increases clearance fastest (zero if unknown)."""
+        ...
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A planning query: the space, the checker, a start and a goal state."""
+
+    space: BoxSpace
+    checker: ValidityChecker
+    start: np.ndarray
+    goal: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", self.space.check_state(self.start, "start"))
+        object.__setattr__(self, "goal", self.space.check_state(self.goal, "goal"))
+
+
+class PlanStatus(enum.Enum):
+    """How a planning run ended."""
+
+    SOLVED = "solved"
+    TIME_CAP = "time cap"
+    ITERATION_CAP = "iteration cap"
+    INVALID_START = "invalid start"
+    INVALID_GOAL = "invalid goal"
+
+    @property
+    def solved(self) -> bool:
+        return self is PlanStatus.SOLVED
+
+
+@dataclass
+class Tree:
+    """A search tree as plain arrays: ``nodes[i]`` has parent ``parents[i]`` (root: -1)."""
+
+    nodes: np.ndarray
+    parents: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(self.nodes.shape[0])
+
+    def edges(self) -> np.ndarray:
+        """Array of shape (n_edges, 2, dim): each edge from parent to child."""
+        child = np.flatnonzero(self.parents >= 0)
+        return np.stack([self.nodes[self.parents[child]], self.nodes[child]], axis=1)
+
+
+def path_length(path: np.ndarray) -> float:
+    """Sum of the Euclidean lengths of a polyline's segments."""
+    if path.shape[0] < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+@dataclass
+class PlanResult:
+    """Everything a planning run reports.
+
+    Attributes:
+        status: how the run ended.
+        path: waypoints, shape (n, dim), start first and goal last; empty when unsolved.
+        raw_path: the tree path before any optimisation (equal to ``path`` without D).
+        wall_time_s: wall-clock time of the whole run, including optimisation, in seconds.
+        iterations: planner iterations (samples drawn).
+        trees: the search trees (one or two), for plots.
+        collision_queries: geometry queries made during the run (planning + optimisation).
+        planner: the planner's name.
+    """
+
+    status: PlanStatus
+    path: np.ndarray
+    raw_path: np.ndarray
+    wall_time_s: float
+    iterations: int
+    trees: list[Tree] = field(default_factory=list)
+    collision_queries: int = 0
+    planner: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status.solved
+
+    @property
+    def tree_nodes(self) -> int:
+        """Nodes of all trees together, roots included."""
+        return sum(t.size for t in self.trees)
+
+    @property
+    def path_nodes(self) -> int:
+        """Waypoints of the returned path, start and goal included (0 when unsolved)."""
+        return int(self.path.shape[0])
+
+    @property
+    def path_length(self) -> float:
+        """Length of the returned path in the space's unit (0 when unsolved)."""
+        return path_length(self.path)
