@@ -1,0 +1,125 @@
+"""`bpfps bench checks`: the cost of one validity query, clearance query and segment check.
+
+Prints medians (µs) over seeded random queries of the paper's Table 5 scene, for one arm
+(``main``, the slave held at its start) and for both arms (``both``). Segments are drawn
+from configurations whose clearance puts them "in free space" (≥ 0.10 m) or "near an
+obstacle" (0.002–0.03 m), clearance to obstacles and the other arm; their length is exact (0.1 or 0.5 rad, joint-space norm).
+Timing is wall-clock on whatever machine runs it: compare figures within one run.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from bpfps.scenario import load_scenario
+from bpfps.scene import GroupChecker
+
+
+@dataclass(frozen=True)
+class Row:
+    """One printed figure: what, group, median µs, median queries (or pair count)."""
+
+    what: str
+    group: str
+    median_us: float
+    median_queries: float | None
+    samples: int
+
+
+def _time_us(fn: Callable[[], object], repeat: int) -> float:
+    """Median over ``repeat`` batches of the per-call time of ``fn``, in µs."""
+    batch = 200
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        times.append((time.perf_counter() - t0) / batch * 1e6)
+    return float(np.median(times))
+
+
+def _configs(checker: GroupChecker, rng: np.random.Generator, lo: float, hi: float, n: int):
+    """``n`` random valid configurations whose clearance to obstacles and the other arm
+    lies in [lo, hi) m (the arm's own upper arm and forearm are never more than 0.051 m
+    apart, so the overall clearance cannot tell free space from clutter)."""
+    group = checker.group
+    found: list[np.ndarray] = []
+    for _ in range(200_000):
+        q = rng.uniform(group.lower, group.upper)
+        external, internal = checker._clearances(q)
+        if lo <= external < hi and internal > 0.0 and checker.is_valid(q):
+            found.append(q)
+            if len(found) == n:
+                break
+    return found
+
+
+def _segments(checker, starts, length, rng):
+    group = checker.group
+    segments = []
+    for a in starts:
+        for _ in range(100):
+            direction = rng.normal(size=a.size)
+            b = a + length * direction / np.linalg.norm(direction)
+            if np.all(b >= group.lower) and np.all(b <= group.upper) and checker.is_valid(b):
+                segments.append((a, b))
+                break
+    return segments
+
+
+def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
+    """Measure every figure; return the rows (also what :func:`main` prints)."""
+    scenario = load_scenario("paper-table5")
+    scene = scenario.scene
+    fixed = scenario.full_configuration("start")
+    rng = np.random.default_rng(seed)
+    rows: list[Row] = []
+    for group in ("main", "both"):
+        checker = scene.checker(group, fixed=fixed)
+        q0 = fixed[checker.group.q_indices].copy()
+        pairs = len(checker.active_pairs)
+        rows.append(Row("checked pairs", group, float("nan"), pairs, 1))
+        rows.append(Row("is_valid", group, _time_us(lambda c=checker, q=q0: c.is_valid(q), repeat),
+                        None, 1))
+        rows.append(Row("is_collision_free (no range check)", group,
+                        _time_us(lambda c=checker, q=q0: c.is_collision_free(q), repeat), None, 1))
+        rows.append(Row("clearance", group,
+                        _time_us(lambda c=checker, q=q0: c.clearance(q), repeat), None, 1))
+        for label, lo, hi in (("free space", 0.10, np.inf), ("near an obstacle", 0.002, 0.03)):
+            starts = _configs(checker, rng, lo, hi, samples)
+            for length in (0.1, 0.5):
+                segments = _segments(checker, starts, length, rng)
+                for kind, check in (
+                    ("certified", lambda a, b, c=checker: c._certify(a, b)),
+                    ("sampled 0.01 rad", lambda a, b, c=checker: c.sample_segment(a, b, 0.01)),
+                ):
+                    times, queries = [], []
+                    for a, b in segments:
+                        t0 = time.perf_counter()
+                        result = check(a, b)
+                        times.append((time.perf_counter() - t0) * 1e6)
+                        queries.append(result.queries)
+                    if times:
+                        rows.append(Row(f"{kind} {length} rad segment, {label}", group,
+                                        float(np.median(times)), float(np.median(queries)),
+                                        len(times)))
+    return rows
+
+
+def format_rows(rows: list[Row]) -> str:
+    """Markdown table of the rows."""
+    lines = ["| query | group | median µs | median queries | n |", "|---|---|---|---|---|"]
+    for row in rows:
+        us = "" if np.isnan(row.median_us) else f"{row.median_us:.2f}"
+        qs = "" if row.median_queries is None else f"{row.median_queries:g}"
+        lines.append(f"| {row.what} | {row.group} | {us} | {qs} | {row.samples} |")
+    return "\n".join(lines)
+
+
+def main(seed: int = 0, samples: int = 40, repeat: int = 15) -> str:
+    """Run the benchmark and return its markdown table."""
+    return format_rows(run(seed=seed, samples=samples, repeat=repeat))

@@ -1,0 +1,51 @@
+"""`bpfps demo`: build the paper's dual-arm scene, check it, and report what was checked."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bpfps.scenario import load_scenario
+
+
+def run_demo(scenario_name: str = "paper-table5") -> str:
+    """Load a scenario, re-check its starts/goals and straight motions; return a report."""
+    scenario = load_scenario(scenario_name)
+    scene, robot = scenario.scene, scenario.robot
+    lines = [
+        f"scenario {scenario.name}: {scenario.description}",
+        f"robot {robot.name}: {robot.model.nq} joints, "
+        f"{robot.collision_model.ngeoms} capsules, groups {', '.join(sorted(robot.groups))}",
+        f"obstacles: {', '.join(scene.obstacles)}; safety margin {scene.safety_margin_m} m; "
+        f"{len(scene.pairs)} checked pairs",
+    ]
+    for joint, (lower, upper) in scenario.limits_deg.items():
+        lines.append(f"  range widened in this scenario: {joint} [{lower:g}, {upper:g}] deg")
+    start_all = scenario.full_configuration("start")
+    goal_all = scenario.full_configuration("goal")
+    for group in scenario.starts:
+        # each arm is checked with the other arm at its start (as the paper's main arm is)
+        checker = scene.checker(group, fixed=start_all)
+        for which, q in (("start", scenario.starts[group]), ("goal", scenario.goals[group])):
+            closest = checker.closest(q)
+            lines.append(
+                f"{group} {which} {np.degrees(q).round(1).tolist()} deg: "
+                f"{'valid' if checker.is_valid(q) else 'INVALID'}, closest pair "
+                f"{closest.pair[0]}-{closest.pair[1]} at {closest.distance_m:.3f} m"
+            )
+        a, b = scenario.starts[group], scenario.goals[group]
+        certified = checker.certify_segment(a, b)
+        sampled = checker.sample_segment(a, b, 0.01)
+        lines.append(
+            f"{group} straight joint motion start->goal: certified "
+            f"{'free' if certified.free else 'NOT free'} ({certified.queries} queries), "
+            f"sampled at 0.01 rad {'free' if sampled.free else 'COLLIDES'} "
+            f"({sampled.queries} queries)"
+        )
+    both = scene.checker("both", fixed=start_all)
+    index = robot.group("both").q_indices
+    straight = both.sample_segment(start_all[index], goal_all[index], 0.01)
+    lines.append(
+        "both arms moving straight at once (no planning, Figure 10): "
+        f"{'free' if straight.free else 'COLLIDES'}"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,121 @@
+"""Path shortening stages, usable after any planner (each takes the motion checker).
+
+:func:`shorten_greedy` is the paper's part D (§4.1.3, eqs. 18-22): from the start, jump to
+the farthest path node that is directly reachable without collision, and repeat from there
+until the goal. It only removes waypoints, so the result's nodes are a subsequence of the
+input's. :func:`shorten_shortcut` is a stronger, randomised stage (OMPL-style shortcuts
+between points *on* segments), followed by the greedy pass.
+
+Every input path is assumed valid segment by segment (it comes from a planner that checked
+its edges); every segment a stage adds is checked with ``checker.check_motion``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from bpfps.errors import OptionError
+from bpfps.planner.core import RngLike, ValidityChecker, make_rng
+
+GreedyRule = Literal["farthest", "forward"]
+
+
+def shorten_greedy(
+    path: np.ndarray, checker: ValidityChecker, rule: GreedyRule = "farthest"
+) -> np.ndarray:
+    """Remove redundant waypoints greedily (the paper's eqs. 18-22).
+
+    Args:
+        path: waypoints, shape (n, dim), each segment free.
+        checker: the motion checker (``check_motion`` is called for each tried jump).
+        rule: ``"farthest"`` -- from the current node scan back from the goal and jump to
+            the farthest node with a free segment (the SPEC's wording; never worse than
+            ``"forward"`` at the first jump); ``"forward"`` -- walk forward from the current
+            node while the segment stays free and keep the last free node (the paper's
+            eq. 19-20 "retention point"; fewer checks on long paths). Default "farthest".
+
+    Returns:
+        A new array of waypoints, start and goal kept; never longer than ``path``
+        (triangle inequality), with every new segment checked free.
+
+    Raises:
+        OptionError: if ``rule`` is unknown or ``path`` is not 2-D.
+    """
+    pts = np.asarray(path, dtype=np.float64)
+    if pts.ndim != 2:
+        raise OptionError("path", pts.shape, "an array of shape (n, dim)")
+    n = pts.shape[0]
+    if n <= 2:
+        return pts.copy()
+    keep = [0]
+    i = 0
+    if rule == "farthest":
+        while i < n - 1:
+            j = n - 1
+            while j > i + 1 and not checker.check_motion(pts[i], pts[j]):
+                j -= 1
+            keep.append(j)
+            i = j
+    elif rule == "forward":
+        while i < n - 1:
+            j = i + 1
+            while j + 1 < n and checker.check_motion(pts[i], pts[j + 1]):
+                j += 1
+            keep.append(j)
+            i = j
+    else:
+        raise OptionError("rule", rule, "'farthest' or 'forward'")
+    return pts[keep]
+
+
+def shorten_shortcut(
+    path: np.ndarray,
+    checker: ValidityChecker,
+    rng: RngLike = None,
+    attempts: int = 30,
+) -> np.ndarray:
+    """Greedy pass, then random shortcuts between points on two segments, then greedy again.
+
+    Each attempt picks two distinct segments at random and a uniform point on each; if the
+    straight motion between the points is free, the waypoints between them are replaced by
+    that segment (only when it is shorter). Deterministic under a seed.
+
+    Args:
+        path: waypoints, shape (n, dim), each segment free.
+        checker: the motion checker.
+        rng: generator or seed (``numpy.random.Generator | int | None``).
+        attempts: number of shortcut attempts (one motion check each), >= 0. Default 30.
+
+    Returns:
+        A path never longer than the input, every new segment checked free.
+
+    Raises:
+        OptionError: if ``attempts`` is negative.
+    """
+    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 0:
+        raise OptionError("attempts", attempts, "an int >= 0")
+    gen = make_rng(rng)
+    pts = shorten_greedy(path, checker)
+    for _ in range(attempts):
+        n = pts.shape[0]
+        if n < 3:
+            break
+        i, j = sorted(gen.choice(n - 1, size=2, replace=False))
+        if j == i:
+            continue
+        ti, tj = gen.random(2)
+        a = pts[i] + ti * (pts[i + 1] - pts[i])
+        b = pts[j] + tj * (pts[j + 1] - pts[j])
+        old = np.linalg.norm(pts[i + 1] - a) + np.linalg.norm(b - pts[j])
+        if j > i + 1:
+            old += float(np.linalg.norm(np.diff(pts[i + 1 : j + 1], axis=0), axis=1).sum())
+        if np.linalg.norm(b - a) >= old - 1e-12:
+            continue
+        if checker.check_motion(a, b):
+            pts = np.concatenate([pts[: i + 1], a[None], b[None], pts[j + 1 :]])
+    # drop duplicate consecutive points (a shortcut at a segment's end)
+    keep = np.ones(pts.shape[0], dtype=bool)
+    keep[1:] = np.any(np.diff(pts, axis=0) != 0.0, axis=1)
+    return shorten_greedy(pts[keep], checker)

@@ -1,0 +1,164 @@
+"""Shipped and user scenarios: TOML files naming obstacles, limits and start/goal pairs.
+
+A scenario file documents itself (comments explain every deviation from the source it
+reproduces). Format::
+
+    name = "..."                 # required
+    description = "..."
+    safety_margin_m = 0.002      # optional, default 0
+    step_rad = 0.1               # optional: the scenario's planning step
+    [limits_deg]                 # optional: joint ranges widened for this scenario only
+    main_joint4 = [-110, 180]
+    [[obstacles]]                # sphere / box / capsule, metres
+    name = "sphere1"
+    sphere = { centre = [0, 0, 0], radius = 0.1 }
+    # box = { centre = [...], size = [...] }   capsule = { start = [...], end = [...], radius = r }
+    [groups.main]                # start and goal per joint group, degrees
+    start_deg = [...]
+    goal_deg = [...]
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from bpfps.errors import ModelFileError, UnknownNameError
+from bpfps.model import RobotModel, load_dual_arm
+from bpfps.scene import Box, Capsule, Obstacle, Scene, Sphere
+
+_TOP_KEYS = {"name", "description", "safety_margin_m", "step_rad", "limits_deg", "obstacles",
+             "groups"}
+_SHAPES = {"sphere": (Sphere, {"centre", "radius"}), "box": (Box, {"centre", "size"}),
+           "capsule": (Capsule, {"start", "end", "radius"})}
+
+
+@dataclass
+class Scenario:
+    """A loaded scenario.
+
+    Attributes:
+        name, description: from the file.
+        scene: the scene (robot with the scenario's limits, obstacles, margin).
+        starts, goals: group name → configuration, rad.
+        step_rad: the scenario's planning step, rad (None when not given).
+        limits_deg: joints whose range the scenario widened, degrees.
+        path: the file it came from.
+    """
+
+    name: str
+    description: str
+    scene: Scene
+    starts: dict[str, np.ndarray] = field(default_factory=dict)
+    goals: dict[str, np.ndarray] = field(default_factory=dict)
+    step_rad: float | None = None
+    limits_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def robot(self) -> RobotModel:
+        return self.scene.robot
+
+    def full_configuration(self, which: str = "start") -> np.ndarray:
+        """Full configuration with every group at its ``start`` or ``goal`` (rad)."""
+        table = self.starts if which == "start" else self.goals
+        q = self.robot.neutral()
+        for group, values in table.items():
+            q[self.robot.group(group).q_indices] = values
+        return q
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped with bpfps."""
+    folder = resources.files("bpfps") / "scenarios"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path, robot: RobotModel | None = None) -> Scenario:
+    """Load a shipped scenario by name, or a scenario file by path.
+
+    Args:
+        name_or_path: a shipped name (see :func:`shipped_scenarios`) or a ``.toml`` path.
+        robot: the robot to use (default: a fresh dual-PUMA560). Its joint ranges are
+            changed in place by the scenario's ``[limits_deg]``.
+
+    Raises:
+        UnknownNameError: no shipped scenario of that name.
+        ModelFileError: the file is malformed (unknown keys, wrong types, bad values).
+        JointLimitError: a start or goal outside the (scenario's) joint ranges.
+    """
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        if str(name_or_path) not in shipped_scenarios():
+            raise UnknownNameError("scenario", str(name_or_path), shipped_scenarios())
+        path = Path(str(resources.files("bpfps") / "scenarios" / f"{name_or_path}.toml"))
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ModelFileError(str(path), f"cannot read file ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(str(path), f"not valid TOML: {exc}") from None
+    return _build(data, path, robot or load_dual_arm())
+
+
+def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
+    where = str(path)
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ModelFileError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
+    if "name" not in data:
+        raise ModelFileError(where, "missing key 'name'")
+    limits: dict[str, tuple[float, float]] = {}
+    for joint, pair in data.get("limits_deg", {}).items():
+        if not (isinstance(pair, list) and len(pair) == 2):
+            raise ModelFileError(where, f"limits_deg.{joint} must be [lower, upper] in degrees")
+        lower, upper = (float(v) for v in pair)
+        robot.with_limits(joint, np.radians(lower), np.radians(upper))
+        limits[joint] = (lower, upper)
+    try:
+        scene = Scene(robot, float(data.get("safety_margin_m", 0.0)))
+        for entry in data.get("obstacles", []):
+            name, obstacle = _obstacle(entry, where)
+            scene.add_obstacle(name, obstacle)
+    except (TypeError, ValueError) as exc:
+        raise ModelFileError(where, str(exc)) from None
+    scenario = Scenario(
+        name=str(data["name"]),
+        description=str(data.get("description", "")),
+        scene=scene,
+        step_rad=float(data["step_rad"]) if "step_rad" in data else None,
+        limits_deg=limits,
+        path=path,
+    )
+    for group_name, entry in data.get("groups", {}).items():
+        group = robot.group(group_name)
+        extra = set(entry) - {"start_deg", "goal_deg"}
+        if extra:
+            raise ModelFileError(where, f"groups.{group_name}: unknown keys {sorted(extra)}")
+        for key, table in (("start_deg", scenario.starts), ("goal_deg", scenario.goals)):
+            if key in entry:
+                q = np.radians(np.asarray(entry[key], dtype=np.float64))
+                table[group_name] = group.check(q, f"{scenario.name} {group_name} {key[:-4]}")
+    return scenario
+
+
+def _obstacle(entry: dict, where: str) -> tuple[str, Obstacle]:
+    if "name" not in entry:
+        raise ModelFileError(where, f"obstacle without a name: {entry}")
+    kinds = [k for k in entry if k != "name"]
+    if len(kinds) != 1 or kinds[0] not in _SHAPES:
+        raise ModelFileError(
+            where, f"obstacle {entry['name']!r} needs exactly one of {sorted(_SHAPES)}"
+        )
+    cls, keys = _SHAPES[kinds[0]]
+    params = entry[kinds[0]]
+    allowed = keys | ({"rotation"} if cls is Box else set())
+    if not keys <= set(params) <= allowed:
+        raise ModelFileError(
+            where, f"{kinds[0]} {entry['name']!r} needs keys {sorted(keys)}, got {sorted(params)}"
+        )
+    return str(entry["name"]), cls(**params)

@@ -1,0 +1,599 @@
+"""The collision scene: a robot, named obstacles, the checked pairs and a safety margin.
+
+Coal does the geometry through Pinocchio's ``GeometryModel``/``GeometryData``. A scene
+hands out :class:`GroupChecker` objects, one per joint group (``main``, ``slave``, ``both``),
+that own their Pinocchio ``Data`` and ``GeometryData`` and reuse them on every query.
+
+Pairs checked: every robot body against every obstacle; robot bodies against each other
+(arm against arm, and within an arm all pairs except the SRDF's disable list). A
+configuration is valid when it is within the joint ranges and every checked pair is more
+than ``safety_margin_m`` apart.
+
+Certified segment check (conservative advancement). Along a straight joint motion, a point
+of a body downstream of revolute joint j moves, per radian of joint j, by at most its
+distance to joint j's origin. An upper bound ``reach[j]`` of that distance, valid in every
+configuration, is the sum of the fixed joint-origin offsets from joint j down to the body,
+plus the body's own offset and extent (capsule half-length + radius, sphere radius, box
+half-diagonal). For a motion ``a → b`` every point of the robot therefore moves at most
+``rate = Σ_j reach[j]·|b_j − a_j|`` per unit of the segment parameter t — and so does every
+pair's relative position (obstacle pairs: one moving body; arm–arm pairs: the sum over both
+arms; pairs within an arm: only the joints between the two bodies, which is less). A
+configuration with clearance c (distance minus margin) thus proves the whole interval
+``|t − t0| < c / rate`` free. The check marches from both ends until the proven intervals
+meet; it refuses (reports *not free*) once a clearance falls below ``min_clearance_m`` or
+``max_queries`` distance queries were used, so it never accepts what it has not proven.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from bpfps.errors import (
+    DuplicateNameError,
+    OptionError,
+    UnknownNameError,
+    as_configuration,
+)
+from bpfps.model import JointGroup, RobotModel
+
+
+def _point(value: object, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise OptionError(name, value, "three finite coordinates in metres")
+    return arr
+
+
+def _positive(value: float, name: str) -> float:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+        raise OptionError(name, value, "a finite number > 0 (metres)")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere obstacle: ``centre`` (m, world frame) and ``radius`` (m)."""
+
+    centre: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _point(self.centre, "sphere centre"))
+        object.__setattr__(self, "radius", _positive(self.radius, "sphere radius"))
+
+    def geometry(self) -> tuple[coal.CollisionGeometry, pin.SE3]:
+        return coal.Sphere(self.radius), pin.SE3(np.eye(3), self.centre)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box obstacle: ``centre`` (m), full edge lengths ``size`` (m), ``rotation`` (3×3)."""
+
+    centre: np.ndarray
+    size: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _point(self.centre, "box centre"))
+        size = _point(self.size, "box size")
+        if np.any(size <= 0):
+            raise OptionError("box size", self.size, "three edge lengths > 0 m")
+        object.__setattr__(self, "size", size)
+        rot = np.asarray(self.rotation, dtype=np.float64)
+        if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9) or (
+            np.linalg.det(rot) < 0
+        ):
+            raise OptionError("box rotation", self.rotation, "a 3×3 rotation matrix")
+        object.__setattr__(self, "rotation", rot)
+
+    def geometry(self) -> tuple[coal.CollisionGeometry, pin.SE3]:
+        return coal.Box(*self.size), pin.SE3(self.rotation, self.centre)
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule obstacle: the segment ``start``–``end`` (m) swept by ``radius`` (m)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _point(self.start, "capsule start"))
+        object.__setattr__(self, "end", _point(self.end, "capsule end"))
+        object.__setattr__(self, "radius", _positive(self.radius, "capsule radius"))
+
+    def geometry(self) -> tuple[coal.CollisionGeometry, pin.SE3]:
+        axis = self.end - self.start
+        length = float(np.linalg.norm(axis))
+        rot = np.eye(3)
+        if length > 0:
+            rot = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length)
+            rot = rot.matrix()
+        return coal.Capsule(self.radius, length), pin.SE3(rot, (self.start + self.end) / 2)
+
+
+Obstacle = Sphere | Box | Capsule
+
+
+@dataclass(frozen=True)
+class Closest:
+    """The closest checked pair of a configuration.
+
+    Attributes:
+        distance_m: distance between the two bodies (negative: penetration depth), m.
+        clearance_m: ``distance_m`` minus the safety margin, m.
+        pair: names of the two bodies (robot body first).
+        point_a, point_b: witness points on each body, world frame, m.
+    """
+
+    distance_m: float
+    clearance_m: float
+    pair: tuple[str, str]
+    point_a: np.ndarray
+    point_b: np.ndarray
+
+
+@dataclass(frozen=True)
+class SegmentCheck:
+    """Outcome of a segment check: ``free`` and the number of geometry ``queries`` used."""
+
+    free: bool
+    queries: int
+
+    def __bool__(self) -> bool:
+        return self.free
+
+
+class Scene:
+    """A robot with obstacles and a safety margin.
+
+    Args:
+        robot: the loaded robot.
+        safety_margin_m: a pair closer than this is a collision, m (paper: "safety
+            distance"). Default 0.
+    """
+
+    def __init__(self, robot: RobotModel, safety_margin_m: float = 0.0) -> None:
+        if not (math.isfinite(safety_margin_m) and safety_margin_m >= 0.0):
+            raise OptionError("safety_margin_m", safety_margin_m, "a finite distance >= 0 m")
+        self.robot = robot
+        self.safety_margin_m = float(safety_margin_m)
+        self._obstacles: dict[str, Obstacle] = {}
+        self._version = 0
+        self._geometry: tuple[int, pin.GeometryModel] | None = None
+        self._checkers: dict[tuple, GroupChecker] = {}
+
+    # ------------------------------------------------------------------ obstacles
+    @property
+    def obstacles(self) -> dict[str, Obstacle]:
+        """Name → obstacle (a copy; change the scene through add/remove)."""
+        return dict(self._obstacles)
+
+    def add_obstacle(self, name: str, obstacle: Obstacle) -> None:
+        """Add an obstacle under a new name.
+
+        Raises:
+            DuplicateNameError: the name is taken (by an obstacle or a robot body).
+            OptionError: ``obstacle`` is not a Sphere, Box or Capsule.
+        """
+        if not isinstance(obstacle, Sphere | Box | Capsule):
+            raise OptionError("obstacle", obstacle, "a Sphere, Box or Capsule")
+        body_names = {g.name for g in self.robot.collision_model.geometryObjects}
+        if name in self._obstacles or name in body_names:
+            raise DuplicateNameError("obstacle", name)
+        self._obstacles[name] = obstacle
+        self._changed()
+
+    def add_sphere(self, name: str, centre: object, radius: float) -> Sphere:
+        """Add a sphere (centre in m, radius in m) and return it."""
+        sphere = Sphere(np.asarray(centre, dtype=np.float64), radius)
+        self.add_obstacle(name, sphere)
+        return sphere
+
+    def add_box(self, name: str, centre: object, size: object, rotation: object = None) -> Box:
+        """Add a box (centre, full edge lengths in m, optional 3×3 rotation) and return it."""
+        box = Box(centre, size, np.eye(3) if rotation is None else rotation)  # type: ignore[arg-type]
+        self.add_obstacle(name, box)
+        return box
+
+    def add_capsule(self, name: str, start: object, end: object, radius: float) -> Capsule:
+        """Add a capsule (segment ends in m, radius in m) and return it."""
+        capsule = Capsule(start, end, radius)  # type: ignore[arg-type]
+        self.add_obstacle(name, capsule)
+        return capsule
+
+    def remove_obstacle(self, name: str) -> Obstacle:
+        """Remove an obstacle and return it.
+
+        Raises:
+            UnknownNameError: no obstacle of that name (the message lists them).
+        """
+        if name not in self._obstacles:
+            raise UnknownNameError("obstacle", name, self._obstacles)
+        obstacle = self._obstacles.pop(name)
+        self._changed()
+        return obstacle
+
+    def clear_obstacles(self) -> None:
+        """Remove every obstacle."""
+        self._obstacles.clear()
+        self._changed()
+
+    def _changed(self) -> None:
+        self._version += 1
+        self._checkers.clear()
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def geometry_model(self) -> pin.GeometryModel:
+        """Robot bodies + obstacles with every checked pair (rebuilt after a change)."""
+        if self._geometry is None or self._geometry[0] != self._version:
+            self._geometry = (self._version, self._build_geometry())
+        return self._geometry[1]
+
+    def _build_geometry(self) -> pin.GeometryModel:
+        gm = self.robot.collision_model.copy()
+        n_robot = gm.ngeoms
+        for name, obstacle in self._obstacles.items():
+            shape, placement = obstacle.geometry()
+            gm.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
+        for i in range(n_robot):
+            for k in range(n_robot, gm.ngeoms):
+                gm.addCollisionPair(pin.CollisionPair(i, k))
+        return gm
+
+    @property
+    def pairs(self) -> list[tuple[str, str]]:
+        """Names of every checked pair."""
+        gm = self.geometry_model
+        names = [g.name for g in gm.geometryObjects]
+        return [(names[p.first], names[p.second]) for p in gm.collisionPairs]
+
+    def checker(self, group: str = "both", fixed: object = None) -> GroupChecker:
+        """A reusable checker for the joints of ``group``.
+
+        Args:
+            group: joint group name (``main``, ``slave``, ``both`` for the dual arm).
+            fixed: full configuration (``robot.model.nq`` values, rad) giving the joints
+                outside the group; default: every joint at 0 clipped into its range.
+
+        Raises:
+            UnknownNameError: no such group.
+            ConfigurationShapeError, NonFiniteConfigurationError, JointLimitError: bad ``fixed``.
+        """
+        g = self.robot.group(group)
+        q_full = self.robot.neutral() if fixed is None else self.check_full(fixed, "fixed")
+        key = (group, q_full.tobytes())
+        if key not in self._checkers:
+            self._checkers[key] = GroupChecker(self, g, q_full)
+        return self._checkers[key]
+
+    def check_full(self, q: object, what: str = "configuration") -> np.ndarray:
+        """Validate a full configuration (shape, finiteness, every joint's range)."""
+        return self.robot.group("all").check(q, what)
+
+    # ------------------------------------------------------------------ convenience
+    def is_valid(self, q: object) -> bool:
+        """True when the full configuration ``q`` is in range and collision-free."""
+        return self.checker("all").is_valid(q)
+
+    def clearance(self, q: object) -> Closest:
+        """The closest pair of the full configuration ``q``."""
+        return self.checker("all").closest(q)
+
+
+class GroupChecker:
+    """Validity, clearance and segment queries for one joint group, reusing all data.
+
+    The joints outside the group stay at the values of ``fixed``. Pairs that none of the
+    group's joints can move are evaluated once, at construction: if they are in
+    collision, every configuration of the group is invalid.
+
+    Implements the planners' ``ValidityChecker`` protocol: ``is_valid``, ``check_motion``
+    (certified), ``clearance`` (float), ``repulsion`` and the ``queries`` counter. Those
+    fast methods take a float64 vector of the group's size and do no shape checks; the
+    ``closest``/``certify_segment``/``sample_segment`` methods validate their input.
+    """
+
+    def __init__(self, scene: Scene, group: JointGroup, fixed: np.ndarray) -> None:
+        self.scene = scene
+        self.group = group
+        self.margin = scene.safety_margin_m
+        self.queries = 0
+        robot = scene.robot
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.geometry_model = scene.geometry_model
+        self.geometry_data = self.geometry_model.createData()
+        self._q = fixed.copy()
+        self._idx = group.q_indices
+        self._slice = _as_slice(self._idx)
+        self._lower = group.lower.tolist()
+        self._upper = group.upper.tolist()
+        #: Minimum clearance the certified check accepts as progress, m.
+        self.min_clearance_m = 1e-5
+        #: Distance queries the certified check may use before it refuses a segment.
+        self.max_queries = 500
+
+        gm, gd = self.geometry_model, self.geometry_data
+        supports = self._group_supports()
+        self._names = [g.name for g in gm.geometryObjects]
+        # Two classes of active pairs for the certificate: "external" pairs (obstacles, the
+        # other arm) move with every group joint above either body; "internal" pairs (two
+        # bodies of one chain) only with the joints between them (shared joints move both
+        # rigidly and leave their distance unchanged).
+        self.active_pairs: list[tuple[str, str]] = []
+        self._external = gm.createData()
+        self._internal = gm.createData()
+        self._external.deactivateAllCollisionPairs()
+        self._internal.deactivateAllCollisionPairs()
+        internal_joints = np.zeros(group.size, dtype=bool)
+        fixed_pairs = []
+        for k, pair in enumerate(gm.collisionPairs):
+            gd.collisionRequests[k].security_margin = self.margin
+            first, second = supports[pair.first], supports[pair.second]
+            if not (first or second):
+                gd.deactivateCollisionPair(k)
+                fixed_pairs.append(k)
+                continue
+            self.active_pairs.append((self._names[pair.first], self._names[pair.second]))
+            if first & second:
+                self._internal.activateCollisionPair(k)
+                for col, j in enumerate(group.joint_ids):
+                    internal_joints[col] |= j in (first ^ second)
+            else:
+                self._external.activateCollisionPair(k)
+        self._has_internal = bool(np.any(self._internal.activeCollisionPairs))
+        self._has_external = bool(np.any(self._external.activeCollisionPairs))
+        self.fixed_clearance_m = math.inf
+        if fixed_pairs:
+            fd = gm.createData()
+            fd.deactivateAllCollisionPairs()
+            for k in fixed_pairs:
+                fd.activateCollisionPair(k)
+            k = pin.computeDistances(self.model, self.data, gm, fd, self._q)
+            self.fixed_clearance_m = fd.distanceResults[k].min_distance - self.margin
+        self.fixed_valid = self.fixed_clearance_m > 0.0
+        #: Upper bound of how far any body point moves per radian of each group joint, m.
+        self.reach = self._reach([bool(s) for s in supports])
+        #: The same bound for internal pairs: zero for joints above both bodies of every pair.
+        self.internal_reach = np.where(internal_joints, self.reach, 0.0)
+
+    # ------------------------------------------------------------------ set-up
+    def _group_supports(self) -> list[frozenset[int]]:
+        """For each geometry, the group joints that move it."""
+        ids = set(self.group.joint_ids)
+        return [
+            frozenset(j for j in self.model.supports[g.parentJoint] if j in ids)
+            for g in self.geometry_model.geometryObjects
+        ]
+
+    def _reach(self, moved: list[bool]) -> np.ndarray:
+        """Upper bound, per group joint, of how far (m) any body point moves per radian."""
+        model = self.model
+        reach = np.zeros(self.group.size)
+        for g, is_moved in zip(self.geometry_model.geometryObjects, moved, strict=True):
+            if not is_moved:
+                continue
+            extent = np.linalg.norm(g.placement.translation) + _extent(g.geometry)
+            chain = list(model.supports[g.parentJoint])
+            for col, j in enumerate(self.group.joint_ids):
+                if j not in chain:
+                    continue
+                below = chain[chain.index(j) + 1 :]
+                offset = sum(np.linalg.norm(model.jointPlacements[i].translation) for i in below)
+                reach[col] = max(reach[col], offset + extent)
+        return reach
+
+    # ------------------------------------------------------------------ fast queries
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when ``q`` (group vector, rad) is in range and no checked pair is too close."""
+        for lo, x, hi in zip(self._lower, q.tolist(), self._upper):  # noqa: B905 (hot path)
+            if not lo <= x <= hi:
+                return False
+        return self.is_collision_free(q)
+
+    def is_collision_free(self, q: np.ndarray) -> bool:
+        """True when no checked pair is within the margin (joint ranges not checked)."""
+        self.queries += 1
+        self._q[self._slice] = q
+        return self.fixed_valid and not pin.computeCollisions(
+            self.model, self.data, self.geometry_model, self.geometry_data, self._q, True
+        )
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Smallest distance minus margin over the pairs the group moves, m.
+
+        Negative in contact. Pairs the group cannot move are left out, unless they are in
+        collision themselves (then their negative clearance is returned).
+        """
+        external, internal = self._clearances(q)
+        return min(external, internal)
+
+    def _clearances(self, q: np.ndarray) -> tuple[float, float]:
+        """(external, internal) pair clearances at ``q``, m; inf for an empty class."""
+        self.queries += 1
+        self._q[self._slice] = q
+        model, data, gm = self.model, self.data, self.geometry_model
+        if not self.fixed_valid:
+            return self.fixed_clearance_m, self.fixed_clearance_m
+        external = internal = math.inf
+        pin.forwardKinematics(model, data, self._q)
+        if self._has_external:
+            pin.updateGeometryPlacements(model, data, gm, self._external)
+            k = pin.computeDistances(gm, self._external)
+            external = self._external.distanceResults[k].min_distance - self.margin
+        if self._has_internal:
+            pin.updateGeometryPlacements(model, data, gm, self._internal)
+            k = pin.computeDistances(gm, self._internal)
+            internal = self._internal.distanceResults[k].min_distance - self.margin
+        return external, internal
+
+    def repulsion(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space direction (unit) that increases the closest pair's distance fastest.
+
+        The witness points of the closest pair give a Cartesian direction; the frame
+        Jacobian of the robot body at its witness point maps it into joint space
+        (Cartesian potential-field steering). Zero when the closest pair is fixed.
+        """
+        self.queries += 1
+        self._q[self._slice] = q
+        gm, gd = self.geometry_model, self.geometry_data
+        k = pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        pair = gm.collisionPairs[k]
+        result = gd.distanceResults[k]
+        grad = np.zeros(self.group.size)
+        normal = np.array(result.normal)  # separating direction from body 1 to body 2
+        pin.computeJointJacobians(self.model, self.data, self._q)
+        for geom_index, witness, away in (
+            (pair.first, result.getNearestPoint1(), -normal),
+            (pair.second, result.getNearestPoint2(), normal),
+        ):
+            joint = gm.geometryObjects[geom_index].parentJoint
+            if joint == 0:
+                continue
+            jac = pin.getJointJacobian(self.model, self.data, joint, pin.ReferenceFrame.WORLD)
+            # linear velocity of the witness point: v_origin + ω × p (WORLD convention)
+            lin = jac[:3] + np.cross(jac[3:].T, witness).T
+            grad += away @ lin[:, self._idx]
+        norm = np.linalg.norm(grad)
+        return grad / norm if norm > 0 else grad
+
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Certified check of the straight motion ``a → b`` (see the module docstring)."""
+        return self._certify(a, b).free
+
+    def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
+        start = self.queries
+        delta = np.abs(b - a)
+        # metres any point (pair) moves per unit of the segment parameter, rounded up
+        rate_ext = float(self.reach @ delta) * 1.000001
+        rate_int = float(self.internal_reach @ delta) * 1.000001
+
+        def radius(t: float) -> float:
+            """Half-width (in t) of the interval around t proven free; <= 0: not free."""
+            external, internal = self._clearances(a + t * (b - a))
+            if external <= 0.0 or internal <= 0.0:
+                return -1.0
+            if min(external, internal) <= self.min_clearance_m:
+                return 0.0
+            return min(
+                external / rate_ext if rate_ext > 0.0 else math.inf,
+                internal / rate_int if rate_int > 0.0 else math.inf,
+            )
+
+        r = radius(0.0)
+        if r <= 0.0:
+            return SegmentCheck(False, self.queries - start)
+        t_lo = r
+        if t_lo >= 1.0:
+            return SegmentCheck(True, self.queries - start)
+        r = radius(1.0)
+        if r <= 0.0:
+            return SegmentCheck(False, self.queries - start)
+        t_hi = 1.0 - r
+        low_side = True
+        while t_lo < t_hi:
+            if self.queries - start >= self.max_queries:
+                return SegmentCheck(False, self.queries - start)
+            t = t_lo if low_side else t_hi
+            r = radius(t)
+            if r <= 0.0:
+                return SegmentCheck(False, self.queries - start)
+            if low_side:
+                t_lo = t + r
+            else:
+                t_hi = t - r
+            low_side = not low_side
+        return SegmentCheck(True, self.queries - start)
+
+    # ------------------------------------------------------------------ validated API
+    def _check(self, q: object, what: str) -> np.ndarray:
+        return as_configuration(q, self.group.size, f"{what} of group {self.group.name!r}")
+
+    def closest(self, q: object) -> Closest:
+        """The closest checked pair at ``q``, with witness points.
+
+        Raises:
+            ConfigurationShapeError, NonFiniteConfigurationError: bad ``q``.
+        """
+        q = self._check(q, "configuration")
+        self.queries += 1
+        self._q[self._slice] = q
+        gm, gd = self.geometry_model, self.geometry_data
+        k = pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        result = gd.distanceResults[k]
+        pair = gm.collisionPairs[k]
+        return Closest(
+            distance_m=float(result.min_distance),
+            clearance_m=float(result.min_distance - self.margin),
+            pair=(self._names[pair.first], self._names[pair.second]),
+            point_a=np.array(result.getNearestPoint1()),
+            point_b=np.array(result.getNearestPoint2()),
+        )
+
+    def certify_segment(self, a: object, b: object) -> SegmentCheck:
+        """Certified check of ``a → b``: free only when proven free (with queries used).
+
+        Raises:
+            ConfigurationShapeError, NonFiniteConfigurationError, JointLimitError: bad ends.
+        """
+        a = self.group.check(a, "segment start")
+        b = self.group.check(b, "segment end")
+        return self._certify(a, b)
+
+    def sample_segment(self, a: object, b: object, resolution: float) -> SegmentCheck:
+        """Sampled check of ``a → b``: configurations at most ``resolution`` rad apart.
+
+        Raises:
+            OptionError: ``resolution`` not a finite number > 0.
+            ConfigurationShapeError, NonFiniteConfigurationError, JointLimitError: bad ends.
+        """
+        if not (math.isfinite(resolution) and resolution > 0):
+            raise OptionError("resolution", resolution, "a finite step > 0 rad")
+        a = self.group.check(a, "segment start")
+        b = self.group.check(b, "segment end")
+        start = self.queries
+        for q in interpolate_at(a, b, resolution):
+            if not self.is_collision_free(q):
+                return SegmentCheck(False, self.queries - start)
+        return SegmentCheck(True, self.queries - start)
+
+    def is_valid_checked(self, q: object) -> bool:
+        """``is_valid`` with input validation (shape and finiteness raise; range → False)."""
+        return self.is_valid(self._check(q, "configuration"))
+
+
+def interpolate_at(a: np.ndarray, b: np.ndarray, resolution: float) -> Iterator[np.ndarray]:
+    """Configurations from ``a`` to ``b`` inclusive, consecutive ones ≤ ``resolution`` apart."""
+    n = max(1, math.ceil(float(np.linalg.norm(b - a)) / resolution))
+    for i in range(n + 1):
+        yield a + (i / n) * (b - a)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    if idx.size and np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+def _extent(geometry: coal.CollisionGeometry) -> float:
+    """Largest distance from a shape's origin to its surface, m."""
+    if isinstance(geometry, coal.Capsule):
+        return geometry.halfLength + geometry.radius
+    if isinstance(geometry, coal.Sphere):
+        return geometry.radius
+    if isinstance(geometry, coal.Cylinder):
+        return math.hypot(geometry.halfLength, geometry.radius)
+    if isinstance(geometry, coal.Box):
+        return float(np.linalg.norm(geometry.halfSide))
+    geometry.computeLocalAABB()
+    box = geometry.aabb_local
+    return float(max(np.linalg.norm(box.min_), np.linalg.norm(box.max_)))
