@@ -121,8 +121,12 @@ class RobotModel:
         except (RuntimeError, ValueError) as exc:
             raise ModelFileError(str(urdf_path), f"Pinocchio could not load it: {exc}") from None
         for j in range(1, model.njoints):
-            if model.joints[j].shortname() not in ("JointModelRZ", "JointModelRevoluteUnaligned",
-                                                   "JointModelRX", "JointModelRY"):
+            if model.joints[j].shortname() not in (
+                "JointModelRZ",
+                "JointModelRevoluteUnaligned",
+                "JointModelRX",
+                "JointModelRY",
+            ):
                 raise ModelFileError(
                     str(urdf_path),
                     f"joint {model.names[j]!r} is {model.joints[j].shortname()}; only revolute "
@@ -133,7 +137,9 @@ class RobotModel:
             try:
                 pin.removeCollisionPairs(model, collision_model, str(srdf_path))
             except (RuntimeError, ValueError) as exc:
-                raise ModelFileError(str(srdf_path), f"Pinocchio could not read it: {exc}") from None
+                raise ModelFileError(
+                    str(srdf_path), f"Pinocchio could not read it: {exc}"
+                ) from None
         self.name = urdf_root.get("name", urdf_path.stem)
         self.model = model
         self.collision_model = collision_model
@@ -209,8 +215,9 @@ class RobotModel:
 
     def neutral(self) -> np.ndarray:
         """The full configuration with every joint at 0 (clipped into its range)."""
-        return np.clip(np.zeros(self.model.nq), self.model.lowerPositionLimit,
-                       self.model.upperPositionLimit)
+        return np.clip(
+            np.zeros(self.model.nq), self.model.lowerPositionLimit, self.model.upperPositionLimit
+        )
 
 
 def _srdf_groups(root: ET.Element | None, model: pin.Model) -> dict[str, list[str]]:

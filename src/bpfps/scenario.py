@@ -31,10 +31,20 @@ from bpfps.errors import ModelFileError, UnknownNameError
 from bpfps.model import RobotModel, load_dual_arm
 from bpfps.scene import Box, Capsule, Obstacle, Scene, Sphere
 
-_TOP_KEYS = {"name", "description", "safety_margin_m", "step_rad", "limits_deg", "obstacles",
-             "groups"}
-_SHAPES = {"sphere": (Sphere, {"centre", "radius"}), "box": (Box, {"centre", "size"}),
-           "capsule": (Capsule, {"start", "end", "radius"})}
+_TOP_KEYS = {
+    "name",
+    "description",
+    "safety_margin_m",
+    "step_rad",
+    "limits_deg",
+    "obstacles",
+    "groups",
+}
+_SHAPES = {
+    "sphere": (Sphere, {"centre", "radius"}),
+    "box": (Box, {"centre", "size"}),
+    "capsule": (Capsule, {"start", "end", "radius"}),
+}
 
 
 @dataclass

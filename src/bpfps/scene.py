@@ -86,8 +86,10 @@ class Box:
             raise OptionError("box size", self.size, "three edge lengths > 0 m")
         object.__setattr__(self, "size", size)
         rot = np.asarray(self.rotation, dtype=np.float64)
-        if rot.shape != (3, 3) or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9) or (
-            np.linalg.det(rot) < 0
+        if (
+            rot.shape != (3, 3)
+            or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9)
+            or (np.linalg.det(rot) < 0)
         ):
             raise OptionError("box rotation", self.rotation, "a 3×3 rotation matrix")
         object.__setattr__(self, "rotation", rot)
@@ -538,6 +540,25 @@ class GroupChecker:
             point_a=np.array(result.getNearestPoint1()),
             point_b=np.array(result.getNearestPoint2()),
         )
+
+    def pair_distances(self, q: object) -> dict[tuple[str, str], float]:
+        """Distance (m, negative: penetration) of every pair the group moves, at ``q``.
+
+        A diagnostic (it reads every result back into Python): planners use ``clearance``.
+
+        Raises:
+            ConfigurationShapeError, NonFiniteConfigurationError: bad ``q``.
+        """
+        q = self._check(q, "configuration")
+        self.queries += 1
+        self._q[self._slice] = q
+        gm, gd = self.geometry_model, self.geometry_data
+        pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        return {
+            (self._names[p.first], self._names[p.second]): float(gd.distanceResults[k].min_distance)
+            for k, p in enumerate(gm.collisionPairs)
+            if gd.activeCollisionPairs[k]
+        }
 
     def certify_segment(self, a: object, b: object) -> SegmentCheck:
         """Certified check of ``a → b``: free only when proven free (with queries used).

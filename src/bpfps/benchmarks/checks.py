@@ -2,8 +2,9 @@
 
 Prints medians (µs) over seeded random queries of the paper's Table 5 scene, for one arm
 (``main``, the slave held at its start) and for both arms (``both``). Segments are drawn
-from configurations whose clearance puts them "in free space" (≥ 0.10 m) or "near an
-obstacle" (0.002–0.03 m), clearance to obstacles and the other arm; their length is exact (0.1 or 0.5 rad, joint-space norm).
+from configurations whose clearance to obstacles and the other arm puts them "in free
+space" (≥ 0.10 m) or "near an obstacle" (0.002–0.03 m); their length is exact (0.1 or
+0.5 rad, joint-space norm).
 Timing is wall-clock on whatever machine runs it: compare figures within one run.
 """
 
@@ -83,12 +84,27 @@ def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
         q0 = fixed[checker.group.q_indices].copy()
         pairs = len(checker.active_pairs)
         rows.append(Row("checked pairs", group, float("nan"), pairs, 1))
-        rows.append(Row("is_valid", group, _time_us(lambda c=checker, q=q0: c.is_valid(q), repeat),
-                        None, 1))
-        rows.append(Row("is_collision_free (no range check)", group,
-                        _time_us(lambda c=checker, q=q0: c.is_collision_free(q), repeat), None, 1))
-        rows.append(Row("clearance", group,
-                        _time_us(lambda c=checker, q=q0: c.clearance(q), repeat), None, 1))
+        rows.append(
+            Row("is_valid", group, _time_us(lambda c=checker, q=q0: c.is_valid(q), repeat), None, 1)
+        )
+        rows.append(
+            Row(
+                "is_collision_free (no range check)",
+                group,
+                _time_us(lambda c=checker, q=q0: c.is_collision_free(q), repeat),
+                None,
+                1,
+            )
+        )
+        rows.append(
+            Row(
+                "clearance",
+                group,
+                _time_us(lambda c=checker, q=q0: c.clearance(q), repeat),
+                None,
+                1,
+            )
+        )
         for label, lo, hi in (("free space", 0.10, np.inf), ("near an obstacle", 0.002, 0.03)):
             starts = _configs(checker, rng, lo, hi, samples)
             for length in (0.1, 0.5):
@@ -104,9 +120,15 @@ def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
                         times.append((time.perf_counter() - t0) * 1e6)
                         queries.append(result.queries)
                     if times:
-                        rows.append(Row(f"{kind} {length} rad segment, {label}", group,
-                                        float(np.median(times)), float(np.median(queries)),
-                                        len(times)))
+                        rows.append(
+                            Row(
+                                f"{kind} {length} rad segment, {label}",
+                                group,
+                                float(np.median(times)),
+                                float(np.median(queries)),
+                                len(times),
+                            )
+                        )
     return rows
 
 

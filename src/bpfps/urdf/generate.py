@@ -173,7 +173,11 @@ def _add_arm(
         if previous is None:
             _origin(joint, (0.0, 0.0, 0.0))
         else:
-            _origin(joint, (previous.a, 0.0, previous.d), (sign * math.radians(previous.alpha_deg), 0, 0))
+            _origin(
+                joint,
+                (previous.a, 0.0, previous.d),
+                (sign * math.radians(previous.alpha_deg), 0, 0),
+            )
         ET.SubElement(joint, "axis", xyz=_vec(0.0, 0.0, sign))
         ET.SubElement(
             joint,
@@ -212,7 +216,10 @@ def arm_urdf(collision: CollisionSpec | None = None) -> str:
 
 
 def dual_arm_urdf(collision: CollisionSpec | None = None, base_distance_m: float = 1.0) -> str:
-    """URDF text of the dual set-up: ``main_*`` at (0, D/2, 0), mirrored ``slave_*`` at (0, −D/2, 0)."""
+    """URDF text of the dual set-up.
+
+    ``main_*`` has its base at (0, D/2, 0), the mirrored ``slave_*`` at (0, −D/2, 0).
+    """
     robot = ET.Element("robot", name=DUAL_ARM_NAME)
     ET.SubElement(robot, "link", name="world")
     spec = collision or CollisionSpec()

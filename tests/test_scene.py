@@ -1,0 +1,237 @@
+"""The collision scene: distances against analytic geometry, certified segments, Table 5."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from dh_reference import dh_frames, translation
+
+from bpfps.scene import Scene
+
+RADII = {2: 0.05, 3: 0.05, 4: 0.05}
+
+
+def point_segment(p, a, b):
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def segment_segment(a0, a1, b0, b1):
+    """Exact distance: the interior stationary point or the best of the four edge cases."""
+    candidates = [
+        point_segment(a0, b0, b1),
+        point_segment(a1, b0, b1),
+        point_segment(b0, a0, a1),
+        point_segment(b1, a0, a1),
+    ]
+    u, v, w = a1 - a0, b1 - b0, a0 - b0
+    A = np.array([[u @ u, -(u @ v)], [-(u @ v), v @ v]])
+    if abs(np.linalg.det(A)) > 1e-12:
+        s, t = np.linalg.solve(A, [-(u @ w), v @ w])
+        if 0 <= s <= 1 and 0 <= t <= 1:
+            candidates.append(float(np.linalg.norm(w + s * u - t * v)))
+    return min(candidates)
+
+
+def capsule_segments(q_main, q_slave):
+    """World segments of every link capsule, from the independent DH product."""
+    segments = {}
+    for arm, q, y, mirror in (("main", q_main, 0.5, False), ("slave", q_slave, -0.5, True)):
+        frames = dh_frames(q, translation(0, y, 0), mirror)
+        for link in (2, 3, 4):
+            segments[f"{arm}_link{link}_0"] = (
+                frames[link - 1][:3, 3],
+                frames[link][:3, 3],
+                RADII[link],
+            )
+    return segments
+
+
+def test_scene_capsule_capsule_distances_equal_segment_segment_distances(dual_arm):
+    scene = Scene(dual_arm)
+    checker = scene.checker("both")
+    rng = np.random.default_rng(5)
+    group = dual_arm.group("both")
+    compared = 0
+    for _ in range(60):
+        q = rng.uniform(group.lower, group.upper)
+        distances = checker.pair_distances(q)
+        segments = capsule_segments(q[:6], q[6:])
+        for (name_a, name_b), got in distances.items():
+            if name_a in segments and name_b in segments:
+                a0, a1, ra = segments[name_a]
+                b0, b1, rb = segments[name_b]
+                expected = segment_segment(a0, a1, b0, b1) - ra - rb
+                if expected > 0:  # penetration depth is not a segment distance
+                    assert got == pytest.approx(expected, abs=1e-6), (name_a, name_b)
+                    compared += 1
+    assert compared > 300
+
+
+def test_scene_capsule_sphere_distances_equal_point_segment_distances(dual_arm):
+    scene = Scene(dual_arm)
+    rng = np.random.default_rng(6)
+    centres = rng.uniform([-0.6, -0.6, -0.4], [0.6, 0.6, 0.6], size=(5, 3))
+    for i, c in enumerate(centres):
+        scene.add_sphere(f"ball{i}", c, 0.04 + 0.02 * i)
+    checker = scene.checker("both")
+    group = dual_arm.group("both")
+    compared = 0
+    for _ in range(60):
+        q = rng.uniform(group.lower, group.upper)
+        distances = checker.pair_distances(q)
+        segments = capsule_segments(q[:6], q[6:])
+        for (name_a, name_b), got in distances.items():
+            if name_a in segments and name_b.startswith("ball"):
+                i = int(name_b[4:])
+                a0, a1, ra = segments[name_a]
+                expected = point_segment(centres[i], a0, a1) - ra - (0.04 + 0.02 * i)
+                if expected > 0:
+                    assert got == pytest.approx(expected, abs=1e-6)
+                    compared += 1
+    assert compared > 500
+
+
+def _near_obstacle_segments(checker, rng, n, length_range):
+    group = checker.group
+    segments = []
+    while len(segments) < n:
+        a = rng.uniform(group.lower, group.upper)
+        if not checker.is_valid(a) or checker._clearances(a)[0] > 0.03:
+            continue
+        direction = rng.normal(size=a.size)
+        b = a + rng.uniform(*length_range) * direction / np.linalg.norm(direction)
+        segments.append((a, np.clip(b, group.lower, group.upper)))
+    return segments
+
+
+@pytest.mark.parametrize("group", ["main", "both"])
+def test_certified_segment_never_accepts_a_segment_sampled_at_1mrad_finds_in_collision(
+    table5, group
+):
+    checker = table5.scene.checker(group, fixed=table5.full_configuration("start"))
+    rng = np.random.default_rng(7)
+    accepted = rejected_colliding = 0
+    for a, b in _near_obstacle_segments(checker, rng, 150, (0.05, 0.6)):
+        certified = checker.certify_segment(a, b)
+        sampled = checker.sample_segment(a, b, 0.001)
+        if certified.free:
+            accepted += 1
+            assert sampled.free, f"certified a colliding segment {a} -> {b}"
+        elif not sampled.free:
+            rejected_colliding += 1
+    # the property is only meaningful if both kinds of segment occur
+    assert accepted > 20 and rejected_colliding > 20
+
+
+def test_certified_segment_in_free_space_needs_at_most_three_queries(table5):
+    checker = table5.scene.checker("main", fixed=table5.full_configuration("start"))
+    rng = np.random.default_rng(8)
+    group = checker.group
+    queries = []
+    while len(queries) < 30:
+        a = rng.uniform(group.lower, group.upper)
+        if checker._clearances(a)[0] < 0.10 or not checker.is_valid(a):
+            continue
+        direction = rng.normal(size=6)
+        b = a + 0.1 * direction / np.linalg.norm(direction)
+        if not (np.all(b >= group.lower) and np.all(b <= group.upper)):
+            continue
+        result = checker.certify_segment(a, b)
+        assert result.free
+        queries.append(result.queries)
+    assert np.median(queries) <= 3
+
+
+def test_paper_table5_starts_and_goals_are_free_and_main_straight_motion_collides(table5):
+    start = table5.full_configuration("start")
+    for group in ("main", "slave"):
+        checker = table5.scene.checker(group, fixed=start)
+        assert checker.is_valid(table5.starts[group])
+        assert checker.is_valid(table5.goals[group])
+    main = table5.scene.checker("main", fixed=start)
+    a, b = table5.starts["main"], table5.goals["main"]
+    assert not main.sample_segment(a, b, 0.001).free
+    assert not main.certify_segment(a, b).free
+    closest = main.closest(a)
+    assert closest.clearance_m > 0
+    # what the SPEC measured: forearm 0.069 m from sphere2 at the start
+    distances = main.pair_distances(a)
+    assert distances[("main_link4_0", "sphere2")] == pytest.approx(0.069, abs=0.001)
+
+
+def test_paper_table5_keeps_the_papers_values_recognisable(table5):
+    # each resolved value is the paper's value or differs from it by a multiple of 360 deg
+    paper = {
+        ("main", "start"): [30, 135, 0, 180, 135, 150],
+        ("main", "goal"): [135, 130, 15, 180, 150, 45],
+        ("slave", "start"): [315, 135, 15, 180, 140, 135],
+        ("slave", "goal"): [210, 135, 0, 180, 135, -30],
+    }
+    for (group, which), values in paper.items():
+        q = (table5.starts if which == "start" else table5.goals)[group]
+        delta = (np.degrees(q) - np.array(values)) / 360.0
+        np.testing.assert_allclose(delta, np.round(delta), atol=1e-9)
+
+
+def test_scene_obstacles_are_added_and_removed_by_name(dual_arm):
+    scene = Scene(dual_arm)
+    q = dual_arm.neutral()
+    assert scene.is_valid(q)
+    data = dual_arm.model.createData()
+    pin.framesForwardKinematics(dual_arm.model, data, q)
+    elbow = data.oMf[dual_arm.model.getFrameId("main_link4")].translation
+    scene.add_sphere("on_elbow", elbow, 0.05)
+    scene.add_box("far_box", [3, 3, 3], [0.1, 0.1, 0.1])
+    scene.add_capsule("far_capsule", [3, 0, 0], [3, 1, 0], 0.1)
+    assert not scene.is_valid(q)
+    assert ("main_link4_0", "on_elbow") in scene.pairs
+    scene.remove_obstacle("on_elbow")
+    assert scene.is_valid(q)
+    assert set(scene.obstacles) == {"far_box", "far_capsule"}
+
+
+def test_scene_safety_margin_makes_near_configurations_invalid(table5, dual_arm):
+    start = table5.full_configuration("start")
+    q = table5.starts["main"]
+    tight = Scene(table5.robot, safety_margin_m=0.0)
+    for name, obstacle in table5.scene.obstacles.items():
+        tight.add_obstacle(name, obstacle)
+    wide = Scene(table5.robot, safety_margin_m=0.06)
+    for name, obstacle in table5.scene.obstacles.items():
+        wide.add_obstacle(name, obstacle)
+    assert tight.checker("main", fixed=start).is_valid(q)
+    # the closest pair (upper arm-forearm, 0.051 m) is inside a 0.06 m margin
+    assert not wide.checker("main", fixed=start).is_valid(q)
+
+
+def test_group_checker_with_fixed_arm_in_collision_rejects_every_configuration(dual_arm):
+    scene = Scene(dual_arm)
+    q = dual_arm.neutral()
+    data = dual_arm.model.createData()
+    pin.framesForwardKinematics(dual_arm.model, data, q)
+    scene.add_sphere(
+        "on_slave", data.oMf[dual_arm.model.getFrameId("slave_link4")].translation, 0.05
+    )
+    checker = scene.checker("main", fixed=q)
+    assert not checker.fixed_valid
+    assert not checker.is_valid(q[:6])
+    assert checker.clearance(q[:6]) < 0
+
+
+def test_repulsion_direction_increases_clearance(table5):
+    checker = table5.scene.checker("main", fixed=table5.full_configuration("start"))
+    rng = np.random.default_rng(9)
+    group = checker.group
+    improved = tried = 0
+    while tried < 40:
+        q = rng.uniform(group.lower, group.upper)
+        external, internal = checker._clearances(q)
+        if not (0.0 < external < 0.05 and external < internal):
+            continue
+        tried += 1
+        step = q + 1e-3 * checker.repulsion(q)
+        improved += checker._clearances(step)[0] > external
+    assert improved >= 38
