@@ -310,12 +310,23 @@ class GroupChecker:
         self.margin = scene.safety_margin_m
         self.queries = 0
         robot = scene.robot
-        self.model = robot.model
+        # Joints outside the group are locked at ``fixed`` in a reduced model: forward
+        # kinematics then runs over the group's joints only and, when the group's order is
+        # the model's order, a group vector is passed to Pinocchio without any copy.
+        others = [j for j in range(1, robot.model.njoints) if j not in group.joint_ids]
+        if others:
+            self.model, self.geometry_model = pin.buildReducedModel(
+                robot.model, scene.geometry_model, others, fixed
+            )
+        else:
+            self.model, self.geometry_model = robot.model, scene.geometry_model
         self.data = self.model.createData()
-        self.geometry_model = scene.geometry_model
         self.geometry_data = self.geometry_model.createData()
-        self._q = fixed.copy()
-        self._idx = group.q_indices
+        self._joint_ids = tuple(self.model.getJointId(name) for name in group.joints)
+        self._idx = np.array([self.model.joints[j].idx_q for j in self._joint_ids], dtype=np.intp)
+        self._direct = bool(np.array_equal(self._idx, np.arange(self.model.nq)))
+        self._q = np.zeros(self.model.nq)
+        self._q[self._idx] = fixed[group.q_indices]
         self._slice = _as_slice(self._idx)
         self._lower = group.lower.tolist()
         self._upper = group.upper.tolist()
@@ -348,7 +359,7 @@ class GroupChecker:
             self.active_pairs.append((self._names[pair.first], self._names[pair.second]))
             if first & second:
                 self._internal.activateCollisionPair(k)
-                for col, j in enumerate(group.joint_ids):
+                for col, j in enumerate(self._joint_ids):
                     internal_joints[col] |= j in (first ^ second)
             else:
                 self._external.activateCollisionPair(k)
@@ -371,7 +382,7 @@ class GroupChecker:
     # ------------------------------------------------------------------ set-up
     def _group_supports(self) -> list[frozenset[int]]:
         """For each geometry, the group joints that move it."""
-        ids = set(self.group.joint_ids)
+        ids = set(self._joint_ids)
         return [
             frozenset(j for j in self.model.supports[g.parentJoint] if j in ids)
             for g in self.geometry_model.geometryObjects
@@ -386,7 +397,7 @@ class GroupChecker:
                 continue
             extent = np.linalg.norm(g.placement.translation) + _extent(g.geometry)
             chain = list(model.supports[g.parentJoint])
-            for col, j in enumerate(self.group.joint_ids):
+            for col, j in enumerate(self._joint_ids):
                 if j not in chain:
                     continue
                 below = chain[chain.index(j) + 1 :]
@@ -395,6 +406,13 @@ class GroupChecker:
         return reach
 
     # ------------------------------------------------------------------ fast queries
+    def _full(self, q: np.ndarray) -> np.ndarray:
+        """The model configuration for group vector ``q``."""
+        if self._direct:
+            return q
+        self._q[self._slice] = q
+        return self._q
+
     def is_valid(self, q: np.ndarray) -> bool:
         """True when ``q`` (group vector, rad) is in range and no checked pair is too close."""
         for lo, x, hi in zip(self._lower, q.tolist(), self._upper):  # noqa: B905 (hot path)
@@ -403,12 +421,18 @@ class GroupChecker:
         return self.is_collision_free(q)
 
     def is_collision_free(self, q: np.ndarray) -> bool:
-        """True when no checked pair is within the margin (joint ranges not checked)."""
+        """True when no checked pair is within the margin (joint ranges not checked).
+
+        One ``pinocchio.computeDistances`` call: on capsules and spheres Coal's distance
+        queries are cheaper than its collision queries with a security margin.
+        """
         self.queries += 1
-        self._q[self._slice] = q
-        return self.fixed_valid and not pin.computeCollisions(
-            self.model, self.data, self.geometry_model, self.geometry_data, self._q, True
-        )
+        if not self._direct:
+            self._q[self._slice] = q
+            q = self._q
+        gd = self.geometry_data
+        k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
+        return self.fixed_valid and gd.distanceResults[k].min_distance > self.margin
 
     def clearance(self, q: np.ndarray) -> float:
         """Smallest distance minus margin over the pairs the group moves, m.
@@ -416,22 +440,31 @@ class GroupChecker:
         Negative in contact. Pairs the group cannot move are left out, unless they are in
         collision themselves (then their negative clearance is returned).
         """
-        external, internal = self._clearances(q)
-        return min(external, internal)
+        self.queries += 1
+        if not self._direct:
+            self._q[self._slice] = q
+            q = self._q
+        if not self.fixed_valid:
+            return self.fixed_clearance_m
+        gd = self.geometry_data
+        k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
+        return gd.distanceResults[k].min_distance - self.margin
 
     def _clearances(self, q: np.ndarray) -> tuple[float, float]:
         """(external, internal) pair clearances at ``q``, m; inf for an empty class."""
         self.queries += 1
-        self._q[self._slice] = q
-        model, data, gm = self.model, self.data, self.geometry_model
+        if not self._direct:
+            self._q[self._slice] = q
+            q = self._q
         if not self.fixed_valid:
             return self.fixed_clearance_m, self.fixed_clearance_m
+        model, data, gm = self.model, self.data, self.geometry_model
         external = internal = math.inf
-        pin.forwardKinematics(model, data, self._q)
         if self._has_external:
-            pin.updateGeometryPlacements(model, data, gm, self._external)
-            k = pin.computeDistances(gm, self._external)
+            k = pin.computeDistances(model, data, gm, self._external, q)
             external = self._external.distanceResults[k].min_distance - self.margin
+        else:
+            pin.forwardKinematics(model, data, q)
         if self._has_internal:
             pin.updateGeometryPlacements(model, data, gm, self._internal)
             k = pin.computeDistances(gm, self._internal)
@@ -446,14 +479,14 @@ class GroupChecker:
         (Cartesian potential-field steering). Zero when the closest pair is fixed.
         """
         self.queries += 1
-        self._q[self._slice] = q
+        q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        k = pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        k = pin.computeDistances(self.model, self.data, gm, gd, q)
         pair = gm.collisionPairs[k]
         result = gd.distanceResults[k]
         grad = np.zeros(self.group.size)
         normal = np.array(result.normal)  # separating direction from body 1 to body 2
-        pin.computeJointJacobians(self.model, self.data, self._q)
+        pin.computeJointJacobians(self.model, self.data, q)
         for geom_index, witness, away in (
             (pair.first, result.getNearestPoint1(), -normal),
             (pair.second, result.getNearestPoint2(), normal),
@@ -528,9 +561,9 @@ class GroupChecker:
         """
         q = self._check(q, "configuration")
         self.queries += 1
-        self._q[self._slice] = q
+        q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        k = pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        k = pin.computeDistances(self.model, self.data, gm, gd, q)
         result = gd.distanceResults[k]
         pair = gm.collisionPairs[k]
         return Closest(
@@ -551,9 +584,9 @@ class GroupChecker:
         """
         q = self._check(q, "configuration")
         self.queries += 1
-        self._q[self._slice] = q
+        q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        pin.computeDistances(self.model, self.data, gm, gd, self._q)
+        pin.computeDistances(self.model, self.data, gm, gd, q)
         return {
             (self._names[p.first], self._names[p.second]): float(gd.distanceResults[k].min_distance)
             for k, p in enumerate(gm.collisionPairs)

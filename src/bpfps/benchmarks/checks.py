@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from bpfps.scenario import load_scenario
 from bpfps.scene import GroupChecker
@@ -72,6 +73,26 @@ def _segments(checker, starts, length, rng):
     return segments
 
 
+def _query_rows(checker: GroupChecker, q0: np.ndarray, group: str, repeat: int) -> list[Row]:
+    """Per-call cost of each single-configuration query, beside Pinocchio's own calls."""
+    raw = (
+        checker.model,
+        checker.data,
+        checker.geometry_model,
+        checker.geometry_data,
+        checker._full(q0).copy(),
+    )
+    queries: dict[str, Callable[[], object]] = {
+        "pin.computeCollisions alone (reference)": lambda: pin.computeCollisions(*raw, True),
+        "pin.computeDistances alone (reference)": lambda: pin.computeDistances(*raw),
+        "is_valid": lambda: checker.is_valid(q0),
+        "is_collision_free (no range check)": lambda: checker.is_collision_free(q0),
+        "clearance": lambda: checker.clearance(q0),
+        "clearance, external + internal (certificate step)": lambda: checker._clearances(q0),
+    }
+    return [Row(what, group, _time_us(fn, repeat), None, 1) for what, fn in queries.items()]
+
+
 def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
     """Measure every figure; return the rows (also what :func:`main` prints)."""
     scenario = load_scenario("paper-table5")
@@ -84,27 +105,7 @@ def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
         q0 = fixed[checker.group.q_indices].copy()
         pairs = len(checker.active_pairs)
         rows.append(Row("checked pairs", group, float("nan"), pairs, 1))
-        rows.append(
-            Row("is_valid", group, _time_us(lambda c=checker, q=q0: c.is_valid(q), repeat), None, 1)
-        )
-        rows.append(
-            Row(
-                "is_collision_free (no range check)",
-                group,
-                _time_us(lambda c=checker, q=q0: c.is_collision_free(q), repeat),
-                None,
-                1,
-            )
-        )
-        rows.append(
-            Row(
-                "clearance",
-                group,
-                _time_us(lambda c=checker, q=q0: c.clearance(q), repeat),
-                None,
-                1,
-            )
-        )
+        rows += _query_rows(checker, q0, group, repeat)
         for label, lo, hi in (("free space", 0.10, np.inf), ("near an obstacle", 0.002, 0.03)):
             starts = _configs(checker, rng, lo, hi, samples)
             for length in (0.1, 0.5):
