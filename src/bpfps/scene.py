@@ -331,9 +331,12 @@ class GroupChecker:
         self._lower = group.lower.tolist()
         self._upper = group.upper.tolist()
         #: Minimum clearance the certified check accepts as progress, m.
-        self.min_clearance_m = 1e-5
+        self.min_clearance_m = 1e-4
         #: Distance queries the certified check may use before it refuses a segment.
         self.max_queries = 500
+        #: Spacing (rad) of the collision probes run before a long certification.
+        self.probe_resolution = 0.2
+        self._cache: dict[bytes, tuple[float, float]] = {}
 
         gm, gd = self.geometry_model, self.geometry_data
         supports = self._group_supports()
@@ -505,6 +508,16 @@ class GroupChecker:
         """Certified check of the straight motion ``a → b`` (see the module docstring)."""
         return self._certify(a, b).free
 
+    def _end_clearances(self, q: np.ndarray) -> tuple[float, float]:
+        """``_clearances`` of a segment end, cached: planners reuse ends (tree nodes)."""
+        key = q.tobytes()
+        found = self._cache.get(key)
+        if found is None:
+            if len(self._cache) >= _CACHE_SIZE:
+                self._cache.clear()
+            found = self._cache[key] = self._clearances(q)
+        return found
+
     def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
         start = self.queries
         delta = np.abs(b - a)
@@ -512,9 +525,12 @@ class GroupChecker:
         rate_ext = float(self.reach @ delta) * 1.000001
         rate_int = float(self.internal_reach @ delta) * 1.000001
 
-        def radius(t: float) -> float:
+        def radius(t: float, end: np.ndarray | None = None) -> float:
             """Half-width (in t) of the interval around t proven free; <= 0: not free."""
-            external, internal = self._clearances(a + t * (b - a))
+            if end is None:
+                external, internal = self._clearances(a + t * (b - a))
+            else:
+                external, internal = self._end_clearances(end)
             if external <= 0.0 or internal <= 0.0:
                 return -1.0
             if min(external, internal) <= self.min_clearance_m:
@@ -524,17 +540,33 @@ class GroupChecker:
                 internal / rate_int if rate_int > 0.0 else math.inf,
             )
 
-        r = radius(0.0)
-        if r <= 0.0:
-            return SegmentCheck(False, self.queries - start)
-        t_lo = r
-        if t_lo >= 1.0:
-            return SegmentCheck(True, self.queries - start)
-        r = radius(1.0)
+        # The end is tried first: most refused extensions end inside an obstacle. Both
+        # ends are usually tree nodes, whose clearances are cached.
+        r = radius(1.0, b)
         if r <= 0.0:
             return SegmentCheck(False, self.queries - start)
         t_hi = 1.0 - r
+        if t_hi <= 0.0:
+            return SegmentCheck(True, self.queries - start)
+        r = radius(0.0, a)
+        if r <= 0.0:
+            return SegmentCheck(False, self.queries - start)
+        t_lo = r
+        if t_lo >= t_hi:
+            return SegmentCheck(True, self.queries - start)
+        # A long way to prove: first look for a configuration in collision (which proves
+        # the segment is not free) at coarse, evenly spread points, midpoint first.
+        if (t_hi - t_lo) / min(t_lo, 1.0 - t_hi) > 8.0:
+            length = float(np.linalg.norm(b - a))
+            for t in _spread(max(2, math.ceil(length / self.probe_resolution))):
+                if t_lo < t < t_hi and not self.is_collision_free(a + t * (b - a)):
+                    return SegmentCheck(False, self.queries - start)
+        # March from both ends. When the proven radius shrinks, the segment is heading for
+        # contact: extrapolate where contact would be and test that one configuration; a
+        # configuration in collision proves the segment is not free, which spares the
+        # ever smaller steps of advancing toward the contact.
         low_side = True
+        previous = {True: (0.0, t_lo), False: (1.0, 1.0 - t_hi)}
         while t_lo < t_hi:
             if self.queries - start >= self.max_queries:
                 return SegmentCheck(False, self.queries - start)
@@ -542,6 +574,13 @@ class GroupChecker:
             r = radius(t)
             if r <= 0.0:
                 return SegmentCheck(False, self.queries - start)
+            t_prev, r_prev = previous[low_side]
+            previous[low_side] = (t, r)
+            if r < 0.5 * r_prev:
+                gap = abs(t - t_prev) * r / (r_prev - r)  # extrapolated distance to contact
+                probe = t + gap if low_side else t - gap
+                if t_lo < probe < t_hi and not self.is_collision_free(a + probe * (b - a)):
+                    return SegmentCheck(False, self.queries - start)
             if low_side:
                 t_lo = t + r
             else:
@@ -623,6 +662,26 @@ class GroupChecker:
     def is_valid_checked(self, q: object) -> bool:
         """``is_valid`` with input validation (shape and finiteness raise; range → False)."""
         return self.is_valid(self._check(q, "configuration"))
+
+
+def _spread(n: int) -> list[float]:
+    """The interior points i/n (0 < i < n) in bisection order: 1/2, 1/4, 3/4, 1/8, …"""
+    order, seen, level = [], set(), 2
+    while len(order) < n - 1:
+        for k in range(1, level, 2):
+            i = round(k * n / level)
+            if 0 < i < n and i not in seen:
+                seen.add(i)
+                order.append(i / n)
+        level *= 2
+        if level > 4 * n:
+            order.extend(i / n for i in range(1, n) if i not in seen)
+            break
+    return order
+
+
+#: Segment-end clearances a checker remembers (cleared when full).
+_CACHE_SIZE = 200_000
 
 
 def interpolate_at(a: np.ndarray, b: np.ndarray, resolution: float) -> Iterator[np.ndarray]:

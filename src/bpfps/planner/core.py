@@ -142,6 +142,8 @@ class PlanStatus(enum.Enum):
     ITERATION_CAP = "iteration cap"
     INVALID_START = "invalid start"
     INVALID_GOAL = "invalid goal"
+    #: the planner returned a path that failed the caller's independent finer re-check
+    REJECTED_PATH = "path failed the fine re-check"
 
     @property
     def solved(self) -> bool:

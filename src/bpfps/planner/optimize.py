@@ -12,6 +12,7 @@ its edges); every segment a stage adds is checked with ``checker.check_motion``.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -78,9 +79,9 @@ def shorten_shortcut(
 ) -> np.ndarray:
     """Greedy pass, then random shortcuts between points on two segments, then greedy again.
 
-    Each attempt picks two distinct segments at random and a uniform point on each; if the
-    straight motion between the points is free, the waypoints between them are replaced by
-    that segment (only when it is shorter). Deterministic under a seed.
+    Each attempt picks two segments at random (skipped when they coincide) and a uniform
+    point on each; if the straight motion between the points is shorter than the path
+    between them and free, it replaces that stretch. Deterministic under a seed.
 
     Args:
         path: waypoints, shape (n, dim), each segment free.
@@ -98,23 +99,28 @@ def shorten_shortcut(
         raise OptionError("attempts", attempts, "an int >= 0")
     gen = make_rng(rng)
     pts = shorten_greedy(path, checker)
-    for _ in range(attempts):
+    draws = gen.random((attempts, 4)).tolist()
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1).tolist()
+    for u_i, u_j, ti, tj in draws:
         n = pts.shape[0]
         if n < 3:
             break
-        i, j = sorted(gen.choice(n - 1, size=2, replace=False))
-        if j == i:
+        i = min(int(u_i * (n - 1)), n - 2)
+        j = min(int(u_j * (n - 1)), n - 2)
+        if i == j:
             continue
-        ti, tj = gen.random(2)
+        if i > j:
+            i, j = j, i
         a = pts[i] + ti * (pts[i + 1] - pts[i])
         b = pts[j] + tj * (pts[j + 1] - pts[j])
-        old = np.linalg.norm(pts[i + 1] - a) + np.linalg.norm(b - pts[j])
-        if j > i + 1:
-            old += float(np.linalg.norm(np.diff(pts[i + 1 : j + 1], axis=0), axis=1).sum())
-        if np.linalg.norm(b - a) >= old - 1e-12:
+        old = (1.0 - ti) * seg[i] + tj * seg[j] + sum(seg[i + 1 : j])
+        ab = b - a
+        new = math.sqrt(float(ab @ ab))
+        if new >= old - 1e-12:
             continue
         if checker.check_motion(a, b):
             pts = np.concatenate([pts[: i + 1], a[None], b[None], pts[j + 1 :]])
+            seg = [*seg[:i], ti * seg[i], new, (1.0 - tj) * seg[j], *seg[j + 1 :]]
     # drop duplicate consecutive points (a shortcut at a segment's end)
     keep = np.ones(pts.shape[0], dtype=bool)
     keep[1:] = np.any(np.diff(pts, axis=0) != 0.0, axis=1)

@@ -224,3 +224,51 @@ def table3_problem(margin_mm: float = 0.0) -> Problem:
 def table4_problem(margin_mm: float = 0.0) -> Problem:
     """E2 (paper Table 4, ablation): the paper's four spheres, same start and goal."""
     return sphere_problem(*TABLE4_SPHERES, margin_mm=margin_mm)
+
+
+def fibonacci_shell(
+    centre: np.ndarray, shell_radius: float, ball_radius: float, n: int, min_axis: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Balls on a Fibonacci lattice of a sphere, keeping lattice directions with x >= min_axis.
+
+    ``min_axis = -1`` gives a closed hollow; ``min_axis > -1`` a cup that opens toward -x.
+
+    Args:
+        centre: centre of the shell, shape (3,), mm.
+        shell_radius: radius of the lattice sphere, mm.
+        ball_radius: radius of every ball, mm.
+        n: lattice points on the whole sphere (before the cut).
+        min_axis: keep directions whose x component is >= this, in [-1, 1].
+
+    Returns:
+        ``(centres (k, 3), radii (k,))`` in mm.
+    """
+    i = np.arange(n) + 0.5
+    x = 1.0 - 2.0 * i / n
+    phi = np.pi * (1.0 + 5.0**0.5) * i
+    ring = np.sqrt(1.0 - x * x)
+    dirs = np.stack([x, ring * np.cos(phi), ring * np.sin(phi)], axis=1)
+    dirs = dirs[dirs[:, 0] >= min_axis]
+    return np.asarray(centre, dtype=np.float64) + shell_radius * dirs, np.full(
+        dirs.shape[0], float(ball_radius)
+    )
+
+
+def cup_trap_problem() -> Problem:
+    """The completeness trap (SPEC §4): the start inside a cup that opens away from the goal.
+
+    The start (60, 100, 100) mm is the centre of a cup of 270 balls of radius 8 mm on a
+    25 mm shell (lattice directions with x >= -0.35; the opening faces -x); the goal
+    (160, 100, 100) mm lies in the +x direction. Every step of the paper's field (kg > kr)
+    points within 42° of +x, into the cup's wall.
+    """
+    start = np.array([60.0, 100.0, 100.0])
+    goal = np.array([160.0, 100.0, 100.0])
+    return sphere_problem(*fibonacci_shell(start, 25.0, 8.0, 400, -0.35), start, goal)
+
+
+def enclosed_goal_problem() -> Problem:
+    """The goal (140, 140, 140) mm inside a closed hollow of balls: valid but unreachable."""
+    start = np.array([20.0, 20.0, 20.0])
+    goal = np.array([140.0, 140.0, 140.0])
+    return sphere_problem(*fibonacci_shell(goal, 25.0, 8.0, 400, -1.0), start, goal)

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -625,5 +625,3 @@ def plan(problem: Problem, options: PlannerOptions, rng: RngLike = None) -> Plan
     if isinstance(options, GRRTOptions):
         return plan_grrt(problem, options, rng)
     raise OptionError("options", type(options).__name__, "one of the planners' option classes")
-
-

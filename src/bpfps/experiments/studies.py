@@ -1,0 +1,253 @@
+"""Studies behind the planner defaults: the Pa sweep, the completeness rule, shortening.
+
+Each function runs seeded plans, prints a markdown table to stdout and returns a
+:class:`StudyResult` (rows + markdown). docs/planners.md quotes their output.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from bpfps.errors import OptionError
+from bpfps.planner import (
+    BPFPSOptions,
+    GRRTOptions,
+    PlannerOptions,
+    PlanResult,
+    Problem,
+    RRTConnectOptions,
+    VTRRTOptions,
+    cup_trap_problem,
+    path_length,
+    plan,
+    shorten_greedy,
+    shorten_shortcut,
+    table3_problem,
+    table4_problem,
+)
+
+
+@dataclass
+class StudyResult:
+    """Rows (one dict per configuration) and the markdown table that was printed."""
+
+    rows: list[dict[str, object]]
+    markdown: str
+
+
+def _check_runs(runs: int) -> None:
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise OptionError("runs", runs, "an int >= 1")
+
+
+def _summary(results: list[PlanResult]) -> dict[str, float]:
+    ok = [r for r in results if r.success]
+
+    def med(values: list[float]) -> float:
+        return float(np.median(values)) if values else float("nan")
+
+    return {
+        "successes": len(ok),
+        "runs": len(results),
+        "time_ms": med([r.wall_time_s * 1e3 for r in ok]),
+        "length": med([r.path_length for r in ok]),
+        "tree_nodes": med([r.tree_nodes for r in ok]),
+        "path_nodes": med([r.path_nodes for r in ok]),
+        "queries": med([r.collision_queries for r in results]),
+    }
+
+
+def _interleaved(
+    problem: Problem, configs: dict[str, PlannerOptions], runs: int, seed: int
+) -> dict[str, dict[str, float]]:
+    """Run every configuration once per seed, seed by seed, so that load drifts on a shared
+    machine spread over all configurations alike; medians per configuration."""
+    results: dict[str, list[PlanResult]] = {name: [] for name in configs}
+    for i in range(runs):
+        for name, options in configs.items():
+            results[name].append(plan(problem, options, seed + i))
+    return {name: _summary(rs) for name, rs in results.items()}
+
+
+def _table(header: Sequence[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def sweep_goal_probability(
+    values: Sequence[float] = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5),
+    runs: int = 100,
+    seed: int = 0,
+    progress: bool = True,
+) -> StudyResult:
+    """Sweep Pa of BPFPS-RRT (A+B+C+D, other options default) on E2 and E1.
+
+    Args:
+        values: the Pa values, each in [0, 1].
+        runs: seeded runs per value and scene (seeds ``seed .. seed + runs - 1``).
+        seed: first seed.
+        progress: one line per value on stderr.
+
+    Returns:
+        Rows with the medians of time (ms), length (mm), tree and path nodes, per scene.
+    """
+    _check_runs(runs)
+    scenes = {"E2": table4_problem(), "E1": table3_problem()}
+    configs = {str(pa): BPFPSOptions(goal_probability=pa) for pa in values}
+    per_scene = {}
+    for scene, problem in scenes.items():
+        per_scene[scene] = _interleaved(problem, configs, runs, seed)
+        if progress:
+            print(f"[pa-sweep] {scene}: done", file=sys.stderr)
+    rows = [
+        {"goal_probability": pa, **{scene: per_scene[scene][str(pa)] for scene in scenes}}
+        for pa in values
+    ]
+    md_rows = []
+    for row in rows:
+        cells = [f"{row['goal_probability']:.2f}"]
+        for scene in scenes:
+            s = row[scene]  # type: ignore[index]
+            cells += [
+                f"{s['successes']}/{s['runs']}",
+                f"{s['length']:.1f}",
+                f"{s['tree_nodes']:.0f}",
+                f"{s['path_nodes']:.0f}",
+                f"{s['queries']:.0f}",
+                f"{s['time_ms']:.2f}",
+            ]
+        md_rows.append(cells)
+    header = ["Pa"]
+    for scene in scenes:
+        header += [
+            f"{scene} ok",
+            f"{scene} length mm",
+            f"{scene} tree",
+            f"{scene} path",
+            f"{scene} queries",
+            f"{scene} ms",
+        ]
+    md = f"Pa sweep, BPFPS-RRT (A+B+C+D), medians over {runs} seeds ({seed}..):\n\n" + _table(
+        header, md_rows
+    )
+    print(md)
+    return StudyResult(rows, md)
+
+
+def compare_completeness(runs: int = 100, seed: int = 0, progress: bool = True) -> StudyResult:
+    """BPFPS-RRT's completeness rules on E1, E2 and the cup trap.
+
+    ``"none"`` is the paper as printed; ``"fallback"`` (default) and ``"uniform"`` are the
+    two complete variants. The trap runs are capped at 5000 iterations.
+
+    Returns:
+        Rows: scene, rule, successes, medians of time, length, tree nodes, queries.
+    """
+    _check_runs(runs)
+    scenes = {"E1": table3_problem(), "E2": table4_problem(), "cup trap": cup_trap_problem()}
+    rows = []
+    for scene, problem in scenes.items():
+        configs: dict[str, PlannerOptions] = {}
+        for rule in ("none", "fallback", "uniform"):
+            options = BPFPSOptions(completeness=rule)  # type: ignore[arg-type]
+            if scene == "cup trap":
+                options = replace(options, max_iterations=5000)
+            configs[rule] = options
+        for rule, stats in _interleaved(problem, configs, runs, seed).items():
+            rows.append({"scene": scene, "rule": rule, **stats})
+        if progress:
+            print(f"[completeness] {scene}: done", file=sys.stderr)
+    md = f"BPFPS-RRT completeness rules, medians over {runs} seeds ({seed}..):\n\n" + _table(
+        ["scene", "rule", "solved", "time ms", "length mm", "tree nodes", "path nodes", "queries"],
+        [
+            [
+                str(r["scene"]),
+                str(r["rule"]),
+                f"{r['successes']}/{r['runs']}",
+                f"{r['time_ms']:.2f}",
+                f"{r['length']:.1f}",
+                f"{r['tree_nodes']:.0f}",
+                f"{r['path_nodes']:.0f}",
+                f"{r['queries']:.0f}",
+            ]
+            for r in rows
+        ],
+    )
+    print(md)
+    return StudyResult(rows, md)
+
+
+def compare_shortening(runs: int = 100, seed: int = 0, progress: bool = True) -> StudyResult:
+    """Greedy rules and random shortcuts on raw paths of several planners (E1 and E2).
+
+    For each raw path: ``greedy farthest`` (the default part D), ``greedy forward`` (the
+    paper's retention-point walk) and ``shortcut`` (:func:`shorten_shortcut`, 30 attempts,
+    seeded). Reported: median length, path nodes, motion checks and time per path.
+    """
+    _check_runs(runs)
+    scenes = {"E1": table3_problem(), "E2": table4_problem()}
+    sources: dict[str, PlannerOptions] = {
+        "G-RRT": GRRTOptions(),
+        "VT-RRT": VTRRTOptions(),
+        "RRT-Connect": RRTConnectOptions(),
+        "BPFPS A+B+C": BPFPSOptions(optimize=False),
+    }
+    stages = {
+        "none": lambda p, c, s: p,
+        "greedy farthest": lambda p, c, s: shorten_greedy(p, c, "farthest"),
+        "greedy forward": lambda p, c, s: shorten_greedy(p, c, "forward"),
+        "shortcut": lambda p, c, s: shorten_shortcut(p, c, s),
+    }
+    rows = []
+    for scene, problem in scenes.items():
+        checker = problem.checker
+        for src, options in sources.items():
+            raws = [plan(problem, options, seed + i) for i in range(runs)]
+            raws = [(i, r.raw_path) for i, r in enumerate(raws) if r.success]
+            for stage, fn in stages.items():
+                lengths, nodes, checks, times = [], [], [], []
+                for i, raw in raws:
+                    q0 = checker.queries
+                    t0 = time.perf_counter()
+                    out = fn(raw, checker, seed + i)
+                    times.append((time.perf_counter() - t0) * 1e6)
+                    checks.append(checker.queries - q0)
+                    lengths.append(path_length(out))
+                    nodes.append(out.shape[0])
+                rows.append(
+                    {
+                        "scene": scene,
+                        "planner": src,
+                        "stage": stage,
+                        "paths": len(raws),
+                        "length": float(np.median(lengths)),
+                        "path_nodes": float(np.median(nodes)),
+                        "checks": float(np.median(checks)),
+                        "time_us": float(np.median(times)),
+                    }
+                )
+            if progress:
+                print(f"[shortening] {scene} / {src}: done", file=sys.stderr)
+    md = f"Path shortening, medians over {runs} seeds ({seed}..):\n\n" + _table(
+        ["scene", "raw paths from", "stage", "length mm", "path nodes", "checks", "time µs"],
+        [
+            [
+                str(r["scene"]),
+                str(r["planner"]),
+                str(r["stage"]),
+                f"{r['length']:.1f}",
+                f"{r['path_nodes']:.0f}",
+                f"{r['checks']:.0f}",
+                f"{r['time_us']:.0f}",
+            ]
+            for r in rows
+        ],
+    )
+    print(md)
+    return StudyResult(rows, md)

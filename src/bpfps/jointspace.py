@@ -1,0 +1,180 @@
+"""Plan a joint group of a scene (one arm, the other held still; or both arms).
+
+This is where the robot meets the planners: the group's joint ranges become a
+:class:`~bpfps.planner.core.BoxSpace`, the scene's :class:`~bpfps.scene.GroupChecker` is
+the validity checker (certified segment checks), and every solved path is re-checked,
+independently of the planner, by sampling each segment at a finer resolution before it is
+reported as a solution.
+
+Example::
+
+    from bpfps.jointspace import plan_arm
+    from bpfps.planner import BPFPSOptions
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    plan = plan_arm(scenario.scene, "main", scenario.starts["main"], scenario.goals["main"],
+                    BPFPSOptions(step_size=0.1), rng=1,
+                    fixed=scenario.full_configuration("start"))
+    plan.result.status, plan.result.path_length, plan.flange_length_m
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from bpfps.errors import OptionError
+from bpfps.planner import BoxSpace, PlannerOptions, PlanResult, PlanStatus, Problem, RngLike, plan
+from bpfps.scene import GroupChecker, Scene, SegmentCheck, interpolate_at
+
+#: Default resolution of the independent re-check of returned paths, rad.
+RECHECK_RESOLUTION_RAD = 0.005
+
+
+@dataclass(frozen=True)
+class ArmPlan:
+    """A joint-space plan with its robot-side figures.
+
+    Attributes:
+        result: the planner's result (path in rad, shape (n, group size)).
+        group: the planned group's name.
+        recheck: the independent sampled re-check of the returned path (None if unsolved).
+        recheck_resolution_rad: its resolution, rad.
+        flange_length_m: length of the path swept by the group's flange(s), m (0 if unsolved).
+    """
+
+    result: PlanResult
+    group: str
+    recheck: SegmentCheck | None
+    recheck_resolution_rad: float
+    flange_length_m: float
+
+    @property
+    def success(self) -> bool:
+        return self.result.success
+
+    @property
+    def path(self) -> np.ndarray:
+        return self.result.path
+
+
+def joint_space(checker: GroupChecker) -> BoxSpace:
+    """The box of the checker's group joint ranges (rad), named by joint."""
+    group = checker.group
+    return BoxSpace(group.lower, group.upper, names=list(group.joints))
+
+
+def arm_problem(
+    scene: Scene, group: str, start: object, goal: object, fixed: object = None
+) -> Problem:
+    """The planning problem of moving ``group`` from ``start`` to ``goal`` (rad).
+
+    Raises:
+        UnknownNameError: unknown group.
+        ConfigurationShapeError, NonFiniteConfigurationError, JointLimitError: bad start,
+            goal or ``fixed`` (the error names the arm, the joint, the value and the range).
+    """
+    checker = scene.checker(group, fixed=fixed)
+    start = checker.group.check(start, "start")
+    goal = checker.group.check(goal, "goal")
+    return Problem(joint_space(checker), checker, start, goal)
+
+
+def densify(path: np.ndarray, resolution: float) -> np.ndarray:
+    """The path's configurations with every segment sampled at most ``resolution`` apart.
+
+    Raises:
+        OptionError: ``resolution`` not a finite number > 0.
+    """
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise OptionError("resolution", resolution, "a finite step > 0 rad")
+    if path.shape[0] < 2:
+        return path.copy()
+    pieces = [path[:1]]
+    for a, b in itertools.pairwise(path):
+        pieces.append(np.array(list(interpolate_at(a, b, resolution))[1:]))
+    return np.concatenate(pieces)
+
+
+def recheck_path(checker: GroupChecker, path: np.ndarray, resolution: float) -> SegmentCheck:
+    """Sample every segment of ``path`` at ``resolution`` rad; free only if all are."""
+    start = checker.queries
+    for q in densify(path, resolution):
+        if not checker.is_valid(q):
+            return SegmentCheck(False, checker.queries - start)
+    return SegmentCheck(True, checker.queries - start)
+
+
+def flange_frames(checker: GroupChecker) -> list[str]:
+    """The flange frames of the arms in the checker's group (``<arm>_flange``)."""
+    model = checker.model
+    arms = dict.fromkeys(checker.group.arms)
+    frames = [f"{arm}_flange" for arm in arms if model.existFrame(f"{arm}_flange")]
+    if not frames and model.existFrame("flange"):
+        frames = ["flange"]
+    return frames
+
+
+def flange_path_length(checker: GroupChecker, path: np.ndarray, resolution: float = 0.01) -> float:
+    """Cartesian length swept by the group's flange(s) along ``path``, in metres.
+
+    Each segment is sampled every ``resolution`` rad; with two arms, their lengths add.
+    """
+    model, data = checker.model, checker.model.createData()
+    ids = [model.getFrameId(name) for name in flange_frames(checker)]
+    points = []
+    for q in densify(path, resolution):
+        pin.framesForwardKinematics(model, data, checker._full(q))
+        points.append([data.oMf[fid].translation.copy() for fid in ids])
+    if len(points) < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(np.array(points), axis=0), axis=2).sum())
+
+
+def plan_arm(
+    scene: Scene,
+    group: str,
+    start: object,
+    goal: object,
+    options: PlannerOptions,
+    rng: RngLike = None,
+    fixed: object = None,
+    recheck_resolution: float = RECHECK_RESOLUTION_RAD,
+) -> ArmPlan:
+    """Plan ``group`` of ``scene`` from ``start`` to ``goal`` with any planner.
+
+    Args:
+        scene: the scene (obstacles, margin).
+        group: joint group name (``main``, ``slave``, ``both``).
+        start, goal: group configurations, rad.
+        options: the planner's options (its type picks the planner); ``step_size`` in rad.
+        rng: ``numpy.random.Generator``, seed or None.
+        fixed: full configuration for the joints outside the group (the other arm held
+            still), rad; default: zeros clipped into range.
+        recheck_resolution: resolution of the independent re-check of a solved path, rad.
+
+    Returns:
+        An :class:`ArmPlan`. A solved path that fails the re-check (which the certified
+        motion checks should make impossible) is reported with status ``REJECTED_PATH``.
+
+    Raises:
+        UnknownNameError, ConfigurationShapeError, NonFiniteConfigurationError,
+        JointLimitError: bad group, start, goal or fixed configuration.
+    """
+    problem = arm_problem(scene, group, start, goal, fixed)
+    checker = problem.checker
+    assert isinstance(checker, GroupChecker)
+    result = plan(problem, options, rng)
+    if not result.success:
+        return ArmPlan(result, group, None, recheck_resolution, 0.0)
+    recheck = recheck_path(checker, result.path, recheck_resolution)
+    if not recheck.free:
+        result.status = PlanStatus.REJECTED_PATH
+        return ArmPlan(result, group, recheck, recheck_resolution, 0.0)
+    length = flange_path_length(checker, result.path)
+    return ArmPlan(result, group, recheck, recheck_resolution, length)

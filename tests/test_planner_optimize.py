@@ -1,0 +1,75 @@
+"""Greedy shortening (part D) and random shortcuts: never longer, every segment free."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from test_planner_scenes import path_collides_sampled
+
+from bpfps.errors import OptionError
+from bpfps.planner import (
+    TABLE4_SPHERES,
+    PointSphereChecker,
+    RRTConnectOptions,
+    path_length,
+    plan,
+    shorten_greedy,
+    shorten_shortcut,
+    table4_problem,
+)
+
+
+@pytest.fixture(scope="module")
+def raw_paths() -> list[np.ndarray]:
+    problem = table4_problem()
+    return [plan(problem, RRTConnectOptions(), seed).raw_path for seed in range(15)]
+
+
+@pytest.mark.parametrize("rule", ["farthest", "forward"])
+def test_shorten_greedy_never_longer_and_valid(raw_paths, rule: str) -> None:
+    centres, radii = TABLE4_SPHERES
+    checker = PointSphereChecker(centres, radii)
+    for raw in raw_paths:
+        short = shorten_greedy(raw, checker, rule=rule)
+        assert path_length(short) <= path_length(raw) + 1e-9
+        np.testing.assert_array_equal(short[0], raw[0])
+        np.testing.assert_array_equal(short[-1], raw[-1])
+        assert all(checker.check_motion(a, b) for a, b in itertools.pairwise(short))
+        assert not path_collides_sampled(short, centres, radii, 0.1)
+
+
+def test_shorten_greedy_farthest_reaches_goal_directly_when_visible() -> None:
+    checker = PointSphereChecker(np.array([[500.0, 500.0, 500.0]]), np.array([1.0]))
+    zigzag = np.array([[0.0, 0, 0], [1, 1, 0], [2, 0, 0], [3, 1, 0], [4, 0, 0]])
+    np.testing.assert_array_equal(shorten_greedy(zigzag, checker), zigzag[[0, -1]])
+    assert checker.queries == 1
+
+
+def test_shorten_shortcut_never_longer_than_greedy_and_valid(raw_paths) -> None:
+    centres, radii = TABLE4_SPHERES
+    checker = PointSphereChecker(centres, radii)
+    for seed, raw in enumerate(raw_paths):
+        greedy = shorten_greedy(raw, checker)
+        short = shorten_shortcut(raw, checker, seed)
+        assert path_length(short) <= path_length(greedy) + 1e-9
+        assert not path_collides_sampled(short, centres, radii, 0.1)
+        np.testing.assert_array_equal(short, shorten_shortcut(raw, checker, seed))
+
+
+def test_shorten_greedy_raises_option_error_if_rule_unknown(raw_paths) -> None:
+    checker = PointSphereChecker(*TABLE4_SPHERES)
+    with pytest.raises(OptionError, match="'best'"):
+        shorten_greedy(raw_paths[0], checker, rule="best")  # type: ignore[arg-type]
+
+
+def test_shorten_shortcut_raises_option_error_if_attempts_negative(raw_paths) -> None:
+    with pytest.raises(OptionError, match="attempts = -1"):
+        shorten_shortcut(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)
+
+
+def test_shorten_greedy_keeps_two_point_paths() -> None:
+    checker = PointSphereChecker(*TABLE4_SPHERES)
+    path = np.array([[10.0, 10, 10], [20.0, 10, 10]])
+    np.testing.assert_array_equal(shorten_greedy(path, checker), path)

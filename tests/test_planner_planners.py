@@ -1,0 +1,150 @@
+"""Every planner: determinism, success on E2 with independently checked paths, caps, statuses."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from test_planner_scenes import path_collides_sampled
+
+from bpfps.planner import (
+    TABLE4_SPHERES,
+    BPFPSOptions,
+    GBIRRTOptions,
+    GRRTOptions,
+    PlanStatus,
+    RRTConnectOptions,
+    VTRRTOptions,
+    ablation_options,
+    cup_trap_problem,
+    enclosed_goal_problem,
+    plan,
+    sphere_problem,
+    table4_problem,
+)
+
+PLANNERS = {
+    "G-RRT": GRRTOptions(),
+    "VT-RRT": VTRRTOptions(),
+    "GBI-RRT": GBIRRTOptions(),
+    "RRT-Connect": RRTConnectOptions(),
+    "RRT-Connect+D": RRTConnectOptions(optimize=True),
+    **ablation_options(),
+}
+
+
+@pytest.fixture(scope="module")
+def e2():
+    return table4_problem()
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_planner_same_seed_gives_identical_result(e2, name: str) -> None:
+    first = plan(e2, PLANNERS[name], 7)
+    second = plan(e2, PLANNERS[name], np.random.default_rng(7))
+    assert first.success
+    np.testing.assert_array_equal(first.path, second.path)
+    assert first.tree_nodes == second.tree_nodes
+    for t1, t2 in zip(first.trees, second.trees, strict=True):
+        np.testing.assert_array_equal(t1.nodes, t2.nodes)
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_planner_different_seeds_give_different_trees(e2, name: str) -> None:
+    a = plan(e2, PLANNERS[name], 1)
+    b = plan(e2, PLANNERS[name], 2)
+    assert a.trees[0].size != b.trees[0].size or not np.array_equal(
+        a.trees[0].nodes, b.trees[0].nodes
+    )
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_planner_solves_e2_and_paths_pass_independent_check(e2, name: str) -> None:
+    centres, radii = TABLE4_SPHERES
+    solved = 0
+    for seed in range(20):
+        result = plan(e2, PLANNERS[name], seed)
+        if not result.success:
+            continue
+        solved += 1
+        np.testing.assert_array_equal(result.path[0], e2.start)
+        np.testing.assert_array_equal(result.path[-1], e2.goal)
+        assert not path_collides_sampled(result.path, centres, radii, 0.1)
+        assert not path_collides_sampled(result.raw_path, centres, radii, 0.1)
+        assert result.path_length <= result.raw_path.shape[0] * 1e9  # finite
+        assert result.path_length >= np.linalg.norm(e2.goal - e2.start)
+        assert result.path_nodes == result.path.shape[0]
+        assert result.collision_queries > 0
+        assert result.wall_time_s > 0
+    assert solved >= 19
+
+
+@pytest.mark.parametrize("name", ["G-RRT", "VT-RRT", "GBI-RRT", "RRT-Connect", "A+B+C+D"])
+def test_planner_returns_time_cap_within_cap_if_goal_enclosed(name: str) -> None:
+    problem = enclosed_goal_problem()
+    options = PLANNERS[name]
+    options = replace(options, max_time_s=0.2, max_iterations=10**9)
+    result = plan(problem, options, 0)
+    assert result.status is PlanStatus.TIME_CAP
+    assert result.wall_time_s <= 0.2 * 1.1
+    assert result.path.shape == (0, 3)
+    assert result.path_length == 0.0
+
+
+@pytest.mark.parametrize("name", ["G-RRT", "RRT-Connect", "A+B+C+D"])
+def test_planner_returns_iteration_cap_if_iterations_run_out(name: str) -> None:
+    options = PLANNERS[name]
+    options = replace(options, max_iterations=3)
+    result = plan(table4_problem(), options, 0)
+    assert result.status is PlanStatus.ITERATION_CAP
+    assert result.iterations == 3
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_planner_returns_invalid_start_without_search_if_start_in_obstacle(name: str) -> None:
+    problem = sphere_problem(*TABLE4_SPHERES, start=np.array([100.0, 100.0, 100.0]))
+    result = plan(problem, PLANNERS[name], 0)
+    assert result.status is PlanStatus.INVALID_START
+    assert result.iterations == 0
+    assert result.collision_queries == 1
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_planner_returns_invalid_goal_without_search_if_goal_in_obstacle(name: str) -> None:
+    problem = sphere_problem(*TABLE4_SPHERES, goal=np.array([50.0, 60.0, 60.0]))
+    result = plan(problem, PLANNERS[name], 0)
+    assert result.status is PlanStatus.INVALID_GOAL
+    assert result.iterations == 0
+
+
+def test_bpfps_default_solves_cup_trap_in_19_of_20_runs() -> None:
+    problem = cup_trap_problem()
+    centres, radii = problem.checker.centres, problem.checker.radii
+    results = [plan(problem, BPFPSOptions(), seed) for seed in range(20)]
+    assert sum(r.success for r in results) >= 19
+    for r in results:
+        if r.success:
+            assert not path_collides_sampled(r.path, centres, radii, 0.1)
+
+
+def test_bpfps_uniform_completeness_rule_also_solves_cup_trap() -> None:
+    problem = cup_trap_problem()
+    options = BPFPSOptions(completeness="uniform")
+    assert sum(plan(problem, options, seed).success for seed in range(20)) >= 19
+
+
+def test_bpfps_as_printed_is_trapped_by_cup() -> None:
+    # documents the trap: without the completeness rule the field step never leaves the cup
+    options = BPFPSOptions(completeness="none", max_iterations=3000)
+    results = [plan(cup_trap_problem(), options, seed) for seed in range(3)]
+    assert not any(r.success for r in results)
+
+
+def test_bpfps_with_obstacle_repulsion_solves_e2(e2) -> None:
+    options = BPFPSOptions(repulsion_gain=0.5)
+    centres, radii = TABLE4_SPHERES
+    results = [plan(e2, options, seed) for seed in range(20)]
+    assert sum(r.success for r in results) >= 19
+    for r in results:
+        assert not path_collides_sampled(r.path, centres, radii, 0.1)
