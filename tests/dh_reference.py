@@ -52,3 +52,59 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
     T = np.eye(4)
     T[:3, 3] = (x, y, z)
     return T
+
+
+#: Capsule radii and the tool capsule, as documented in bpfps.urdf.dh (m).
+LINK_RADII = {2: 0.05, 3: 0.05, 4: 0.05}
+TOOL_LENGTH, TOOL_RADIUS = 0.056, 0.03
+
+
+def arm_capsules(q: np.ndarray, base_y: float, mirror: bool) -> dict[str, tuple]:
+    """World capsules (end, end, radius) of one arm from the DH product alone."""
+    frames = dh_frames(q, translation(0, base_y, 0), mirror)
+    caps = {
+        link: (frames[link - 1][:3, 3], frames[link][:3, 3], r) for link, r in LINK_RADII.items()
+    }
+    wrist = frames[6][:3, 3]
+    caps[6] = (wrist, wrist + TOOL_LENGTH * frames[6][:3, 2], TOOL_RADIUS)
+    return caps
+
+
+def point_segment(p, a, b) -> float:
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def segment_segment(a0, a1, b0, b1) -> float:
+    """Exact distance: the interior stationary point or the best of the four edge cases."""
+    candidates = [
+        point_segment(a0, b0, b1),
+        point_segment(a1, b0, b1),
+        point_segment(b0, a0, a1),
+        point_segment(b1, a0, a1),
+    ]
+    u, v, w = a1 - a0, b1 - b0, a0 - b0
+    A = np.array([[u @ u, -(u @ v)], [-(u @ v), v @ v]])
+    if abs(np.linalg.det(A)) > 1e-12:
+        s, t = np.linalg.solve(A, [-(u @ w), v @ w])
+        if 0 <= s <= 1 and 0 <= t <= 1:
+            candidates.append(float(np.linalg.norm(w + s * u - t * v)))
+    return min(candidates)
+
+
+def main_arm_clearance(q_main, q_slave, spheres, margin: float) -> float:
+    """Smallest (distance − margin) of the main arm to spheres, the slave and itself."""
+    main = arm_capsules(q_main, 0.5, False)
+    slave = arm_capsules(q_slave, -0.5, True)
+    worst = np.inf
+    for a0, a1, ra in main.values():
+        for centre, radius in spheres:
+            worst = min(worst, point_segment(np.asarray(centre), a0, a1) - ra - radius)
+        for b0, b1, rb in slave.values():
+            worst = min(worst, segment_segment(a0, a1, b0, b1) - ra - rb)
+    for i, j in ((2, 4), (2, 6), (3, 6)):  # the pairs left after the SRDF disable list
+        a0, a1, ra = main[i]
+        b0, b1, rb = main[j]
+        worst = min(worst, segment_segment(a0, a1, b0, b1) - ra - rb)
+    return worst - margin

@@ -5,34 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from dh_reference import dh_frames, translation
+from dh_reference import dh_frames, point_segment, segment_segment, translation
 
 from bpfps.scene import Scene
 
 RADII = {2: 0.05, 3: 0.05, 4: 0.05}
-
-
-def point_segment(p, a, b):
-    ab = b - a
-    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
-    return float(np.linalg.norm(p - (a + t * ab)))
-
-
-def segment_segment(a0, a1, b0, b1):
-    """Exact distance: the interior stationary point or the best of the four edge cases."""
-    candidates = [
-        point_segment(a0, b0, b1),
-        point_segment(a1, b0, b1),
-        point_segment(b0, a0, a1),
-        point_segment(b1, a0, a1),
-    ]
-    u, v, w = a1 - a0, b1 - b0, a0 - b0
-    A = np.array([[u @ u, -(u @ v)], [-(u @ v), v @ v]])
-    if abs(np.linalg.det(A)) > 1e-12:
-        s, t = np.linalg.solve(A, [-(u @ w), v @ w])
-        if 0 <= s <= 1 and 0 <= t <= 1:
-            candidates.append(float(np.linalg.norm(w + s * u - t * v)))
-    return min(candidates)
 
 
 def capsule_segments(q_main, q_slave):

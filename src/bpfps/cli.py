@@ -39,6 +39,46 @@ def _cmd_bench_checks(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_table(args: argparse.Namespace) -> int:
+    from bpfps.experiments import run_table
+
+    if args.bench == "arm":
+        from bpfps.experiments.arm import arm_spec
+
+        spec = arm_spec(step_rad=args.step, connect_rad=args.connect)
+    else:
+        spec = args.bench
+    out = None if args.no_files else Path(args.out)
+    run_table(
+        spec,
+        runs=args.runs,
+        seed=args.seed,
+        out_dir=out,
+        progress=not args.quiet,
+        plots=not args.no_plots,
+    )
+    return 0
+
+
+def _cmd_bench_study(args: argparse.Namespace) -> int:
+    from bpfps.experiments import compare_completeness, compare_shortening, sweep_goal_probability
+
+    study = {
+        "pa-sweep": sweep_goal_probability,
+        "completeness": compare_completeness,
+        "shortening": compare_shortening,
+    }[args.bench]
+    study(runs=args.runs, seed=args.seed, progress=not args.quiet)
+    return 0
+
+
+def _runs(value: str) -> int:
+    runs = int(value)
+    if runs < 1:
+        raise argparse.ArgumentTypeError(f"--runs must be >= 1, got {runs}")
+    return runs
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for tests and documentation)."""
     parser = argparse.ArgumentParser(
@@ -64,6 +104,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=40, help="segments per row (default 40)")
     p.add_argument("--repeat", type=int, default=15, help="timing batches (default 15)")
     p.set_defaults(func=_cmd_bench_checks)
+    for name, text in (
+        ("table3", "E1, paper Table 3: point space, five spheres (Figures 7-8)"),
+        ("table4", "E2, paper Table 4: the ablation, four spheres (Figure 9)"),
+        ("arm", "every planner on the paper's main-arm problem, in joint space"),
+    ):
+        p = bsub.add_parser(name, help=text)
+        p.add_argument("--runs", type=_runs, default=20, help="seeded runs per planner (20)")
+        p.add_argument("--seed", type=int, default=0, help="seed of the first run (0)")
+        p.add_argument("--out", default=f"results/{name}", help="folder for JSON/CSV/PNG")
+        p.add_argument("--no-files", action="store_true", help="print the tables only")
+        p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+        p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+        if name == "arm":
+            p.add_argument("--step", type=float, default=0.1, help="step δ, rad (0.1)")
+            p.add_argument("--connect", type=float, default=3.0, help="joining distance, rad (3.0)")
+        p.set_defaults(func=_cmd_bench_table)
+    for name, text in (
+        ("pa-sweep", "BPFPS-RRT's goal probability Pa on E2"),
+        ("completeness", "the completeness rules on the cup trap and E2"),
+        ("shortening", "greedy rules and random shortcutting on E2"),
+    ):
+        p = bsub.add_parser(name, help=text)
+        p.add_argument("--runs", type=_runs, default=100, help="seeded runs per setting (100)")
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+        p.set_defaults(func=_cmd_bench_study)
     return parser
 
 
@@ -75,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     except BpfpsError as exc:
         print(f"bpfps: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

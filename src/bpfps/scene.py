@@ -26,6 +26,7 @@ meet; it refuses (reports *not free*) once a clearance falls below ``min_clearan
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -337,6 +338,9 @@ class GroupChecker:
         #: Spacing (rad) of the collision probes run before a long certification.
         self.probe_resolution = 0.2
         self._cache: dict[bytes, tuple[float, float]] = {}
+        # which configuration the results in geometry_data belong to (see repulsion)
+        self._distances_of: bytes | None = None
+        self._closest_index = 0
 
         gm, gd = self.geometry_model, self.geometry_data
         supports = self._group_supports()
@@ -392,7 +396,14 @@ class GroupChecker:
         ]
 
     def _reach(self, moved: list[bool]) -> np.ndarray:
-        """Upper bound, per group joint, of how far (m) any body point moves per radian."""
+        """Upper bound, per group joint, of how far (m) any body point moves per radian.
+
+        A point at distance ρ from joint j's axis moves ρ per radian of j. For a body on
+        joint j's own link, ρ is read off its placement (a capsule along the axis barely
+        moves). For a body further down, ρ ≤ (distance of the next joint's origin from
+        j's axis) + (fixed joint-origin offsets down to the body) + (body offset + extent),
+        which holds in every configuration.
+        """
         model = self.model
         reach = np.zeros(self.group.size)
         for g, is_moved in zip(self.geometry_model.geometryObjects, moved, strict=True):
@@ -403,9 +414,17 @@ class GroupChecker:
             for col, j in enumerate(self._joint_ids):
                 if j not in chain:
                     continue
+                axis = _joint_axis(model.joints[j])
                 below = chain[chain.index(j) + 1 :]
-                offset = sum(np.linalg.norm(model.jointPlacements[i].translation) for i in below)
-                reach[col] = max(reach[col], offset + extent)
+                if not below:
+                    rho = _axis_distance(g, axis)
+                else:
+                    rho = _perp(model.jointPlacements[below[0]].translation, axis)
+                    rho += sum(
+                        np.linalg.norm(model.jointPlacements[i].translation) for i in below[1:]
+                    )
+                    rho += extent
+                reach[col] = max(reach[col], rho)
         return reach
 
     # ------------------------------------------------------------------ fast queries
@@ -434,6 +453,7 @@ class GroupChecker:
             self._q[self._slice] = q
             q = self._q
         gd = self.geometry_data
+        self._distances_of = None
         k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
         return self.fixed_valid and gd.distanceResults[k].min_distance > self.margin
 
@@ -444,6 +464,7 @@ class GroupChecker:
         collision themselves (then their negative clearance is returned).
         """
         self.queries += 1
+        key = q.tobytes()
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
@@ -451,6 +472,7 @@ class GroupChecker:
             return self.fixed_clearance_m
         gd = self.geometry_data
         k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
+        self._distances_of, self._closest_index = key, k
         return gd.distanceResults[k].min_distance - self.margin
 
     def _clearances(self, q: np.ndarray) -> tuple[float, float]:
@@ -481,10 +503,15 @@ class GroupChecker:
         Jacobian of the robot body at its witness point maps it into joint space
         (Cartesian potential-field steering). Zero when the closest pair is fixed.
         """
-        self.queries += 1
+        key = q.tobytes()
         q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        k = pin.computeDistances(self.model, self.data, gm, gd, q)
+        if key == self._distances_of:  # clearance(q) just filled the results
+            k = self._closest_index
+        else:
+            self.queries += 1
+            k = pin.computeDistances(self.model, self.data, gm, gd, q)
+            self._distances_of, self._closest_index = key, k
         pair = gm.collisionPairs[k]
         result = gd.distanceResults[k]
         grad = np.zeros(self.group.size)
@@ -498,9 +525,15 @@ class GroupChecker:
             if joint == 0:
                 continue
             jac = pin.getJointJacobian(self.model, self.data, joint, pin.ReferenceFrame.WORLD)
-            # linear velocity of the witness point: v_origin + ω × p (WORLD convention)
-            lin = jac[:3] + np.cross(jac[3:].T, witness).T
-            grad += away @ lin[:, self._idx]
+            # d(away·p)/dq = away·(v_origin + ω × p) = away·J_lin + (p × away)·J_ang
+            moment = np.array(
+                [
+                    witness[1] * away[2] - witness[2] * away[1],
+                    witness[2] * away[0] - witness[0] * away[2],
+                    witness[0] * away[1] - witness[1] * away[0],
+                ]
+            )
+            grad += (away @ jac[:3] + moment @ jac[3:])[self._idx]
         norm = np.linalg.norm(grad)
         return grad / norm if norm > 0 else grad
 
@@ -602,6 +635,7 @@ class GroupChecker:
         self.queries += 1
         q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
+        self._distances_of = None
         k = pin.computeDistances(self.model, self.data, gm, gd, q)
         result = gd.distanceResults[k]
         pair = gm.collisionPairs[k]
@@ -625,6 +659,7 @@ class GroupChecker:
         self.queries += 1
         q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
+        self._distances_of = None
         pin.computeDistances(self.model, self.data, gm, gd, q)
         return {
             (self._names[p.first], self._names[p.second]): float(gd.distanceResults[k].min_distance)
@@ -664,7 +699,8 @@ class GroupChecker:
         return self.is_valid(self._check(q, "configuration"))
 
 
-def _spread(n: int) -> list[float]:
+@functools.lru_cache(maxsize=256)
+def _spread(n: int) -> tuple[float, ...]:
     """The interior points i/n (0 < i < n) in bisection order: 1/2, 1/4, 3/4, 1/8, …"""
     order, seen, level = [], set(), 2
     while len(order) < n - 1:
@@ -677,7 +713,7 @@ def _spread(n: int) -> list[float]:
         if level > 4 * n:
             order.extend(i / n for i in range(1, n) if i not in seen)
             break
-    return order
+    return tuple(order)
 
 
 #: Segment-end clearances a checker remembers (cleared when full).
@@ -695,6 +731,37 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     if idx.size and np.all(np.diff(idx) == 1):
         return slice(int(idx[0]), int(idx[-1]) + 1)
     return idx
+
+
+def _joint_axis(joint: pin.JointModel) -> np.ndarray:
+    """Unit rotation axis of a revolute joint, in its own frame."""
+    name = joint.shortname()
+    if name == "JointModelRevoluteUnaligned":
+        axis = np.array(joint.extract().axis, dtype=np.float64)
+        return axis / np.linalg.norm(axis)
+    return {
+        "JointModelRX": np.array([1.0, 0, 0]),
+        "JointModelRY": np.array([0, 1.0, 0]),
+        "JointModelRZ": np.array([0, 0, 1.0]),
+    }[name]
+
+
+def _perp(v: np.ndarray, axis: np.ndarray) -> float:
+    """Distance of point ``v`` from the line through the origin along ``axis``."""
+    v = np.asarray(v, dtype=np.float64)
+    return float(np.linalg.norm(v - (v @ axis) * axis))
+
+
+def _axis_distance(g: pin.GeometryObject, axis: np.ndarray) -> float:
+    """Farthest distance of a body, fixed in a joint's frame, from that joint's axis, m."""
+    shape, placement = g.geometry, g.placement
+    if isinstance(shape, coal.Capsule | coal.Cylinder):
+        tip = placement.rotation @ np.array([0.0, 0.0, shape.halfLength])
+        ends = (placement.translation + tip, placement.translation - tip)
+        return max(_perp(e, axis) for e in ends) + shape.radius
+    if isinstance(shape, coal.Sphere):
+        return _perp(placement.translation, axis) + shape.radius
+    return _perp(placement.translation, axis) + _extent(shape)
 
 
 def _extent(geometry: coal.CollisionGeometry) -> float:

@@ -6,6 +6,7 @@ never import it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,27 +34,29 @@ def _pyplot():
     return plt
 
 
-def plot_boxplots(result: TableResult, path: Path) -> Path:
+def plot_boxplots(result: TableResult, path: Path, length_unit: str = "mm") -> Path:
     """Four box plots (time, length, tree nodes, path nodes) over successful runs.
 
     Args:
         result: a :class:`~bpfps.experiments.tables.TableResult`.
         path: PNG file to write.
+        length_unit: unit of the path length (mm in point space, rad in joint space).
 
     Returns:
         ``path``.
     """
     plt = _pyplot()
+    labels = {**_LABELS, "length": f"path length ({length_unit})"}
     names = list(result.records)
     fig, axes = plt.subplots(1, 4, figsize=(4.2 * 4, 4.8))
-    for ax, metric in zip(axes, _LABELS, strict=True):
+    for ax, metric in zip(axes, labels, strict=True):
         data = [
             [float(r[metric]) for r in result.records[n] if r["success"]]  # type: ignore[arg-type]
             for n in names
         ]
         ax.boxplot(data, showmeans=True)
         ax.set_xticks(range(1, len(names) + 1), names, rotation=60, ha="right", fontsize=7)
-        ax.set_title(_LABELS[metric])
+        ax.set_title(labels[metric])
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"{result.name}: {result.runs} seeded runs per planner")
     fig.tight_layout()
@@ -72,14 +75,24 @@ def _draw_spheres(ax, centres: np.ndarray, radii: np.ndarray) -> None:
         ax.plot_surface(x, y, z, color="0.6", alpha=0.25, linewidth=0)
 
 
-def plot_trees(problem: Problem, results: dict[str, PlanResult], path: Path) -> Path:
+def plot_trees(
+    problem: Problem,
+    results: dict[str, PlanResult],
+    path: Path,
+    to_points: Callable[[Problem, np.ndarray], np.ndarray] | None = None,
+    spheres: Callable[[Problem], tuple[np.ndarray, np.ndarray]] | None = None,
+) -> Path:
     """One 3-D panel per planner: obstacles, both trees (start tree green, goal tree blue),
     the raw tree path (orange, dashed) and the returned path (red).
 
     Args:
-        problem: the point problem (its checker must have ``centres`` and ``radii``).
+        problem: the problem (a point problem's checker has ``centres`` and ``radii``).
         results: planner name → one run's result.
         path: PNG file to write.
+        to_points: maps states (n, dim) to 3-D points, e.g. an arm's flange positions (m);
+            None: the states are points (mm).
+        spheres: the sphere obstacles (centres, radii) in the same units; None: read them
+            from a point problem's checker.
 
     Returns:
         ``path``.
@@ -87,35 +100,46 @@ def plot_trees(problem: Problem, results: dict[str, PlanResult], path: Path) -> 
     plt = _pyplot()
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+    points = to_points or (lambda _problem, states: states)
+    unit = "mm" if to_points is None else "m"
     n = len(results)
     cols = min(3, n)
     rows = (n + cols - 1) // cols
     fig = plt.figure(figsize=(5.0 * cols, 4.6 * rows))
-    centres = getattr(problem.checker, "centres", np.empty((0, 3)))
-    radii = getattr(problem.checker, "radii", np.empty(0))
+    if spheres is not None:
+        centres, radii = spheres(problem)
+    else:
+        centres = getattr(problem.checker, "centres", np.empty((0, 3)))
+        radii = getattr(problem.checker, "radii", np.empty(0))
     colours = ["tab:green", "tab:blue"]
     for k, (name, res) in enumerate(results.items()):
         ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
         _draw_spheres(ax, centres, radii)
         for t, tree in enumerate(res.trees):
+            nodes = points(problem, tree.nodes)
             if tree.size > 1:
-                ax.add_collection3d(
-                    Line3DCollection(tree.edges(), colors=colours[t % 2], linewidths=0.6)
-                )
-            ax.scatter(*tree.nodes.T, s=3, color=colours[t % 2])
+                child = np.flatnonzero(tree.parents >= 0)
+                edges = np.stack([nodes[tree.parents[child]], nodes[child]], axis=1)
+                ax.add_collection3d(Line3DCollection(edges, colors=colours[t % 2], linewidths=0.6))
+            ax.scatter(*nodes.T, s=3, color=colours[t % 2])
         if res.success:
-            ax.plot(*res.raw_path.T, color="tab:orange", linestyle="--", linewidth=1.0)
-            ax.plot(*res.path.T, color="red", linewidth=2.0)
-        ax.scatter(*problem.start, color="green", s=40, marker="o")
-        ax.scatter(*problem.goal, color="blue", s=40, marker="^")
-        lo, hi = problem.space.lower, problem.space.upper
-        ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2]))
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
-        ax.set_zlabel("z (mm)")
+            ax.plot(
+                *points(problem, res.raw_path).T, color="tab:orange", linestyle="--", linewidth=1.0
+            )
+            ax.plot(*points(problem, res.path).T, color="red", linewidth=2.0)
+        ends = points(problem, np.stack([problem.start, problem.goal]))
+        ax.scatter(*ends[0], color="green", s=40, marker="o")
+        ax.scatter(*ends[1], color="blue", s=40, marker="^")
+        if to_points is None:
+            lo, hi = problem.space.lower, problem.space.upper
+            ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2]))
+        ax.set_xlabel(f"x ({unit})")
+        ax.set_ylabel(f"y ({unit})")
+        ax.set_zlabel(f"z ({unit})")
+        length_unit = "mm" if to_points is None else "rad"
         ax.set_title(
             f"{name}\n{res.tree_nodes} tree nodes, {res.path_nodes} path nodes, "
-            f"{res.path_length:.1f} mm",
+            f"{res.path_length:.1f} {length_unit}",
             fontsize=8,
         )
     fig.tight_layout()

@@ -80,6 +80,14 @@ class TableSpec:
     proposed: str
     controls: tuple[str, ...]
     paper: dict[str, tuple[float, float, float, float]]
+    length_unit: str = "mm"
+    extra_metrics: Callable[[Problem, PlanResult], dict[str, float]] | None = None
+    """Further figures per solved run (e.g. the flange path length of an arm), by name."""
+    to_points: Callable[[Problem, np.ndarray], np.ndarray] | None = None
+    """Maps states (n, dim) to 3-D points for the trees figure; None: states are points."""
+    spheres: Callable[[Problem], tuple[np.ndarray, np.ndarray]] | None = None
+    """Sphere obstacles (centres, radii) to draw, in the units of ``to_points``."""
+    paper_note: str = "the paper's column is its MATLAB mean in s"
 
 
 def table_spec(name: TableName) -> TableSpec:
@@ -125,9 +133,12 @@ def table_spec(name: TableName) -> TableSpec:
     raise UnknownNameError("experiment", str(name), ["table3", "table4"])
 
 
-def run_record(result: PlanResult, seed: int) -> dict[str, object]:
-    """One run as a flat row (for CSV/JSON)."""
+def run_record(
+    result: PlanResult, seed: int, extra: dict[str, float] | None = None
+) -> dict[str, object]:
+    """One run as a flat row (for CSV/JSON); ``extra`` adds figures of the spec's own."""
     return {
+        **(extra or {}),
         "seed": seed,
         "status": result.status.value,
         "success": result.success,
@@ -148,8 +159,11 @@ def summarise(rows: list[dict[str, object]]) -> dict[str, object]:
     """Mean, median, p10, p90 of each metric over the successful runs, and the counts."""
     ok = [r for r in rows if r["success"]]
     out: dict[str, object] = {"runs": len(rows), "successes": len(ok)}
-    for m in (*METRICS, "raw_length", "raw_path_nodes", "iterations", "collision_queries"):
-        values = np.array([float(r[m]) for r in ok])  # type: ignore[arg-type]
+    numeric = (
+        [k for k, v in rows[0].items() if k not in ("seed", "success", "status")] if rows else []
+    )
+    for m in dict.fromkeys((*METRICS, *numeric)):
+        values = np.array([float(r[m]) for r in ok if m in r])  # type: ignore[arg-type]
         if values.size:
             out[m] = {
                 "mean": float(values.mean()),
@@ -229,28 +243,47 @@ def _fmt(stat: dict[str, float], digits: int) -> str:
     )
 
 
+def _extra_names(spec: TableSpec, summary: dict) -> list[str]:
+    """Names of the spec's extra figures present in the summary."""
+    if spec.extra_metrics is None:
+        return []
+    known = {*METRICS, "raw_length", "raw_path_nodes", "iterations", "collision_queries"}
+    first = next(iter(summary.values()), {})
+    return [k for k, v in first.items() if isinstance(v, dict) and k not in known]
+
+
 def markdown_table(spec: TableSpec, summary: dict, relative: list, runs: int, seed: int) -> str:
     """The summary and relative-change tables as markdown."""
+    extras = _extra_names(spec, summary)
+    unit = spec.length_unit
     lines = [
         f"### {spec.title}",
         "",
         f"{runs} runs per planner, seeds {seed}..{seed + runs - 1}. Cells: median (mean) "
         "[p10–p90] over successful runs. Time in ms on this machine, including the greedy "
-        "optimisation; the paper's column is its MATLAB mean in s.",
+        f"optimisation; {spec.paper_note}.",
         "",
-        "| planner | success | time ms | length mm | tree nodes | path nodes "
-        "| paper: time s / length mm / tree / path |",
-        "|---|---|---|---|---|---|---|",
+        f"| planner | success | time ms | length {unit} | tree nodes | path nodes "
+        + "".join(f"| {e} " for e in extras)
+        + f"| paper: time s / length {unit} / tree / path |",
+        "|---|---|---|---|---|---|" + "---|" * len(extras) + "---|",
     ]
     for name, s in summary.items():
         paper = spec.paper.get(name)
         paper_txt = (
-            f"{paper[0]:.2f} / {paper[1]:.2f} / {paper[2]:g} / {paper[3]:g}" if paper else ""
+            " / ".join(
+                "–" if not math.isfinite(v) else f"{v:.2f}" if i < 2 else f"{v:g}"
+                for i, v in enumerate(paper)
+            )
+            if paper
+            else ""
         )
         lines.append(
             f"| {name} | {s['successes']}/{s['runs']} | {_fmt(s['time_ms'], 2)} "
-            f"| {_fmt(s['length'], 1)} | {_fmt(s['tree_nodes'], 1)} | {_fmt(s['path_nodes'], 1)} "
-            f"| {paper_txt} |"
+            f"| {_fmt(s['length'], 2 if unit == 'rad' else 1)} | {_fmt(s['tree_nodes'], 1)} "
+            f"| {_fmt(s['path_nodes'], 1)} "
+            + "".join(f"| {_fmt(s[e], 3)} " for e in extras)
+            + f"| {paper_txt} |"
         )
     lines += [
         "",
@@ -265,7 +298,7 @@ def markdown_table(spec: TableSpec, summary: dict, relative: list, runs: int, se
         for m in METRICS:
             e = entry[m]
             txt = f"{e['words']} [{e['median_pct']:+.1f} %]"
-            if "paper_pct" in e:
+            if "paper_pct" in e and math.isfinite(e["paper_pct"]):
                 txt += f"; paper {e['paper_pct']:.2f} %"
             cells.append(txt)
         lines.append(f"| {entry['control']} | " + " | ".join(cells) + " |")
@@ -273,7 +306,7 @@ def markdown_table(spec: TableSpec, summary: dict, relative: list, runs: int, se
 
 
 def run_table(
-    problem_name: TableName,
+    problem_name: TableName | TableSpec,
     runs: int = 20,
     seed: int = 0,
     out_dir: Path | str | None = None,
@@ -305,7 +338,7 @@ def run_table(
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise OptionError("runs", runs, "an int >= 1")
-    spec = table_spec(problem_name)
+    spec = problem_name if isinstance(problem_name, TableSpec) else table_spec(problem_name)
     problem = spec.make_problem()
     records: dict[str, list[dict[str, object]]] = {name: [] for name in spec.planners}
     examples: dict[str, PlanResult] = {}
@@ -313,7 +346,8 @@ def run_table(
     for i in range(runs):
         for name, options in spec.planners.items():
             result = plan(problem, options, seed + i)
-            records[name].append(run_record(result, seed + i))
+            extra = spec.extra_metrics(problem, result) if spec.extra_metrics else None
+            records[name].append(run_record(result, seed + i, extra))
             if i == 0:
                 examples[name] = result
         if progress and (i + 1 == runs or (i + 1) % max(1, runs // 10) == 0):
@@ -388,9 +422,15 @@ def _write(spec: TableSpec, result: TableResult, out: Path, plots: bool) -> list
     if plots:
         from bpfps.experiments.plots import plot_boxplots, plot_trees
 
-        files.append(plot_boxplots(result, out / f"{spec.name}_boxplots.png"))
+        files.append(plot_boxplots(result, out / f"{spec.name}_boxplots.png", spec.length_unit))
         files.append(
-            plot_trees(spec.make_problem(), result.example_results, out / f"{spec.name}_trees.png")
+            plot_trees(
+                spec.make_problem(),
+                result.example_results,
+                out / f"{spec.name}_trees.png",
+                to_points=spec.to_points,
+                spheres=spec.spheres,
+            )
         )
     return files
 
