@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean urdf bench
+.PHONY: demo test install clean urdf bench results
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,13 @@ urdf: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/bpfps bench checks
+
+results: $(STAMP)
+	mkdir -p docs/results
+	$(BIN)/bpfps bench checks > docs/results/checks.md
+	$(BIN)/bpfps bench table3 --runs 20 --out docs/results/table3 --quiet > /dev/null
+	$(BIN)/bpfps bench table4 --runs 20 --out docs/results/table4 --quiet > /dev/null
+	$(BIN)/bpfps bench arm --runs 20 --out docs/results/arm --quiet > /dev/null
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

@@ -124,6 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("pa-sweep", "BPFPS-RRT's goal probability Pa on E2"),
         ("completeness", "the completeness rules on the cup trap and E2"),
         ("shortening", "greedy rules and random shortcutting on E2"),
+        ("repulsion-sweep", "BPFPS-RRT's obstacle repulsion on the main arm (joint space)"),
     ):
         p = bsub.add_parser(name, help=text)
         p.add_argument("--runs", type=_runs, default=100, help="seeded runs per setting (100)")

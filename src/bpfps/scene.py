@@ -356,12 +356,24 @@ class GroupChecker:
         self._internal.deactivateAllCollisionPairs()
         internal_joints = np.zeros(group.size, dtype=bool)
         fixed_pairs = []
+        #: Pairs left out because their bodies can never come close (see _reach_bound).
+        self.culled_pairs: list[tuple[str, str]] = []
+        #: Lower bound of the culled pairs' clearance, m (inf when none are culled).
+        self.culled_clearance_m = math.inf
         for k, pair in enumerate(gm.collisionPairs):
             gd.collisionRequests[k].security_margin = self.margin
             first, second = supports[pair.first], supports[pair.second]
             if not (first or second):
                 gd.deactivateCollisionPair(k)
                 fixed_pairs.append(k)
+                continue
+            bound = self._reach_bound(pair) if not (first and second) else -math.inf
+            if bound - self.margin > CULL_DISTANCE_M:
+                # this pair can never come within CULL_DISTANCE_M: not checked, but its
+                # bound still caps the clearance the certificate may use
+                gd.deactivateCollisionPair(k)
+                self.culled_clearance_m = min(self.culled_clearance_m, bound - self.margin)
+                self.culled_pairs.append((self._names[pair.first], self._names[pair.second]))
                 continue
             self.active_pairs.append((self._names[pair.first], self._names[pair.second]))
             if first & second:
@@ -381,12 +393,47 @@ class GroupChecker:
             k = pin.computeDistances(self.model, self.data, gm, fd, self._q)
             self.fixed_clearance_m = fd.distanceResults[k].min_distance - self.margin
         self.fixed_valid = self.fixed_clearance_m > 0.0
+        # hot-path constants: the distance results vector (reused by Pinocchio) and the
+        # distance a configuration must exceed (inf: nothing is valid)
+        self._results = gd.distanceResults
+        self._threshold = self.margin if self.fixed_valid else math.inf
         #: Upper bound of how far any body point moves per radian of each group joint, m.
         self.reach = self._reach([bool(s) for s in supports])
         #: The same bound for internal pairs: zero for joints above both bodies of every pair.
         self.internal_reach = np.where(internal_joints, self.reach, 0.0)
 
     # ------------------------------------------------------------------ set-up
+    def _reach_bound(self, pair: pin.CollisionPair) -> float:
+        """Lower bound (m) of a moving body's distance to a fixed one, in every configuration.
+
+        Every point of a body moved by the group lies within R of the origin of the first
+        group joint above it (a fixed point), R being the joint-origin offsets down to the
+        body plus its own offset and extent. The distance from the fixed body to that ball
+        bounds the pair's distance from below. -inf when it does not apply.
+        """
+        gm, model = self.geometry_model, self.model
+        objects = gm.geometryObjects
+        moving, fixed = objects[pair.first], objects[pair.second]
+        if moving.parentJoint == 0:
+            moving, fixed = fixed, moving
+        if fixed.parentJoint != 0 or moving.parentJoint == 0:
+            return -math.inf
+        chain = list(model.supports[moving.parentJoint])[1:]
+        origin = model.jointPlacements[chain[0]].translation
+        radius = sum(np.linalg.norm(model.jointPlacements[i].translation) for i in chain[1:])
+        radius += np.linalg.norm(moving.placement.translation) + _extent(moving.geometry)
+        result = coal.DistanceResult()
+        return float(
+            coal.distance(
+                coal.Sphere(radius),
+                coal.Transform3s(np.eye(3), origin),
+                fixed.geometry,
+                coal.Transform3s(fixed.placement.rotation, fixed.placement.translation),
+                coal.DistanceRequest(),
+                result,
+            )
+        )
+
     def _group_supports(self) -> list[frozenset[int]]:
         """For each geometry, the group joints that move it."""
         ids = set(self._joint_ids)
@@ -440,7 +487,14 @@ class GroupChecker:
         for lo, x, hi in zip(self._lower, q.tolist(), self._upper):  # noqa: B905 (hot path)
             if not lo <= x <= hi:
                 return False
-        return self.is_collision_free(q)
+        # is_collision_free, inlined: this is the planners' hottest call
+        self.queries += 1
+        if not self._direct:
+            self._q[self._slice] = q
+            q = self._q
+        self._distances_of = None
+        k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
+        return self._results[k].min_distance > self._threshold
 
     def is_collision_free(self, q: np.ndarray) -> bool:
         """True when no checked pair is within the margin (joint ranges not checked).
@@ -452,10 +506,9 @@ class GroupChecker:
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
-        gd = self.geometry_data
         self._distances_of = None
-        k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
-        return self.fixed_valid and gd.distanceResults[k].min_distance > self.margin
+        k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
+        return self._results[k].min_distance > self._threshold
 
     def clearance(self, q: np.ndarray) -> float:
         """Smallest distance minus margin over the pairs the group moves, m.
@@ -473,7 +526,8 @@ class GroupChecker:
         gd = self.geometry_data
         k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
         self._distances_of, self._closest_index = key, k
-        return gd.distanceResults[k].min_distance - self.margin
+        c = gd.distanceResults[k].min_distance - self.margin
+        return c if c < self.culled_clearance_m else self.culled_clearance_m
 
     def _clearances(self, q: np.ndarray) -> tuple[float, float]:
         """(external, internal) pair clearances at ``q``, m; inf for an empty class."""
@@ -484,10 +538,12 @@ class GroupChecker:
         if not self.fixed_valid:
             return self.fixed_clearance_m, self.fixed_clearance_m
         model, data, gm = self.model, self.data, self.geometry_model
-        external = internal = math.inf
+        external, internal = self.culled_clearance_m, math.inf
         if self._has_external:
             k = pin.computeDistances(model, data, gm, self._external, q)
-            external = self._external.distanceResults[k].min_distance - self.margin
+            c = self._external.distanceResults[k].min_distance - self.margin
+            if c < external:
+                external = c
         else:
             pin.forwardKinematics(model, data, q)
         if self._has_internal:
@@ -715,6 +771,12 @@ def _spread(n: int) -> tuple[float, ...]:
             break
     return tuple(order)
 
+
+_distances = pin.computeDistances
+
+#: A moving–fixed pair whose distance can never fall below this (m, beyond the margin) is
+#: not checked; its bound still caps the clearance a certificate may use.
+CULL_DISTANCE_M = 0.2
 
 #: Segment-end clearances a checker remembers (cleared when full).
 _CACHE_SIZE = 200_000

@@ -251,3 +251,57 @@ def compare_shortening(runs: int = 100, seed: int = 0, progress: bool = True) ->
     )
     print(md)
     return StudyResult(rows, md)
+
+
+def sweep_repulsion(
+    gains: Sequence[float] = (0.0, 1.0, 2.0, 4.0),
+    distances_m: Sequence[float] = (0.1, 0.2),
+    runs: int = 20,
+    seed: int = 0,
+    progress: bool = True,
+    step_rad: float = 0.1,
+    connect_rad: float = 3.0,
+) -> StudyResult:
+    """Sweep BPFPS-RRT's obstacle repulsion on the paper's main-arm problem (joint space).
+
+    Gain 0 is the paper's potential field as printed; RRT-Connect (Kuffner) + D runs beside
+    it in the same seeds as the reference.
+
+    Returns:
+        Rows with the medians of time (ms), length (rad), tree nodes and queries.
+    """
+    from bpfps.experiments.arm import main_arm_problem
+
+    _check_runs(runs)
+    base = BPFPSOptions(step_size=step_rad, connect_distance=connect_rad, max_time_s=5.0)
+    configs: dict[str, PlannerOptions] = {
+        "RRT-Connect (Kuffner) + D": RRTConnectOptions(
+            step_size=step_rad, optimize=True, max_time_s=5.0
+        )
+    }
+    for gain in gains:
+        for distance in distances_m if gain > 0 else distances_m[:1]:
+            name = "paper field" if gain == 0 else f"gain {gain:g}, {distance:g} m"
+            configs[name] = replace(base, repulsion_gain=gain, repulsion_distance=distance)
+    summary = _interleaved(main_arm_problem(), configs, runs, seed)
+    if progress:
+        print("[repulsion-sweep] done", file=sys.stderr)
+    rows = [{"config": name, **s} for name, s in summary.items()]
+    md_rows = [
+        [
+            str(r["config"]),
+            f"{r['successes']}/{r['runs']}",
+            f"{r['time_ms']:.1f}",
+            f"{r['length']:.2f}",
+            f"{r['tree_nodes']:.0f}",
+            f"{r['queries']:.0f}",
+        ]
+        for r in rows
+    ]
+    md = (
+        f"BPFPS-RRT obstacle repulsion on the main-arm problem (step {step_rad:g} rad, "
+        f"joining {connect_rad:g} rad), medians over {runs} seeds ({seed}..):\n\n"
+        + _table(["configuration", "ok", "time ms", "length rad", "tree nodes", "queries"], md_rows)
+    )
+    print(md)
+    return StudyResult(rows, md)
