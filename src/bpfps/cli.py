@@ -28,7 +28,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from bpfps.demo import run_demo
 
-    print(run_demo(args.scenario))
+    print(run_demo(args.scenario, seed=args.seed))
     return 0
 
 
@@ -61,12 +61,13 @@ def _cmd_bench_table(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_study(args: argparse.Namespace) -> int:
-    from bpfps.experiments import compare_completeness, compare_shortening, sweep_goal_probability
+    from bpfps.experiments import studies
 
     study = {
-        "pa-sweep": sweep_goal_probability,
-        "completeness": compare_completeness,
-        "shortening": compare_shortening,
+        "pa-sweep": studies.sweep_goal_probability,
+        "completeness": studies.compare_completeness,
+        "shortening": studies.compare_shortening,
+        "repulsion-sweep": studies.sweep_repulsion,
     }[args.bench]
     study(runs=args.runs, seed=args.seed, progress=not args.quiet)
     return 0
@@ -95,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="build the paper's scene, check it and plan it")
     p.add_argument("--scenario", default="paper-table5", help="scenario name or .toml path")
+    p.add_argument("--seed", type=int, default=0, help="planner seed (0)")
     p.set_defaults(func=_cmd_demo)
 
     bench = sub.add_parser("bench", help="benchmarks (print figures)")

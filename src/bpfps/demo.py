@@ -7,8 +7,9 @@ import numpy as np
 from bpfps.scenario import load_scenario
 
 
-def run_demo(scenario_name: str = "paper-table5") -> str:
-    """Load a scenario, re-check its starts/goals and straight motions; return a report."""
+def run_demo(scenario_name: str = "paper-table5", seed: int = 0) -> str:
+    """Load a scenario, re-check its starts/goals and straight motions, plan the main arm
+    with BPFPS-RRT and RRT-Connect; return the report."""
     scenario = load_scenario(scenario_name)
     scene, robot = scenario.scene, scenario.robot
     lines = [
@@ -48,4 +49,28 @@ def run_demo(scenario_name: str = "paper-table5") -> str:
         "both arms moving straight at once (no planning, Figure 10): "
         f"{'free' if straight.free else 'COLLIDES'}"
     )
+    if "main" in scenario.starts:
+        from bpfps.experiments.arm import arm_planners
+        from bpfps.jointspace import plan_arm
+
+        step = scenario.step_rad or 0.1
+        for name in ("BPFPS-RRT", "RRT-Connect (Kuffner) + D"):
+            plan = plan_arm(
+                scene,
+                "main",
+                scenario.starts["main"],
+                scenario.goals["main"],
+                arm_planners(step_rad=step)[name],
+                rng=seed,
+                fixed=start_all,
+            )
+            r = plan.result
+            recheck = "passed" if plan.recheck is not None and plan.recheck.free else "n/a"
+            lines.append(
+                f"main arm planned with {name} (step {step} rad, seed {seed}, slave at its "
+                f"start): {r.status.value} in {r.wall_time_s * 1e3:.0f} ms, "
+                f"{r.tree_nodes} tree nodes, {r.path_nodes} path nodes, "
+                f"{r.path_length:.2f} rad, flange path {plan.flange_length_m:.2f} m, "
+                f"re-check every {plan.recheck_resolution_rad} rad {recheck}"
+            )
     return "\n".join(lines)
