@@ -338,9 +338,10 @@ class GroupChecker:
         #: Spacing (rad) of the collision probes run before a long certification.
         self.probe_resolution = 0.2
         self._cache: dict[bytes, tuple[float, float]] = {}
-        # which configuration the results in geometry_data belong to (see repulsion)
-        self._distances_of: bytes | None = None
-        self._closest_index = 0
+        # which configuration the external results belong to (clearance → repulsion)
+        self._external_of: bytes | None = None
+        self._external_index = 0
+        self._external_value = math.inf
 
         gm, gd = self.geometry_model, self.geometry_data
         supports = self._group_supports()
@@ -396,6 +397,7 @@ class GroupChecker:
         # hot-path constants: the distance results vector (reused by Pinocchio) and the
         # distance a configuration must exceed (inf: nothing is valid)
         self._results = gd.distanceResults
+        self._external_results = self._external.distanceResults
         self._threshold = self.margin if self.fixed_valid else math.inf
         #: Upper bound of how far any body point moves per radian of each group joint, m.
         self.reach = self._reach([bool(s) for s in supports])
@@ -492,7 +494,6 @@ class GroupChecker:
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
-        self._distances_of = None
         k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
         return self._results[k].min_distance > self._threshold
 
@@ -506,70 +507,81 @@ class GroupChecker:
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
-        self._distances_of = None
         k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
         return self._results[k].min_distance > self._threshold
 
     def clearance(self, q: np.ndarray) -> float:
-        """Smallest distance minus margin over the pairs the group moves, m.
+        """Distance minus margin to the nearest obstacle or other-arm body, m.
 
-        Negative in contact. Pairs the group cannot move are left out, unless they are in
-        collision themselves (then their negative clearance is returned).
+        This is the clearance the potential field and VT-RRT use: pairs within one arm are
+        checked for validity but left out here (the PUMA's upper arm and forearm are never
+        more than 0.051 m apart, which would pin every step at its minimum). Pairs the
+        group cannot move are left out too, unless they are in collision themselves (then
+        their negative clearance is returned). Negative in contact.
         """
-        self.queries += 1
+        if not self.fixed_valid:
+            return self.fixed_clearance_m
         key = q.tobytes()
+        if key == self._external_of:  # just computed for this configuration
+            return self._external_value
+        self.queries += 1
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
-        if not self.fixed_valid:
-            return self.fixed_clearance_m
-        gd = self.geometry_data
-        k = pin.computeDistances(self.model, self.data, self.geometry_model, gd, q)
-        self._distances_of, self._closest_index = key, k
-        c = gd.distanceResults[k].min_distance - self.margin
-        return c if c < self.culled_clearance_m else self.culled_clearance_m
+        return self._external_clearance(q, key)
 
-    def _clearances(self, q: np.ndarray) -> tuple[float, float]:
-        """(external, internal) pair clearances at ``q``, m; inf for an empty class."""
+    def _external_clearance(self, q: np.ndarray, key: bytes | None) -> float:
+        """External-pair clearance at model configuration ``q`` (runs forward kinematics)."""
+        if not self._has_external:
+            pin.forwardKinematics(self.model, self.data, q)
+            self._external_of = None
+            return self.culled_clearance_m
+        k = _distances(self.model, self.data, self.geometry_model, self._external, q)
+        c = self._external_results[k].min_distance - self.margin
+        if c > self.culled_clearance_m:
+            c = self.culled_clearance_m
+        self._external_of, self._external_index, self._external_value = key, k, c
+        return c
+
+    def _clearances(self, q: np.ndarray, key: bytes | None = None) -> tuple[float, float]:
+        """(external, internal) pair clearances at ``q``, m; inf for an empty class.
+
+        ``key`` (``q.tobytes()``) lets a following ``clearance``/``repulsion`` of the same
+        configuration reuse the external results.
+        """
         self.queries += 1
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
         if not self.fixed_valid:
             return self.fixed_clearance_m, self.fixed_clearance_m
-        model, data, gm = self.model, self.data, self.geometry_model
-        external, internal = self.culled_clearance_m, math.inf
-        if self._has_external:
-            k = pin.computeDistances(model, data, gm, self._external, q)
-            c = self._external.distanceResults[k].min_distance - self.margin
-            if c < external:
-                external = c
-        else:
-            pin.forwardKinematics(model, data, q)
+        external = self._external_clearance(q, key)
+        internal = math.inf
         if self._has_internal:
+            model, data, gm = self.model, self.data, self.geometry_model
             pin.updateGeometryPlacements(model, data, gm, self._internal)
             k = pin.computeDistances(gm, self._internal)
             internal = self._internal.distanceResults[k].min_distance - self.margin
         return external, internal
 
     def repulsion(self, q: np.ndarray) -> np.ndarray:
-        """Joint-space direction (unit) that increases the closest pair's distance fastest.
+        """Joint-space unit direction that increases :meth:`clearance` fastest.
 
-        The witness points of the closest pair give a Cartesian direction; the frame
-        Jacobian of the robot body at its witness point maps it into joint space
-        (Cartesian potential-field steering). Zero when the closest pair is fixed.
+        The witness points of the closest obstacle / other-arm pair give a Cartesian
+        direction; the Jacobian of the robot body at its witness point maps it into joint
+        space (Cartesian potential-field steering). Zero when there is no such pair or the
+        closest one cannot be moved by the group.
         """
         key = q.tobytes()
+        if key != self._external_of:
+            self.clearance(q)
+        if key != self._external_of:  # no external pairs (or the fixed part collides)
+            return np.zeros(self.group.size)
         q = self._full(q)
-        gm, gd = self.geometry_model, self.geometry_data
-        if key == self._distances_of:  # clearance(q) just filled the results
-            k = self._closest_index
-        else:
-            self.queries += 1
-            k = pin.computeDistances(self.model, self.data, gm, gd, q)
-            self._distances_of, self._closest_index = key, k
+        gm = self.geometry_model
+        k = self._external_index
         pair = gm.collisionPairs[k]
-        result = gd.distanceResults[k]
+        result = self._external_results[k]
         grad = np.zeros(self.group.size)
         normal = np.array(result.normal)  # separating direction from body 1 to body 2
         pin.computeJointJacobians(self.model, self.data, q)
@@ -604,7 +616,7 @@ class GroupChecker:
         if found is None:
             if len(self._cache) >= _CACHE_SIZE:
                 self._cache.clear()
-            found = self._cache[key] = self._clearances(q)
+            found = self._cache[key] = self._clearances(q, key)
         return found
 
     def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
@@ -691,7 +703,6 @@ class GroupChecker:
         self.queries += 1
         q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        self._distances_of = None
         k = pin.computeDistances(self.model, self.data, gm, gd, q)
         result = gd.distanceResults[k]
         pair = gm.collisionPairs[k]
@@ -715,7 +726,6 @@ class GroupChecker:
         self.queries += 1
         q = self._full(q)
         gm, gd = self.geometry_model, self.geometry_data
-        self._distances_of = None
         pin.computeDistances(self.model, self.data, gm, gd, q)
         return {
             (self._names[p.first], self._names[p.second]): float(gd.distanceResults[k].min_distance)
