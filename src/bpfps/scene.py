@@ -489,13 +489,7 @@ class GroupChecker:
         for lo, x, hi in zip(self._lower, q.tolist(), self._upper):  # noqa: B905 (hot path)
             if not lo <= x <= hi:
                 return False
-        # is_collision_free, inlined: this is the planners' hottest call
-        self.queries += 1
-        if not self._direct:
-            self._q[self._slice] = q
-            q = self._q
-        k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
-        return self._results[k].min_distance > self._threshold
+        return self.is_collision_free(q)
 
     def is_collision_free(self, q: np.ndarray) -> bool:
         """True when no checked pair is within the margin (joint ranges not checked).
@@ -621,46 +615,37 @@ class GroupChecker:
 
     def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
         start = self.queries
-        delta = np.abs(b - a)
-        # metres any point (pair) moves per unit of the segment parameter, rounded up
+        diff = b - a
+        delta = np.abs(diff)
+        # metres any point (pair) moves per unit of the segment parameter, rounded up; the
+        # interval proven free around t is min(external·inv_ext, internal·inv_int) wide
         rate_ext = float(self.reach @ delta) * 1.000001
         rate_int = float(self.internal_reach @ delta) * 1.000001
-
-        def radius(t: float, end: np.ndarray | None = None) -> float:
-            """Half-width (in t) of the interval around t proven free; <= 0: not free."""
-            if end is None:
-                external, internal = self._clearances(a + t * (b - a))
-            else:
-                external, internal = self._end_clearances(end)
-            if external <= 0.0 or internal <= 0.0:
-                return -1.0
-            if min(external, internal) <= self.min_clearance_m:
-                return 0.0
-            return min(
-                external / rate_ext if rate_ext > 0.0 else math.inf,
-                internal / rate_int if rate_int > 0.0 else math.inf,
-            )
+        inv_ext = 1.0 / rate_ext if rate_ext > 0.0 else math.inf
+        inv_int = 1.0 / rate_int if rate_int > 0.0 else math.inf
+        least = self.min_clearance_m
+        clearances = self._clearances
 
         # The end is tried first: most refused extensions end inside an obstacle. Both
         # ends are usually tree nodes, whose clearances are cached.
-        r = radius(1.0, b)
-        if r <= 0.0:
+        external, internal = self._end_clearances(b)
+        if external <= least or internal <= least:
             return SegmentCheck(False, self.queries - start)
-        t_hi = 1.0 - r
+        t_hi = 1.0 - min(external * inv_ext, internal * inv_int)
         if t_hi <= 0.0:
             return SegmentCheck(True, self.queries - start)
-        r = radius(0.0, a)
-        if r <= 0.0:
+        external, internal = self._end_clearances(a)
+        if external <= least or internal <= least:
             return SegmentCheck(False, self.queries - start)
-        t_lo = r
+        t_lo = min(external * inv_ext, internal * inv_int)
         if t_lo >= t_hi:
             return SegmentCheck(True, self.queries - start)
         # A long way to prove: first look for a configuration in collision (which proves
         # the segment is not free) at coarse, evenly spread points, midpoint first.
         if (t_hi - t_lo) / min(t_lo, 1.0 - t_hi) > 8.0:
-            length = float(np.linalg.norm(b - a))
+            length = float(np.linalg.norm(diff))
             for t in _spread(max(2, math.ceil(length / self.probe_resolution))):
-                if t_lo < t < t_hi and not self.is_collision_free(a + t * (b - a)):
+                if t_lo < t < t_hi and not self.is_collision_free(a + t * diff):
                     return SegmentCheck(False, self.queries - start)
         # March from both ends. When the proven radius shrinks, the segment is heading for
         # contact: extrapolate where contact would be and test that one configuration; a
@@ -668,19 +653,21 @@ class GroupChecker:
         # ever smaller steps of advancing toward the contact.
         low_side = True
         previous = {True: (0.0, t_lo), False: (1.0, 1.0 - t_hi)}
+        limit = start + self.max_queries
         while t_lo < t_hi:
-            if self.queries - start >= self.max_queries:
+            if self.queries >= limit:
                 return SegmentCheck(False, self.queries - start)
             t = t_lo if low_side else t_hi
-            r = radius(t)
-            if r <= 0.0:
+            external, internal = clearances(a + t * diff)
+            if external <= least or internal <= least:
                 return SegmentCheck(False, self.queries - start)
+            r = min(external * inv_ext, internal * inv_int)
             t_prev, r_prev = previous[low_side]
             previous[low_side] = (t, r)
             if r < 0.5 * r_prev:
                 gap = abs(t - t_prev) * r / (r_prev - r)  # extrapolated distance to contact
                 probe = t + gap if low_side else t - gap
-                if t_lo < probe < t_hi and not self.is_collision_free(a + probe * (b - a)):
+                if t_lo < probe < t_hi and not self.is_collision_free(a + probe * diff):
                     return SegmentCheck(False, self.queries - start)
             if low_side:
                 t_lo = t + r

@@ -82,12 +82,17 @@ def _query_rows(checker: GroupChecker, q0: np.ndarray, group: str, repeat: int) 
         checker.geometry_data,
         checker._full(q0).copy(),
     )
+
+    def fresh_clearance(q: np.ndarray) -> float:
+        checker._external_of = None  # measure a query, not the reuse of the last one
+        return checker.clearance(q)
+
     queries: dict[str, Callable[[], object]] = {
         "pin.computeCollisions alone (reference)": lambda: pin.computeCollisions(*raw, True),
         "pin.computeDistances alone (reference)": lambda: pin.computeDistances(*raw),
         "is_valid": lambda: checker.is_valid(q0),
         "is_collision_free (no range check)": lambda: checker.is_collision_free(q0),
-        "clearance": lambda: checker.clearance(q0),
+        "clearance": lambda: fresh_clearance(q0),
         "clearance, external + internal (certificate step)": lambda: checker._clearances(q0),
     }
     return [Row(what, group, _time_us(fn, repeat), None, 1) for what, fn in queries.items()]
