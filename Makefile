@@ -34,6 +34,7 @@ results: $(STAMP)
 	$(BIN)/bpfps bench table3 --runs 20 --out docs/results/table3 --quiet > /dev/null
 	$(BIN)/bpfps bench table4 --runs 20 --out docs/results/table4 --quiet > /dev/null
 	$(BIN)/bpfps bench arm --runs 20 --out docs/results/arm --quiet > /dev/null
+	$(BIN)/bpfps bench arm --runs 20 --step 1.0 --out docs/results/arm-step1 --quiet > /dev/null
 	$(BIN)/bpfps bench repulsion-sweep --runs 20 --quiet > docs/results/repulsion_sweep.md
 
 clean:

@@ -351,13 +351,11 @@ def _plan_bidirectional(
     kg, kr = o.attraction_gain, o.random_gain
     k_rep = o.repulsion_gain
     use_rep = use_c and k_rep > 0.0
-    # per-node cached repulsion vectors (weight already applied), one array per tree
+    # per-node repulsion vectors (weight applied), computed the first time a node is the
+    # nearest node of a field step (most nodes never are); NaN rows: not computed yet
     reps: list[np.ndarray] = []
     if use_rep:
-        for t in trees:
-            r = np.zeros_like(t.nodes)
-            r[0] = _repulsion_vector(checker, t.nodes[0], o.repulsion_distance)
-            reps.append(r)
+        reps = [np.full_like(t.nodes, np.nan) for t in trees]
     deadline = run.t0 + o.max_time_s
     status = PlanStatus.ITERATION_CAP
     it = 0
@@ -396,7 +394,10 @@ def _plan_bidirectional(
             alpha = step * kr / n1
             beta = step * kg / ng if ng > 0.0 else 0.0
             if use_rep:
-                force = d1 * alpha + dg * beta + (step * k_rep) * reps[side][i_near]
+                rep = reps[side][i_near]
+                if rep[0] != rep[0]:  # NaN: first use of this node
+                    rep[:] = _repulsion_vector(checker, q_near, o.repulsion_distance)
+                force = d1 * alpha + dg * beta + (step * k_rep) * rep
                 nf = math.sqrt(float(force @ force))
             else:
                 nf2 = alpha * alpha * d2 + beta * beta * ng2 + 2.0 * alpha * beta * dot
@@ -433,10 +434,10 @@ def _plan_bidirectional(
             )
         if ok:
             j = a.add(q_new, i_near)
-            if use_rep:
-                if reps[side].shape[0] < a.nodes.shape[0]:
-                    reps[side] = np.concatenate([reps[side], np.zeros_like(reps[side])])
-                reps[side][j] = _repulsion_vector(checker, q_new, o.repulsion_distance)
+            if use_rep and reps[side].shape[0] < a.nodes.shape[0]:
+                grown = np.full_like(a.nodes, np.nan)
+                grown[: reps[side].shape[0]] = reps[side]
+                reps[side] = grown
             i_b, d2b = b.nearest(q_new)
             if d2b <= conn2 and (d2b == 0.0 or checker.check_motion(q_new, b.nodes[i_b])):
                 first = a.branch(j)
