@@ -143,6 +143,6 @@ def plot_trees(
             fontsize=8,
         )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
