@@ -35,6 +35,8 @@ class Row:
 def _time_us(fn: Callable[[], object], repeat: int) -> float:
     """Median over ``repeat`` batches of the per-call time of ``fn``, in µs."""
     batch = 200
+    for _ in range(batch):  # warm-up, untimed
+        fn()
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
