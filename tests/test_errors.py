@@ -208,3 +208,23 @@ def test_cli_reports_errors_without_traceback(capsys):
     assert main(["demo", "--scenario", "nowhere"]) == 2
     err = capsys.readouterr().err
     assert "unknown scenario 'nowhere'" in err and "Traceback" not in err
+
+
+def test_group_checker_raises_StaleCheckerError_if_scene_changed_since(dual_arm):
+    from bpfps.errors import StaleCheckerError
+
+    scene = Scene(dual_arm)
+    checker = scene.checker("main")
+    q = np.zeros(6)
+    assert checker.is_valid(q)
+    scene.add_sphere("new", [1.0, 1.0, 1.0], 0.1)
+    for call in (
+        lambda: checker.is_valid(q),
+        lambda: checker.clearance(q),
+        lambda: checker.check_motion(q, q + 0.1),
+        lambda: checker.closest(q),
+    ):
+        with pytest.raises(StaleCheckerError) as info:
+            call()
+        assert info.value.group == "main"
+    assert scene.checker("main").is_valid(q)  # a new checker sees the new scene

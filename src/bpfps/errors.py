@@ -95,6 +95,17 @@ class DuplicateNameError(BpfpsError, ValueError):
         super().__init__(f"{kind} {name!r} already exists; remove it first or pick another name")
 
 
+class StaleCheckerError(BpfpsError, RuntimeError):
+    """A checker is used after its scene changed (an obstacle added or removed)."""
+
+    def __init__(self, group: str) -> None:
+        self.group = group
+        super().__init__(
+            f"this checker of group {group!r} belongs to an earlier version of its scene "
+            "(an obstacle was added or removed since); get a new one with scene.checker(...)"
+        )
+
+
 class ModelFileError(BpfpsError, ValueError):
     """A URDF/SRDF/scenario file is malformed, unsafe or inconsistent."""
 

@@ -38,6 +38,7 @@ import pinocchio as pin
 from bpfps.errors import (
     DuplicateNameError,
     OptionError,
+    StaleCheckerError,
     UnknownNameError,
     as_configuration,
 )
@@ -231,6 +232,8 @@ class Scene:
 
     def _changed(self) -> None:
         self._version += 1
+        for checker in self._checkers.values():
+            checker._stale = True
         self._checkers.clear()
 
     # ------------------------------------------------------------------ geometry
@@ -335,6 +338,7 @@ class GroupChecker:
         self.min_clearance_m = 1e-4
         #: Distance queries the certified check may use before it refuses a segment.
         self.max_queries = 500
+        self._stale = False  # set by the scene when it changes
         #: Spacing (rad) of the collision probes run before a long certification.
         self.probe_resolution = 0.2
         self._cache: dict[bytes, tuple[float, float]] = {}
@@ -496,7 +500,12 @@ class GroupChecker:
 
         One ``pinocchio.computeDistances`` call: on capsules and spheres Coal's distance
         queries are cheaper than its collision queries with a security margin.
+
+        Raises:
+            StaleCheckerError: the scene changed since this checker was made.
         """
+        if self._stale:
+            raise StaleCheckerError(self.group.name)
         self.queries += 1
         if not self._direct:
             self._q[self._slice] = q
@@ -513,6 +522,8 @@ class GroupChecker:
         group cannot move are left out too, unless they are in collision themselves (then
         their negative clearance is returned). Negative in contact.
         """
+        if self._stale:
+            raise StaleCheckerError(self.group.name)
         if not self.fixed_valid:
             return self.fixed_clearance_m
         key = q.tobytes()
@@ -614,6 +625,8 @@ class GroupChecker:
         return found
 
     def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
+        if self._stale:
+            raise StaleCheckerError(self.group.name)
         start = self.queries
         diff = b - a
         delta = np.abs(diff)
@@ -678,6 +691,8 @@ class GroupChecker:
 
     # ------------------------------------------------------------------ validated API
     def _check(self, q: object, what: str) -> np.ndarray:
+        if self._stale:
+            raise StaleCheckerError(self.group.name)
         return as_configuration(q, self.group.size, f"{what} of group {self.group.name!r}")
 
     def closest(self, q: object) -> Closest:
