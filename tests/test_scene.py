@@ -212,3 +212,31 @@ def test_repulsion_direction_increases_clearance(table5):
         step = q + 1e-3 * checker.repulsion(q)
         improved += checker._clearances(step)[0] > external
     assert improved >= 38
+
+
+@pytest.mark.parametrize("group", ["main", "both"])
+def test_motion_bounds_cover_every_pairs_distance_change_along_random_segments(table5, group):
+    """|d(t) − d(0)| ≤ rate·t for every pair: what the certificate relies on, measured."""
+    checker = table5.scene.checker(group, fixed=table5.full_configuration("start"))
+    lower, upper = checker.group.lower, checker.group.upper
+    rng = np.random.default_rng(11)
+    names = [g.name for g in checker.geometry_model.geometryObjects]
+    internal = {
+        (names[pair.first], names[pair.second])
+        for k, pair in enumerate(checker.geometry_model.collisionPairs)
+        if checker._internal.activeCollisionPairs[k]
+    }
+    worst = 0.0
+    for _ in range(40):
+        a = rng.uniform(lower, upper)
+        b = np.clip(a + rng.normal(scale=0.6, size=a.size), lower, upper)
+        delta = np.abs(b - a)
+        rate_ext, rate_int = float(checker.reach @ delta), float(checker.internal_reach @ delta)
+        d0 = checker.pair_distances(a)
+        for t in np.linspace(0.05, 1.0, 20):
+            for pair, distance in checker.pair_distances(a + t * (b - a)).items():
+                rate = rate_int if pair in internal else rate_ext
+                change = abs(distance - d0[pair])
+                assert change <= rate * t + 1e-9, (pair, change, rate * t)
+                worst = max(worst, change / (rate * t))
+    assert worst > 0.2  # the bound is not vacuous: some pair's distance comes near it
