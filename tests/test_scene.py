@@ -240,3 +240,16 @@ def test_motion_bounds_cover_every_pairs_distance_change_along_random_segments(t
                 assert change <= rate * t + 1e-9, (pair, change, rate * t)
                 worst = max(worst, change / (rate * t))
     assert worst > 0.2  # the bound is not vacuous: some pair's distance comes near it
+
+
+def test_interpolate_at_ends_exactly_and_stays_in_the_box_of_its_ends():
+    from bpfps.scene import interpolate_at
+
+    a = np.array([0.1, np.pi, -0.3])
+    b = np.array([0.7, np.nextafter(np.pi, 0.0), 2.9])  # a joint sitting at a limit
+    points = list(interpolate_at(a, b, 0.01))
+    assert points[0] is a and points[-1] is b
+    low, high = np.minimum(a, b), np.maximum(a, b)
+    assert all(np.all(p >= low) and np.all(p <= high) for p in points)
+    steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
+    assert steps.max() <= 0.01 + 1e-12

@@ -795,10 +795,17 @@ _CACHE_SIZE = 200_000
 
 
 def interpolate_at(a: np.ndarray, b: np.ndarray, resolution: float) -> Iterator[np.ndarray]:
-    """Configurations from ``a`` to ``b`` inclusive, consecutive ones ≤ ``resolution`` apart."""
+    """Configurations from ``a`` to ``b`` inclusive, consecutive ones ≤ ``resolution`` apart.
+
+    The ends are ``a`` and ``b`` exactly, and every point lies in the box spanned by them
+    (rounding never pushes a joint at its limit out of range).
+    """
     n = max(1, math.ceil(float(np.linalg.norm(b - a)) / resolution))
-    for i in range(n + 1):
-        yield a + (i / n) * (b - a)
+    low, high = np.minimum(a, b), np.maximum(a, b)
+    yield a
+    for i in range(1, n):
+        yield np.clip(a + (i / n) * (b - a), low, high)
+    yield b
 
 
 def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
