@@ -32,18 +32,22 @@ class Row:
     samples: int
 
 
-def _time_us(fn: Callable[[], object], repeat: int) -> float:
-    """Median over ``repeat`` batches of the per-call time of ``fn``, in µs."""
+def _time_us(fns: dict[str, Callable[[], object]], repeat: int) -> dict[str, float]:
+    """Per-call time of each function, in µs: the median over ``repeat`` rounds, each
+    round timing one batch of every function in turn (so that a burst of load on a shared
+    machine spreads over all of them instead of spoiling one row)."""
     batch = 200
-    for _ in range(batch):  # warm-up, untimed
-        fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+    for fn in fns.values():  # warm-up, untimed
         for _ in range(batch):
             fn()
-        times.append((time.perf_counter() - t0) / batch * 1e6)
-    return float(np.median(times))
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(batch):
+                fn()
+            times[name].append((time.perf_counter() - t0) / batch * 1e6)
+    return {name: float(np.median(ts)) for name, ts in times.items()}
 
 
 def _configs(checker: GroupChecker, rng: np.random.Generator, lo: float, hi: float, n: int):
@@ -97,7 +101,7 @@ def _query_rows(checker: GroupChecker, q0: np.ndarray, group: str, repeat: int) 
         "clearance": lambda: fresh_clearance(q0),
         "clearance, external + internal (certificate step)": lambda: checker._clearances(q0),
     }
-    return [Row(what, group, _time_us(fn, repeat), None, 1) for what, fn in queries.items()]
+    return [Row(what, group, us, None, 1) for what, us in _time_us(queries, repeat).items()]
 
 
 def run(seed: int = 0, samples: int = 40, repeat: int = 15) -> list[Row]:
