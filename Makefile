@@ -35,6 +35,8 @@ results: $(STAMP)
 	$(BIN)/bpfps bench table4 --runs 20 --out docs/results/table4 --quiet > /dev/null
 	$(BIN)/bpfps bench arm --runs 20 --out docs/results/arm --quiet > /dev/null
 	$(BIN)/bpfps bench arm --runs 20 --step 1.0 --out docs/results/arm-step1 --quiet > /dev/null
+	$(BIN)/bpfps bench arm --runs 20 --scenario slave-reaching-across \
+		--out docs/results/arm-slave-reaching-across --quiet > /dev/null
 	$(BIN)/bpfps bench repulsion-sweep --runs 20 --quiet > docs/results/repulsion_sweep.md
 
 clean:

@@ -93,3 +93,21 @@ def test_flange_path_length_is_at_least_the_straight_flange_distance(table5):
     # a path through a midpoint is at least as long as the straight joint motion's image
     via = np.stack([start, (start + goal) / 2 + 0.3, goal])
     assert flange_path_length(checker, via) >= straight
+
+
+def test_bpfps_solves_the_slave_reaching_across_scene_with_independently_free_paths():
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("slave-reaching-across")
+    fixed = scenario.full_configuration("start")
+    start, goal = scenario.starts["main"], scenario.goals["main"]
+    checker = scenario.scene.checker("main", fixed=fixed)
+    assert checker.is_valid(start) and checker.is_valid(goal)
+    assert not checker.sample_segment(start, goal, 0.01).free
+    solved = 0
+    for seed in range(6):
+        plan = plan_arm(scenario.scene, "main", start, goal, PLANNERS["BPFPS-RRT"], seed, fixed)
+        if plan.success:
+            solved += 1
+            assert _independently_free(scenario, plan.path) > 0.0
+    assert solved >= 5

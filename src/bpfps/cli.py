@@ -45,7 +45,7 @@ def _cmd_bench_table(args: argparse.Namespace) -> int:
     if args.bench == "arm":
         from bpfps.experiments.arm import arm_spec
 
-        spec = arm_spec(step_rad=args.step, connect_rad=args.connect)
+        spec = arm_spec(step_rad=args.step, connect_rad=args.connect, scenario=args.scenario)
     else:
         spec = args.bench
     out = None if args.no_files else Path(args.out)
@@ -121,6 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "arm":
             p.add_argument("--step", type=float, default=0.1, help="step δ, rad (0.1)")
             p.add_argument("--connect", type=float, default=3.0, help="joining distance, rad (3.0)")
+            p.add_argument(
+                "--scenario",
+                default="paper-table5",
+                help="scenario with a main-arm start and goal (paper-table5)",
+            )
         p.set_defaults(func=_cmd_bench_table)
     for name, text in (
         ("pa-sweep", "BPFPS-RRT's goal probability Pa on E2"),

@@ -147,7 +147,7 @@ def arm_spec(
     """The arm benchmark as a :class:`~bpfps.experiments.tables.TableSpec`."""
     planners = arm_planners(step_rad, connect_rad)
     return TableSpec(
-        name="arm",
+        name="arm" if scenario == "paper-table5" else f"arm-{scenario}",
         title=(
             f"Main arm of {scenario} in joint space (paper Table 6, main arm): "
             f"step {step_rad:g} rad, joining distance {connect_rad:g} rad, certified "
@@ -157,7 +157,7 @@ def arm_spec(
         planners=planners,
         proposed="BPFPS-RRT",
         controls=tuple(n for n in planners if n != "BPFPS-RRT"),
-        paper=PAPER_TABLE6_MAIN,
+        paper=PAPER_TABLE6_MAIN if scenario == "paper-table5" else {},
         length_unit="rad",
         extra_metrics=_arm_figures,
         to_points=_flange_points,
