@@ -253,3 +253,19 @@ def test_interpolate_at_ends_exactly_and_stays_in_the_box_of_its_ends():
     assert all(np.all(p >= low) and np.all(p <= high) for p in points)
     steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
     assert steps.max() <= 0.01 + 1e-12
+
+
+def test_range_check_accepts_the_bounds_exactly_and_rejects_one_ulp_beyond(dual_arm):
+    from bpfps.scene import _range_check
+
+    group = dual_arm.group("both")
+    in_range = _range_check(group.lower, group.upper)
+    assert in_range(group.lower.copy()) and in_range(group.upper.copy())
+    for i in range(group.size):
+        for bound, direction in ((group.lower, -np.inf), (group.upper, np.inf)):
+            q = (group.lower + group.upper) / 2
+            q[i] = np.nextafter(bound[i], direction)
+            assert not in_range(q), (i, q[i])
+    q = (group.lower + group.upper) / 2
+    q[3] = np.nan
+    assert not in_range(q)

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import coal
@@ -332,8 +332,6 @@ class GroupChecker:
         self._q = np.zeros(self.model.nq)
         self._q[self._idx] = fixed[group.q_indices]
         self._slice = _as_slice(self._idx)
-        self._lower = group.lower.tolist()
-        self._upper = group.upper.tolist()
         #: Minimum clearance the certified check accepts as progress, m.
         self.min_clearance_m = 1e-4
         #: Distance queries the certified check may use before it refuses a segment.
@@ -402,7 +400,9 @@ class GroupChecker:
         # distance a configuration must exceed (inf: nothing is valid)
         self._results = gd.distanceResults
         self._external_results = self._external.distanceResults
-        self._threshold = self.margin if self.fixed_valid else math.inf
+        threshold = self.margin if self.fixed_valid else math.inf
+        self._hot = (self.model, self.data, gm, gd, self._results, threshold)
+        self._in_range = _range_check(group.lower, group.upper)
         #: Upper bound of how far any body point moves per radian of each group joint, m.
         self.reach = self._reach([bool(s) for s in supports])
         #: The same bound for internal pairs: zero for joints above both bodies of every pair.
@@ -490,10 +490,7 @@ class GroupChecker:
 
     def is_valid(self, q: np.ndarray) -> bool:
         """True when ``q`` (group vector, rad) is in range and no checked pair is too close."""
-        for lo, x, hi in zip(self._lower, q.tolist(), self._upper):  # noqa: B905 (hot path)
-            if not lo <= x <= hi:
-                return False
-        return self.is_collision_free(q)
+        return self._in_range(q) and self.is_collision_free(q)
 
     def is_collision_free(self, q: np.ndarray) -> bool:
         """True when no checked pair is within the margin (joint ranges not checked).
@@ -510,8 +507,10 @@ class GroupChecker:
         if not self._direct:
             self._q[self._slice] = q
             q = self._q
-        k = _distances(self.model, self.data, self.geometry_model, self.geometry_data, q)
-        return self._results[k].min_distance > self._threshold
+        model, data, geometry_model, geometry_data, results, threshold = self._hot
+        return results[_distances(model, data, geometry_model, geometry_data, q)].min_distance > (
+            threshold
+        )
 
     def clearance(self, q: np.ndarray) -> float:
         """Distance minus margin to the nearest obstacle or other-arm body, m.
@@ -785,6 +784,25 @@ def _spread(n: int) -> tuple[float, ...]:
 
 
 _distances = pin.computeDistances
+
+
+def _range_check(lower: np.ndarray, upper: np.ndarray) -> Callable[[np.ndarray], bool]:
+    """A function telling whether a vector lies within [lower, upper] (inclusive).
+
+    The hottest test in planning, so it is generated once per checker with the bounds
+    written in as exact float literals (``repr`` round-trips) and the comparisons unrolled:
+    about half the cost of a loop, a third of one numpy comparison.
+    """
+    names = [f"x{i}" for i in range(len(lower))]
+    tests = " and ".join(
+        f"{float(lo)!r} <= {x} <= {float(hi)!r}"
+        for lo, x, hi in zip(lower, names, upper, strict=True)
+    )
+    source = f"def in_range(q):\n    {', '.join(names)}, = q.tolist()\n    return {tests}\n"
+    namespace: dict[str, object] = {}
+    exec(source, namespace)  # the source holds nothing but the bounds' float literals
+    return namespace["in_range"]  # type: ignore[return-value]
+
 
 #: A moving–fixed pair whose distance can never fall below this (m, beyond the margin) is
 #: not checked; its bound still caps the clearance a certificate may use.
