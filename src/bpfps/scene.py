@@ -694,19 +694,23 @@ class GroupChecker:
             raise StaleCheckerError(self.group.name)
         return as_configuration(q, self.group.size, f"{what} of group {self.group.name!r}")
 
+    def _all_distances(self, q: object) -> int:
+        """Validate ``q``, compute every active pair's distance; the closest pair's index."""
+        q = self._full(self._check(q, "configuration"))
+        self.queries += 1
+        return pin.computeDistances(
+            self.model, self.data, self.geometry_model, self.geometry_data, q
+        )
+
     def closest(self, q: object) -> Closest:
         """The closest checked pair at ``q``, with witness points.
 
         Raises:
             ConfigurationShapeError, NonFiniteConfigurationError: bad ``q``.
         """
-        q = self._check(q, "configuration")
-        self.queries += 1
-        q = self._full(q)
-        gm, gd = self.geometry_model, self.geometry_data
-        k = pin.computeDistances(self.model, self.data, gm, gd, q)
-        result = gd.distanceResults[k]
-        pair = gm.collisionPairs[k]
+        k = self._all_distances(q)
+        result = self.geometry_data.distanceResults[k]
+        pair = self.geometry_model.collisionPairs[k]
         return Closest(
             distance_m=float(result.min_distance),
             clearance_m=float(result.min_distance - self.margin),
@@ -723,11 +727,8 @@ class GroupChecker:
         Raises:
             ConfigurationShapeError, NonFiniteConfigurationError: bad ``q``.
         """
-        q = self._check(q, "configuration")
-        self.queries += 1
-        q = self._full(q)
+        self._all_distances(q)
         gm, gd = self.geometry_model, self.geometry_data
-        pin.computeDistances(self.model, self.data, gm, gd, q)
         return {
             (self._names[p.first], self._names[p.second]): float(gd.distanceResults[k].min_distance)
             for k, p in enumerate(gm.collisionPairs)
