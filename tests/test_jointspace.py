@@ -7,11 +7,10 @@ import pytest
 from dh_reference import dh_frames, main_arm_clearance, translation
 
 from bpfps.errors import JointLimitError, UnknownNameError
-from bpfps.experiments.arm import arm_planners
-from bpfps.jointspace import densify, flange_path_length, plan_arm
+from bpfps.jointspace import densify, flange_path_length, joint_space_planners, plan_arm
 from bpfps.planner import PlanStatus
 
-PLANNERS = arm_planners(step_rad=0.1, connect_rad=3.0, max_time_s=5.0)
+PLANNERS = joint_space_planners(step_rad=0.1, connect_rad=3.0, max_time_s=5.0)
 
 
 def _spheres(scenario):

@@ -50,8 +50,7 @@ def run_demo(scenario_name: str = "paper-table5", seed: int = 0) -> str:
         f"{'free' if straight.free else 'COLLIDES'}"
     )
     if "main" in scenario.starts:
-        from bpfps.experiments.arm import arm_planners
-        from bpfps.jointspace import plan_arm
+        from bpfps.jointspace import joint_space_planners, plan_arm
 
         step = scenario.step_rad or 0.1
         for name in ("BPFPS-RRT", "RRT-Connect (Kuffner) + D"):
@@ -60,7 +59,7 @@ def run_demo(scenario_name: str = "paper-table5", seed: int = 0) -> str:
                 "main",
                 scenario.starts["main"],
                 scenario.goals["main"],
-                arm_planners(step_rad=step)[name],
+                joint_space_planners(step_rad=step)[name],
                 rng=seed,
                 fixed=start_all,
             )

@@ -8,13 +8,12 @@ reported as a solution.
 
 Example::
 
-    from bpfps.jointspace import plan_arm
-    from bpfps.planner import BPFPSOptions
+    from bpfps.jointspace import joint_space_planners, plan_arm
     from bpfps.scenario import load_scenario
 
     scenario = load_scenario("paper-table5")
     plan = plan_arm(scenario.scene, "main", scenario.starts["main"], scenario.goals["main"],
-                    BPFPSOptions(step_size=0.1), rng=1,
+                    joint_space_planners(step_rad=0.1)["BPFPS-RRT"], rng=1,
                     fixed=scenario.full_configuration("start"))
     plan.result.status, plan.result.path_length, plan.flange_length_m
 """
@@ -29,7 +28,20 @@ import numpy as np
 import pinocchio as pin
 
 from bpfps.errors import OptionError
-from bpfps.planner import BoxSpace, PlannerOptions, PlanResult, PlanStatus, Problem, RngLike, plan
+from bpfps.planner import (
+    BoxSpace,
+    BPFPSOptions,
+    GBIRRTOptions,
+    GRRTOptions,
+    PlannerOptions,
+    PlanResult,
+    PlanStatus,
+    Problem,
+    RngLike,
+    RRTConnectOptions,
+    VTRRTOptions,
+    plan,
+)
 from bpfps.scene import GroupChecker, Scene, SegmentCheck, interpolate_at
 
 #: Default resolution of the independent re-check of returned paths, rad.
@@ -61,6 +73,58 @@ class ArmPlan:
     @property
     def path(self) -> np.ndarray:
         return self.result.path
+
+
+#: BPFPS-RRT in joint space adds the obstacle repulsion of Coal's witness points mapped
+#: through the link Jacobians (part C beyond the paper): gain and distance of influence
+#: (m of clearance), chosen by the sweep in docs/planners.md ("Joint space").
+REPULSION_GAIN = 2.0
+REPULSION_DISTANCE_M = 0.1
+
+
+def joint_space_planners(
+    step_rad: float = 0.1, connect_rad: float = 3.0, max_time_s: float = 5.0
+) -> dict[str, PlannerOptions]:
+    """Every planner configured for joint space, by name (what `bpfps bench arm` runs).
+
+    All get the same step δ (rad) and caps; the nearest-node planners (GBI-RRT, BPFPS-RRT)
+    and the one-tree planners' goal connection join from up to ``connect_rad`` (with
+    δ = 0.1 rad in 6-D two trees rarely pass within δ of each other; the joining segment is
+    certified like any other). VT-RRT's step runs from δ/2 near obstacles to 2δ from 0.1 m
+    clearance on. "BPFPS-RRT" adds the obstacle repulsion; "BPFPS-RRT (paper field)" is
+    the field as printed. "+ D" variants add the greedy pass to the control groups.
+    """
+    caps = {"max_time_s": max_time_s, "max_iterations": 20000}
+    vt = {
+        "step_min": step_rad / 2,
+        "step_max": 2 * step_rad,
+        "clearance_gain": 2 * step_rad / 0.1,  # the full step from 0.1 m clearance on
+        "connect_distance": connect_rad,
+    }
+    return {
+        "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=connect_rad, **caps),
+        "VT-RRT": VTRRTOptions(**vt, **caps),
+        "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=connect_rad, **caps),
+        "BPFPS-RRT (paper field)": BPFPSOptions(
+            step_size=step_rad, connect_distance=connect_rad, **caps
+        ),
+        "BPFPS-RRT": BPFPSOptions(
+            step_size=step_rad,
+            connect_distance=connect_rad,
+            repulsion_gain=REPULSION_GAIN,
+            repulsion_distance=REPULSION_DISTANCE_M,
+            **caps,
+        ),
+        "RRT-Connect (Kuffner)": RRTConnectOptions(step_size=step_rad, **caps),
+        "G-RRT + D": GRRTOptions(
+            step_size=step_rad, connect_distance=connect_rad, optimize=True, **caps
+        ),
+        "VT-RRT + D": VTRRTOptions(**vt, optimize=True, **caps),
+        "GBI-RRT + D": GBIRRTOptions(
+            step_size=step_rad, connect_distance=connect_rad, optimize=True, **caps
+        ),
+        "RRT-Connect (Kuffner) + D": RRTConnectOptions(step_size=step_rad, optimize=True, **caps),
+    }
 
 
 def joint_space(checker: GroupChecker) -> BoxSpace:

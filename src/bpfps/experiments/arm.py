@@ -29,18 +29,10 @@ from bpfps.jointspace import (
     arm_problem,
     flange_frames,
     flange_path_length,
+    joint_space_planners,
     recheck_path,
 )
-from bpfps.planner import (
-    BPFPSOptions,
-    GBIRRTOptions,
-    GRRTOptions,
-    PlannerOptions,
-    PlanResult,
-    Problem,
-    RRTConnectOptions,
-    VTRRTOptions,
-)
+from bpfps.planner import PlanResult, Problem
 from bpfps.scenario import load_scenario
 from bpfps.scene import GroupChecker, Sphere
 
@@ -53,50 +45,6 @@ PAPER_TABLE6_MAIN: dict[str, tuple[float, float, float, float]] = {
     "GBI-RRT": (3.70, 1.59, np.nan, np.nan),
     "BPFPS-RRT": (2.08, 1.25, np.nan, np.nan),
 }
-
-
-#: BPFPS-RRT in joint space adds the obstacle repulsion of Coal's witness points mapped
-#: through the link Jacobians (part C beyond the paper): gain and distance of influence
-#: (m of clearance), chosen by the sweep in docs/planners.md ("Joint space").
-REPULSION_GAIN = 2.0
-REPULSION_DISTANCE_M = 0.1
-
-
-def arm_planners(
-    step_rad: float = 0.1, connect_rad: float = 3.0, max_time_s: float = 5.0
-) -> dict[str, PlannerOptions]:
-    """The planners of the arm benchmark, with the same step and joining distance."""
-    caps = {"max_time_s": max_time_s, "max_iterations": 20000}
-    vt = {
-        "step_min": step_rad / 2,
-        "step_max": 2 * step_rad,
-        "clearance_gain": 2 * step_rad / 0.1,  # the full step from 0.1 m clearance on
-        "connect_distance": connect_rad,
-    }
-    return {
-        "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=connect_rad, **caps),
-        "VT-RRT": VTRRTOptions(**vt, **caps),
-        "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=connect_rad, **caps),
-        "BPFPS-RRT (paper field)": BPFPSOptions(
-            step_size=step_rad, connect_distance=connect_rad, **caps
-        ),
-        "BPFPS-RRT": BPFPSOptions(
-            step_size=step_rad,
-            connect_distance=connect_rad,
-            repulsion_gain=REPULSION_GAIN,
-            repulsion_distance=REPULSION_DISTANCE_M,
-            **caps,
-        ),
-        "RRT-Connect (Kuffner)": RRTConnectOptions(step_size=step_rad, **caps),
-        "G-RRT + D": GRRTOptions(
-            step_size=step_rad, connect_distance=connect_rad, optimize=True, **caps
-        ),
-        "VT-RRT + D": VTRRTOptions(**vt, optimize=True, **caps),
-        "GBI-RRT + D": GBIRRTOptions(
-            step_size=step_rad, connect_distance=connect_rad, optimize=True, **caps
-        ),
-        "RRT-Connect (Kuffner) + D": RRTConnectOptions(step_size=step_rad, optimize=True, **caps),
-    }
 
 
 def main_arm_problem(scenario: str = "paper-table5") -> Problem:
@@ -145,7 +93,7 @@ def arm_spec(
     step_rad: float = 0.1, connect_rad: float = 3.0, scenario: str = "paper-table5"
 ) -> TableSpec:
     """The arm benchmark as a :class:`~bpfps.experiments.tables.TableSpec`."""
-    planners = arm_planners(step_rad, connect_rad)
+    planners = joint_space_planners(step_rad, connect_rad)
     return TableSpec(
         name="arm" if scenario == "paper-table5" else f"arm-{scenario}",
         title=(
