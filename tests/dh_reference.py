@@ -108,3 +108,18 @@ def main_arm_clearance(q_main, q_slave, spheres, margin: float) -> float:
         b0, b1, rb = main[j]
         worst = min(worst, segment_segment(a0, a1, b0, b1) - ra - rb)
     return worst - margin
+
+
+def dual_arm_clearance(q_main, q_slave, spheres, margin: float) -> float:
+    """Smallest (distance − margin) over every pair of the dual set-up (both arms moving)."""
+    arms = [arm_capsules(q_main, 0.5, False), arm_capsules(q_slave, -0.5, True)]
+    worst = main_arm_clearance(q_main, q_slave, spheres, margin) + margin
+    slave = arms[1]
+    for a0, a1, ra in slave.values():
+        for centre, radius in spheres:
+            worst = min(worst, point_segment(np.asarray(centre), a0, a1) - ra - radius)
+    for i, j in ((2, 4), (2, 6), (3, 6)):
+        a0, a1, ra = slave[i]
+        b0, b1, rb = slave[j]
+        worst = min(worst, segment_segment(a0, a1, b0, b1) - ra - rb)
+    return worst - margin

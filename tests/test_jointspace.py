@@ -110,3 +110,18 @@ def test_bpfps_solves_the_slave_reaching_across_scene_with_independently_free_pa
             solved += 1
             assert _independently_free(scenario, plan.path) > 0.0
     assert solved >= 5
+
+
+def test_plan_arm_plans_both_arms_as_one_12_dof_group_with_independently_free_paths(table5):
+    from dh_reference import dual_arm_clearance
+
+    both = table5.robot.group("both").q_indices
+    start = table5.full_configuration("start")[both]
+    goal = table5.full_configuration("goal")[both]
+    spheres = _spheres(table5)
+    margin = table5.scene.safety_margin_m
+    plan = plan_arm(table5.scene, "both", start, goal, PLANNERS["BPFPS-RRT"], 0)
+    assert plan.success and plan.recheck.free
+    assert plan.path.shape[1] == 12
+    worst = min(dual_arm_clearance(q[:6], q[6:], spheres, margin) for q in densify(plan.path, 0.01))
+    assert worst > 0.0
