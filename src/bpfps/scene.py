@@ -623,70 +623,91 @@ class GroupChecker:
             found = self._cache[key] = self._clearances(q, key)
         return found
 
+    def _internal_clearance(self, q: np.ndarray) -> float:
+        """Internal-pair clearance at group configuration ``q`` (one query), m."""
+        self.queries += 1
+        model, data, gm = self.model, self.data, self.geometry_model
+        pin.forwardKinematics(model, data, self._full(q))
+        pin.updateGeometryPlacements(model, data, gm, self._internal)
+        k = pin.computeDistances(gm, self._internal)
+        return self._internal.distanceResults[k].min_distance - self.margin
+
+    def _external_query(self, q: np.ndarray) -> float:
+        """External-pair clearance at group configuration ``q`` (one query), m."""
+        self.queries += 1
+        return self._external_clearance(self._full(q), None)
+
     def _certify(self, a: np.ndarray, b: np.ndarray) -> SegmentCheck:
         if self._stale:
             raise StaleCheckerError(self.group.name)
         start = self.queries
         diff = b - a
         delta = np.abs(diff)
-        # metres any point (pair) moves per unit of the segment parameter, rounded up; the
-        # interval proven free around t is min(external·inv_ext, internal·inv_int) wide
+        # metres any point (pair) moves per unit of the segment parameter, rounded up, for
+        # the two classes of pairs: a clearance c at t proves |t' − t| < c·inv free
         rate_ext = float(self.reach @ delta) * 1.000001
         rate_int = float(self.internal_reach @ delta) * 1.000001
-        inv_ext = 1.0 / rate_ext if rate_ext > 0.0 else math.inf
-        inv_int = 1.0 / rate_int if rate_int > 0.0 else math.inf
+        inv = (
+            1.0 / rate_ext if rate_ext > 0.0 else math.inf,
+            1.0 / rate_int if rate_int > 0.0 else math.inf,
+        )
         least = self.min_clearance_m
-        clearances = self._clearances
 
         # The end is tried first: most refused extensions end inside an obstacle. Both
         # ends are usually tree nodes, whose clearances are cached.
-        external, internal = self._end_clearances(b)
-        if external <= least or internal <= least:
+        ext_b, int_b = self._end_clearances(b)
+        if ext_b <= least or int_b <= least:
             return SegmentCheck(False, self.queries - start)
-        t_hi = 1.0 - min(external * inv_ext, internal * inv_int)
-        if t_hi <= 0.0:
+        hi = [1.0 - ext_b * inv[0], 1.0 - int_b * inv[1]]
+        if hi[0] <= 0.0 and hi[1] <= 0.0:
             return SegmentCheck(True, self.queries - start)
-        external, internal = self._end_clearances(a)
-        if external <= least or internal <= least:
+        ext_a, int_a = self._end_clearances(a)
+        if ext_a <= least or int_a <= least:
             return SegmentCheck(False, self.queries - start)
-        t_lo = min(external * inv_ext, internal * inv_int)
-        if t_lo >= t_hi:
+        lo = [ext_a * inv[0], int_a * inv[1]]
+        if lo[0] >= hi[0] and lo[1] >= hi[1]:
             return SegmentCheck(True, self.queries - start)
         # A long way to prove: first look for a configuration in collision (which proves
         # the segment is not free) at coarse, evenly spread points, midpoint first.
-        if (t_hi - t_lo) / min(t_lo, 1.0 - t_hi) > 8.0:
+        if lo[0] < hi[0] and (hi[0] - lo[0]) / min(lo[0], 1.0 - hi[0]) > 8.0:
             length = float(np.linalg.norm(diff))
             for t in _spread(max(2, math.ceil(length / self.probe_resolution))):
-                if t_lo < t < t_hi and not self.is_collision_free(a + t * diff):
+                if lo[0] < t < hi[0] and not self.is_collision_free(a + t * diff):
                     return SegmentCheck(False, self.queries - start)
-        # March from both ends. When the proven radius shrinks, the segment is heading for
-        # contact: extrapolate where contact would be and test that one configuration; a
-        # configuration in collision proves the segment is not free, which spares the
-        # ever smaller steps of advancing toward the contact.
-        low_side = True
-        previous = {True: (0.0, t_lo), False: (1.0, 1.0 - t_hi)}
+        # March each class of pairs from both ends until its proven intervals meet; a class
+        # is only queried where it is not proven yet (internal pairs, which only the joints
+        # between their bodies move, are usually proven by the two ends alone). When the
+        # proven radius shrinks, the segment is heading for contact: extrapolate where
+        # contact would be and test that one configuration; a configuration in collision
+        # proves the segment is not free, sparing the ever smaller steps toward contact.
+        query = (self._external_query, self._internal_clearance)
+        previous = [[(0.0, lo[0]), (1.0, 1.0 - hi[0])], [(0.0, lo[1]), (1.0, 1.0 - hi[1])]]
+        low_side = [True, True]
         limit = start + self.max_queries
-        while t_lo < t_hi:
+        while True:
+            cls = 0 if lo[0] < hi[0] else 1 if lo[1] < hi[1] else -1
+            if cls < 0:
+                return SegmentCheck(True, self.queries - start)
             if self.queries >= limit:
                 return SegmentCheck(False, self.queries - start)
-            t = t_lo if low_side else t_hi
-            external, internal = clearances(a + t * diff)
-            if external <= least or internal <= least:
+            side = low_side[cls]
+            low_side[cls] = not side
+            t = lo[cls] if side else hi[cls]
+            c = query[cls](a + t * diff)
+            if c <= least:
                 return SegmentCheck(False, self.queries - start)
-            r = min(external * inv_ext, internal * inv_int)
-            t_prev, r_prev = previous[low_side]
-            previous[low_side] = (t, r)
+            r = c * inv[cls]
+            t_prev, r_prev = previous[cls][0 if side else 1]
+            previous[cls][0 if side else 1] = (t, r)
             if r < 0.5 * r_prev:
                 gap = abs(t - t_prev) * r / (r_prev - r)  # extrapolated distance to contact
-                probe = t + gap if low_side else t - gap
-                if t_lo < probe < t_hi and not self.is_collision_free(a + probe * diff):
+                probe = t + gap if side else t - gap
+                if lo[cls] < probe < hi[cls] and not self.is_collision_free(a + probe * diff):
                     return SegmentCheck(False, self.queries - start)
-            if low_side:
-                t_lo = t + r
+            if side:
+                lo[cls] = t + r
             else:
-                t_hi = t - r
-            low_side = not low_side
-        return SegmentCheck(True, self.queries - start)
+                hi[cls] = t - r
 
     # ------------------------------------------------------------------ validated API
     def _check(self, q: object, what: str) -> np.ndarray:
