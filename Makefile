@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean urdf bench results
+.PHONY: demo test install clean urdf bench results notebooks
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,8 +18,8 @@ demo: $(STAMP)
 	$(BIN)/bpfps demo
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests
-	$(BIN)/ruff format --check src tests
+	$(BIN)/ruff check src tests scripts
+	$(BIN)/ruff format --check src tests scripts
 	$(BIN)/python -m pytest
 
 urdf: $(STAMP)
@@ -38,6 +38,9 @@ results: $(STAMP)
 	$(BIN)/bpfps bench arm --runs 20 --scenario slave-reaching-across \
 		--out docs/results/arm-slave-reaching-across --quiet > /dev/null
 	$(BIN)/bpfps bench repulsion-sweep --runs 20 --quiet > docs/results/repulsion_sweep.md
+
+notebooks: $(STAMP)
+	$(BIN)/python scripts/run_notebooks.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info
