@@ -11,17 +11,21 @@ than ``safety_margin_m`` apart.
 
 Certified segment check (conservative advancement). Along a straight joint motion, a point
 of a body downstream of revolute joint j moves, per radian of joint j, by at most its
-distance to joint j's origin. An upper bound ``reach[j]`` of that distance, valid in every
-configuration, is the sum of the fixed joint-origin offsets from joint j down to the body,
-plus the body's own offset and extent (capsule half-length + radius, sphere radius, box
-half-diagonal). For a motion ``a → b`` every point of the robot therefore moves at most
-``rate = Σ_j reach[j]·|b_j − a_j|`` per unit of the segment parameter t — and so does every
-pair's relative position (obstacle pairs: one moving body; arm–arm pairs: the sum over both
-arms; pairs within an arm: only the joints between the two bodies, which is less). A
-configuration with clearance c (distance minus margin) thus proves the whole interval
-``|t − t0| < c / rate`` free. The check marches from both ends until the proven intervals
-meet; it refuses (reports *not free*) once a clearance falls below ``min_clearance_m`` or
-``max_queries`` distance queries were used, so it never accepts what it has not proven.
+distance ρ from joint j's axis. An upper bound ``reach[j]`` of ρ, valid in every
+configuration, is read off the placements: for a body on joint j's own link, its farthest
+point from the axis (a capsule along the axis barely moves); for a body further down, the
+next joint origin's distance from the axis plus the fixed joint-origin offsets down to the
+body plus the body's offset and extent. For a motion ``a → b`` every point of the robot
+therefore moves at most ``rate = Σ_j reach[j]·|b_j − a_j|`` per unit of the segment
+parameter t, and so does every pair's relative position (obstacle pairs: one moving body;
+arm–arm pairs: the sum over both arms). Pairs within one chain ("internal") only move with
+the joints between their two bodies (joints above both move them rigidly), so they get
+their own, smaller rate. A configuration with clearance c (distance minus margin) thus
+proves ``|t − t0| < c / rate`` free. Each class of pairs is marched from both ends until
+its proven intervals meet; the check refuses (reports *not free*) once a clearance falls
+below ``min_clearance_m`` or ``max_queries`` queries were used, so it never accepts what it
+has not proven. A configuration in collision found on the way (coarse probes before a long
+march, an extrapolated contact point when the clearance shrinks) ends the check at once.
 """
 
 from __future__ import annotations
