@@ -13,6 +13,9 @@ def test_demo_checks_the_scene_and_plans_the_main_arm(capsys):
     assert main(["demo"]) == 0
     out = capsys.readouterr().out
     assert "main start" in out and "valid" in out
+    # the SPEC's measured clearances of the main arm's start and goal
+    assert "0.069 m from obstacles and the other arm" in out
+    assert "0.063 m from obstacles and the other arm" in out
     assert "main straight joint motion start->goal: certified NOT free" in out
     assert "(no planning, Figure 10): COLLIDES" in out
     assert out.count("solved in") == 2 and "re-check every 0.005 rad passed" in out

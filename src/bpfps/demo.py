@@ -28,10 +28,12 @@ def run_demo(scenario_name: str = "paper-table5", seed: int = 0) -> str:
         checker = scene.checker(group, fixed=start_all)
         for which, q in (("start", scenario.starts[group]), ("goal", scenario.goals[group])):
             closest = checker.closest(q)
+            outside = checker.clearance(q) + scene.safety_margin_m
             lines.append(
                 f"{group} {which} {np.degrees(q).round(1).tolist()} deg: "
                 f"{'valid' if checker.is_valid(q) else 'INVALID'}, closest pair "
-                f"{closest.pair[0]}-{closest.pair[1]} at {closest.distance_m:.3f} m"
+                f"{closest.pair[0]}-{closest.pair[1]} at {closest.distance_m:.3f} m, "
+                f"{outside:.3f} m from obstacles and the other arm"
             )
         a, b = scenario.starts[group], scenario.goals[group]
         certified = checker.certify_segment(a, b)
