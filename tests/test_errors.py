@@ -228,3 +228,14 @@ def test_group_checker_raises_StaleCheckerError_if_scene_changed_since(dual_arm)
             call()
         assert info.value.group == "main"
     assert scene.checker("main").is_valid(q)  # a new checker sees the new scene
+
+
+def test_scene_is_valid_accepts_lists_and_raises_ConfigurationShapeError_if_length_is_wrong(
+    dual_arm,
+):
+    scene = Scene(dual_arm)
+    assert scene.is_valid([0.0] * 12) == scene.is_valid(np.zeros(12))
+    with pytest.raises(ConfigurationShapeError):
+        scene.is_valid([0.0] * 6)
+    with pytest.raises(NonFiniteConfigurationError):
+        scene.is_valid([np.nan] * 12)

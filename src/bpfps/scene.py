@@ -291,8 +291,12 @@ class Scene:
 
     # ------------------------------------------------------------------ convenience
     def is_valid(self, q: object) -> bool:
-        """True when the full configuration ``q`` is in range and collision-free."""
-        return self.checker("all").is_valid(q)
+        """True when the full configuration ``q`` is in range and collision-free.
+
+        Raises:
+            ConfigurationShapeError, NonFiniteConfigurationError: bad ``q``.
+        """
+        return self.checker("all").is_valid_checked(q)
 
     def clearance(self, q: object) -> Closest:
         """The closest pair of the full configuration ``q``."""
