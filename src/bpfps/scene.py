@@ -537,10 +537,7 @@ class GroupChecker:
         if key == self._external_of:  # just computed for this configuration
             return self._external_value
         self.queries += 1
-        if not self._direct:
-            self._q[self._slice] = q
-            q = self._q
-        return self._external_clearance(q, key)
+        return self._external_clearance(self._full(q), key)
 
     def _external_clearance(self, q: np.ndarray, key: bytes | None) -> float:
         """External-pair clearance at model configuration ``q`` (runs forward kinematics)."""
@@ -562,19 +559,17 @@ class GroupChecker:
         configuration reuse the external results.
         """
         self.queries += 1
-        if not self._direct:
-            self._q[self._slice] = q
-            q = self._q
         if not self.fixed_valid:
             return self.fixed_clearance_m, self.fixed_clearance_m
-        external = self._external_clearance(q, key)
-        internal = math.inf
-        if self._has_internal:
-            model, data, gm = self.model, self.data, self.geometry_model
-            pin.updateGeometryPlacements(model, data, gm, self._internal)
-            k = pin.computeDistances(gm, self._internal)
-            internal = self._internal.distanceResults[k].min_distance - self.margin
+        external = self._external_clearance(self._full(q), key)  # runs forward kinematics
+        internal = self._internal_distance() if self._has_internal else math.inf
         return external, internal
+
+    def _internal_distance(self) -> float:
+        """Internal-pair clearance, m, at the configuration of the last forward kinematics."""
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry_model, self._internal)
+        k = pin.computeDistances(self.geometry_model, self._internal)
+        return self._internal.distanceResults[k].min_distance - self.margin
 
     def repulsion(self, q: np.ndarray) -> np.ndarray:
         """Joint-space unit direction that increases :meth:`clearance` fastest.
@@ -634,11 +629,8 @@ class GroupChecker:
     def _internal_clearance(self, q: np.ndarray) -> float:
         """Internal-pair clearance at group configuration ``q`` (one query), m."""
         self.queries += 1
-        model, data, gm = self.model, self.data, self.geometry_model
-        pin.forwardKinematics(model, data, self._full(q))
-        pin.updateGeometryPlacements(model, data, gm, self._internal)
-        k = pin.computeDistances(gm, self._internal)
-        return self._internal.distanceResults[k].min_distance - self.margin
+        pin.forwardKinematics(self.model, self.data, self._full(q))
+        return self._internal_distance()
 
     def _external_query(self, q: np.ndarray) -> float:
         """External-pair clearance at group configuration ``q`` (one query), m."""
