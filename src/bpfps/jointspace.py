@@ -184,20 +184,27 @@ def flange_frames(checker: GroupChecker) -> list[str]:
     return frames
 
 
+def flange_positions(checker: GroupChecker, states: np.ndarray) -> np.ndarray:
+    """World positions (m) of the group's flange(s) at each state: shape (n, flanges, 3)."""
+    model, data = checker.model, checker.model.createData()
+    ids = [model.getFrameId(name) for name in flange_frames(checker)]
+    out = np.empty((len(states), len(ids), 3))
+    for i, q in enumerate(states):
+        pin.framesForwardKinematics(model, data, checker._full(q))
+        for k, fid in enumerate(ids):
+            out[i, k] = data.oMf[fid].translation
+    return out
+
+
 def flange_path_length(checker: GroupChecker, path: np.ndarray, resolution: float = 0.01) -> float:
     """Cartesian length swept by the group's flange(s) along ``path``, in metres.
 
     Each segment is sampled every ``resolution`` rad; with two arms, their lengths add.
     """
-    model, data = checker.model, checker.model.createData()
-    ids = [model.getFrameId(name) for name in flange_frames(checker)]
-    points = []
-    for q in densify(path, resolution):
-        pin.framesForwardKinematics(model, data, checker._full(q))
-        points.append([data.oMf[fid].translation.copy() for fid in ids])
+    points = flange_positions(checker, densify(path, resolution))
     if len(points) < 2:
         return 0.0
-    return float(np.linalg.norm(np.diff(np.array(points), axis=0), axis=2).sum())
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=2).sum())
 
 
 def plan_arm(

@@ -21,14 +21,13 @@ segment is certified like any other).
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from bpfps.experiments.tables import TableSpec
 from bpfps.jointspace import (
     RECHECK_RESOLUTION_RAD,
     arm_problem,
-    flange_frames,
     flange_path_length,
+    flange_positions,
     joint_space_planners,
     recheck_path,
 )
@@ -73,13 +72,7 @@ def _arm_figures(problem: Problem, result: PlanResult) -> dict[str, float]:
 def _flange_points(problem: Problem, states: np.ndarray) -> np.ndarray:
     checker = problem.checker
     assert isinstance(checker, GroupChecker)
-    model, data = checker.model, checker.model.createData()
-    fid = model.getFrameId(flange_frames(checker)[0])
-    out = np.empty((states.shape[0], 3))
-    for i, q in enumerate(states):
-        pin.framesForwardKinematics(model, data, checker._full(q))
-        out[i] = data.oMf[fid].translation
-    return out
+    return flange_positions(checker, states)[:, 0]
 
 
 def _spheres(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
