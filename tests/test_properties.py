@@ -6,8 +6,13 @@ under the test's own fine check (tests/dh_reference.py: its own DH product and e
 distances, no bpfps code, no Coal) every 0.005 rad -- 10× finer than the 0.05 rad that
 sampled planners (OMPL's default here) use. Planning ends within its cap plus 10 %.
 
+Beyond the returned path, every segment the planner *certified* free while it planned
+(each accepted extension, connection and shortcut) is recorded, and up to
+``CERTIFIED_PER_PLAN`` of them per plan (chosen at random, seeded) are re-checked by the same
+independent fine check: the certificate itself is fuzzed, not only its final product.
+
 The CI sample is small (``BPFPS_FUZZ`` examples per property, default 12); the longer run
-is ``BPFPS_FUZZ=400 pytest -m fuzz tests/test_properties.py`` (see the closing note for its
+is ``BPFPS_FUZZ=1500 pytest -s tests/test_properties.py`` (see the closing note for its
 counts). The counts of plans and checked segments are printed.
 """
 
@@ -30,7 +35,8 @@ from bpfps.scene import Box, Capsule, Sphere
 EXAMPLES = int(os.environ.get("BPFPS_FUZZ", "12"))
 CAP_S = 1.0
 FINE_RAD = 0.005
-COUNTS = {"plans": 0, "solved": 0, "segments": 0, "samples": 0}
+CERTIFIED_PER_PLAN = 40
+COUNTS = {"plans": 0, "solved": 0, "segments": 0, "certified": 0, "rechecked": 0, "samples": 0}
 
 point = st.tuples(st.floats(-0.7, 0.7), st.floats(-0.6, 0.9), st.floats(-0.4, 0.6)).map(np.array)
 obstacle = st.one_of(
@@ -62,7 +68,9 @@ def _report():
     yield
     print(
         f"\n  property tests: {COUNTS['plans']} plans ({COUNTS['solved']} solved), "
-        f"{COUNTS['segments']} path segments, {COUNTS['samples']} configurations re-checked"
+        f"{COUNTS['segments']} path segments; {COUNTS['certified']} segments certified while "
+        f"planning, {COUNTS['rechecked']} of them re-checked; "
+        f"{COUNTS['samples']} configurations re-checked in all"
     )
 
 
@@ -102,27 +110,64 @@ def test_every_returned_path_is_free_within_limits_and_between_the_asked_ends(
         return  # a scene that leaves no room: nothing to plan
     start, goal = ends
     options = joint_space_planners(max_time_s=CAP_S)[planner]
+    originals = checker.extend, checker.check_motion
+    certified = _record_certified(checker)
     t = time.perf_counter()
     arm = plan_arm(scene, group, start, goal, options, rng=seed, fixed=fixed)
     elapsed = time.perf_counter() - t
+    checker.extend, checker.check_motion = originals
     COUNTS["plans"] += 1
+    COUNTS["certified"] += len(certified)
     assert arm.result.wall_time_s <= CAP_S * 1.1 + 0.05, arm.result.wall_time_s
     assert elapsed <= CAP_S * 1.1 + 0.5  # the call around it (problem, flange length)
+    if certified:  # the certificate under fuzz: a seeded sample of what it proved free
+        pick = rng.choice(len(certified), min(len(certified), CERTIFIED_PER_PLAN), replace=False)
+        for k in pick:
+            a, b = certified[k]
+            _assert_free(scene, robot, g, fixed, np.array([a, b]), f"certified segment {k}")
+        COUNTS["rechecked"] += len(pick)
     if not arm.result.success:
         return
+    assert certified, "a solved plan certified no segment: the recorder saw another checker"
     COUNTS["solved"] += 1
     path = arm.result.path
     assert np.allclose(path[0], start, atol=0) and np.allclose(path[-1], goal, atol=0)
     assert np.all(path >= g.lower) and np.all(path <= g.upper)
+    _assert_free(scene, robot, g, fixed, path, "returned path")
+    COUNTS["segments"] += len(path) - 1
+
+
+def _record_certified(checker) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Wrap the checker's motion checks (as instance attributes, which the planners look up)
+    so that every motion they prove free is kept; returns the growing list."""
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    extend, check_motion = checker.extend, checker.check_motion
+
+    def recording_extend(near, toward, length, forward, certified):
+        new, reached = extend(near, toward, length, forward, certified)
+        if new is not None:
+            seen.append((near.copy(), np.array(new, copy=True)))
+        return new, reached
+
+    def recording_check(a, b):
+        ok = check_motion(a, b)
+        if ok:
+            seen.append((a.copy(), b.copy()))
+        return ok
+
+    checker.extend, checker.check_motion = recording_extend, recording_check
+    return seen
+
+
+def _assert_free(scene, robot, g, fixed, path: np.ndarray, what: str) -> None:
     fine = _densify(path, FINE_RAD)
     full = np.repeat(fixed[None], len(fine), axis=0)
     full[:, g.q_indices] = fine
     main = full[:, robot.group("main").q_indices]
     slave = full[:, robot.group("slave").q_indices]
     clearance = clearance_batch(main, slave, list(scene.obstacles.values()), scene.safety_margin_m)
-    COUNTS["segments"] += len(path) - 1
     COUNTS["samples"] += len(fine)
-    assert clearance.min() > 0.0, (float(clearance.min()), int(np.argmin(clearance)))
+    assert clearance.min() > 0.0, (what, float(clearance.min()), int(np.argmin(clearance)))
 
 
 @pytest.mark.fuzz

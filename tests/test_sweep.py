@@ -3,6 +3,7 @@ resumed without re-running what is done, bad grids refused in one line."""
 
 from __future__ import annotations
 
+import csv
 import json
 
 import pytest
@@ -57,6 +58,19 @@ def test_bench_sweep_on_the_command_line(tmp_path, capsys):
     assert "0 plans run now, 6 resumed" in capsys.readouterr().out
     records = (tmp_path / "o" / "tiny" / "results.jsonl").read_text().splitlines()
     assert len(records) == 6 and json.loads(records[0])["time_ms"] > 0
+    with (tmp_path / "o" / "tiny" / "results.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["seed"] for r in rows] == ["0"] * 6  # the grid's order, one row per run
+    assert {r["planner"] for r in rows} == {"BPFPS-RRT", "RRT-Connect"}
+    assert {r["options"] for r in rows} >= {"step_size=3.0", ""}
+    assert all(r["status"] == "solved" and float(r["path_rad"]) > 0 for r in rows)
+    # on a local cluster from the command line: the same rows
+    out = tmp_path / "cluster"
+    assert main(["bench", "sweep", str(path), "--out", str(out), "--local-cluster", "2"]) == 0
+    with (out / "tiny" / "results.csv").open(newline="") as handle:
+        again = list(csv.DictReader(handle))
+    same = ("problem", "planner", "options", "seed", "status", "path_rad", "tree_nodes")
+    assert [tuple(r[k] for k in same) for r in again] == [tuple(r[k] for k in same) for r in rows]
 
 
 @pytest.mark.parametrize(

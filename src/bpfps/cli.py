@@ -313,9 +313,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_bench_workspace)
     p = bsub.add_parser("sweep", help="a grid of planners and options from a TOML file (Dask)")
     p.add_argument("grid", help="grid file (see bpfps.experiments.sweep)")
-    p.add_argument("--out", default="results/sweeps", help="folder for results.jsonl, summary")
     p.add_argument(
-        "--workers", type=_workers, default=0, help="local Dask processes (0: this process)"
+        "--out", default="results/sweeps", help="folder for results.jsonl/.csv, summary.md"
+    )
+    p.add_argument(
+        "--local-cluster",
+        "--workers",
+        dest="workers",
+        type=_workers,
+        default=0,
+        metavar="N",
+        help="run on a local Dask cluster of N processes (0, the default: serially here)",
     )
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.set_defaults(func=_cmd_bench_sweep)

@@ -73,12 +73,15 @@ class Run:
 
 
 def shipped_problems(groups: tuple[str, ...] = ("main", "both")) -> list[tuple[str, str]]:
-    """Every shipped scenario with a main-arm start and goal, for each of ``groups``."""
+    """Every shipped scenario with a main-arm start and goal, for each of ``groups``; the
+    scenarios of other robots (Panda, UR5, Baxter) for their own planning group."""
     problems = []
     for name in shipped_scenarios():
         scenario = load_scenario(name)
         if "main" in scenario.starts and "main" in scenario.goals:
             problems += [(name, group) for group in groups]
+        elif "main" not in scenario.robot.groups:
+            problems.append((name, scenario.group))
     return problems
 
 

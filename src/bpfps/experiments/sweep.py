@@ -14,8 +14,10 @@ A grid file::
     [planners.RRT-Connect]             # no options: the planner as shipped
 
 Every (problem, planner, options, seed) is one task: a whole ``plan_arm`` call, recorded
-as one JSON line in ``results.jsonl`` (time, success, lengths, queries). A task already in
-that file is not run again, so an interrupted sweep resumes where it stopped. Tasks carry
+as one JSON line in ``results.jsonl`` (time, success, lengths, queries) as soon as it
+finishes, and, when the sweep ends, as one row of ``results.csv`` (the same records as a
+table, in the grid's order, for pandas or a spreadsheet). A task already in ``results.jsonl``
+is not run again, so an interrupted sweep resumes where it stopped. Tasks carry
 only names and numbers; each worker loads its scenarios once. ``workers=0`` runs them in
 this process; ``workers=N`` on a local Dask cluster of N single-threaded processes;
 ``scheduler="tcp://host:8786"`` on an existing cluster (every worker needs bpfps).
@@ -23,6 +25,7 @@ this process; ``workers=N`` on a local Dask cluster of N single-threaded process
 
 from __future__ import annotations
 
+import csv
 import itertools
 import json
 import math
@@ -227,6 +230,7 @@ def run_sweep(
                 keep(run_task(task))
     bar.close()
     records = [done[t.key] for t in grid.tasks]
+    write_csv(records, folder / "results.csv")
     (folder / "summary.md").write_text(summary_table(grid, records), encoding="utf-8")
     return records, len(todo)
 
@@ -259,6 +263,34 @@ def _run_dask(tasks: list[Task], keep, workers: int, scheduler: str | None) -> N
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+#: The columns of ``results.csv``: one row per run; ``options`` as ``name=value;...``.
+CSV_COLUMNS = (
+    "problem",
+    "planner",
+    "options",
+    "seed",
+    "status",
+    "success",
+    "time_ms",
+    "path_rad",
+    "flange_m",
+    "tree_nodes",
+    "queries",
+)
+
+
+def write_csv(records: list[dict[str, object]], path: Path) -> None:
+    """The records as a CSV table (written to a temporary file, then renamed)."""
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, CSV_COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        for record in records:
+            options = ";".join(f"{k}={v}" for k, v in dict(record["options"]).items())
+            writer.writerow({**record, "options": options})
+    tmp.replace(path)
 
 
 def summary_table(grid: Grid, records: list[dict[str, object]]) -> str:
