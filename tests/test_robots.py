@@ -10,6 +10,7 @@ import pytest
 
 from bpfps.errors import JointLimitError, ModelFileError, UnknownNameError
 from bpfps.model import example_robot_files, load_example_robot, load_robot
+from bpfps.scenario import load_scenario
 from bpfps.scene import Scene
 
 
@@ -133,7 +134,6 @@ def test_certified_segments_are_free_on_other_robots(robot_name, group, request)
 
 @pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates", "baxter-shelf"])
 def test_scenarios_of_other_robots_load_with_valid_ends(name):
-    from bpfps.scenario import load_scenario
 
     scenario = load_scenario(name)
     start, goal, fixed = scenario.endpoints(scenario.group)
@@ -146,7 +146,6 @@ def test_scenarios_of_other_robots_load_with_valid_ends(name):
 @pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
 def test_other_robots_plan_with_the_defaults_and_pass_the_recheck(name):
     from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
-    from bpfps.scenario import load_scenario
 
     scenario = load_scenario(name)
     start, goal, fixed = scenario.endpoints(scenario.group)
@@ -165,7 +164,6 @@ def test_other_robots_plan_with_the_defaults_and_pass_the_recheck(name):
 
 
 def test_a_scenario_robot_section_is_validated(tmp_path):
-    from bpfps.scenario import load_scenario
 
     bad = {
         'example = "panda"\nconvex = "yes"': "convex",
@@ -184,3 +182,43 @@ def test_a_scenario_robot_section_is_validated(tmp_path):
     path.write_text('name = "s"\n[robot]\nexample = "panda"\ngroup = "legs"\n')
     with pytest.raises(UnknownNameError):
         load_scenario(path)
+
+
+@pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
+def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_free(name):
+    """The Coal back-end answers states with a collision call (the margin as Coal's security
+    margin) and certifies with one class per reach row: both against plain distances and an
+    independent fine re-check, on the long motions (up to 3 rad) the planners ask for."""
+    from bpfps.recheck import PathRecheck
+
+    scenario = load_scenario(name)
+    group = scenario.group
+    _start, _goal, fixed = scenario.endpoints(group)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    backend = checker.backend
+    assert backend.name == "coal" and backend.n_classes > 2
+    g = scenario.scene.robot.group(group)
+    rng = np.random.default_rng(11)
+    agree = 0
+    for _ in range(300):
+        q = checker.full(rng.uniform(g.lower, g.upper))
+        k, data = backend.all_distances(q)
+        clearance = data.distanceResults[k].min_distance - backend.margin
+        if abs(clearance) > 1e-6:
+            assert backend.is_collision_free(q) == (clearance > 0.0), clearance
+            agree += 1
+    assert agree > 250
+    recheck = PathRecheck(scenario.scene, group, fixed)
+    certified = refused = 0
+    while certified < 10:
+        a = rng.uniform(g.lower, g.upper)
+        if not checker.is_valid(a):
+            continue
+        d = rng.normal(size=g.size)
+        b = np.clip(a + rng.uniform(0.5, 3.0) * d / np.linalg.norm(d), g.lower, g.upper)
+        if checker.certify_segment(a, b).free:
+            certified += 1
+            assert recheck.path(np.stack([a, b]), 0.002).free, (a, b)
+        else:
+            refused += 1
+    assert refused > 0  # the scene is close enough to the arm to refuse some motions

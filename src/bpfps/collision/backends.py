@@ -7,8 +7,15 @@ it (:func:`bpfps.collision.march.advance`). The validators in :mod:`bpfps.collis
 validators` are written against this interface; a new back-end is a new class here, not an
 ``if`` inside a validator.
 
-* :class:`CoalBackend` uses ``pinocchio.computeDistances`` on one ``GeometryData`` per pair
-  class and runs the march in Python with two classes (external, internal).
+* :class:`CoalBackend` uses ``pinocchio.computeDistances`` (with a ``GeometryData`` of
+  its own for the external and the internal pairs, for the clearances) and runs the march in
+  Python with one class per distinct reach row (pairs that move with the same joints at
+  the same rates: in practice one per robot body and side), so that a body near an
+  obstacle is bounded by its own rate, not by the fastest body's; each class has a
+  ``GeometryData`` of its own, and a query computes only the classes still open.
+  Collision probes and state checks use ``pinocchio.computeCollisions`` with the margin
+  as Coal's security margin, stopping at the first pair in contact (a boolean answer
+  costs a third of a distance).
 * :class:`KernelBackend` uses the numba kernel (:mod:`bpfps.collision.kernel`): forward
   kinematics and every pair's distance in one compiled call, the march compiled around it
   with one class per pair (a tighter bound: each pair moves only with its own joints).
@@ -53,25 +60,70 @@ class CoalBackend:
         self.geometry_data = geometry_model.createData()
         self._external = geometry_model.createData()
         self._internal = geometry_model.createData()
-        for gd in (self.geometry_data, self._external, self._internal):
+        self._collide = geometry_model.createData()
+        for gd in (self.geometry_data, self._external, self._internal, self._collide):
             gd.deactivateAllCollisionPairs()
         for k, internal in zip(pairs.indices.tolist(), pairs.internal.tolist(), strict=True):
             self.geometry_data.activateCollisionPair(k)
+            self._collide.activateCollisionPair(k)
+            self._collide.collisionRequests[k].security_margin = margin
             (self._internal if internal else self._external).activateCollisionPair(k)
         self._has_external = bool((~pairs.internal).any())
         self._has_internal = bool(pairs.internal.any())
         self._results = self.geometry_data.distanceResults
+        self._indices = pairs.indices.tolist()
         self.external_reach = pairs.external_reach
         self.internal_reach = pairs.internal_reach
         self.cap = pairs.culled_clearance_m
+        self._classes(pairs)
+
+    def _classes(self, pairs: PairSet) -> None:
+        """The march's classes: pairs with the same side and the same reach row share one
+        (their rate is the same). Each class has a ``GeometryData`` with only its pairs
+        active, so that a query computes only the classes the march still has open."""
+        keys: dict[tuple[bool, bytes], int] = {}
+        ids = [
+            keys.setdefault((bool(internal), row.tobytes()), len(keys))
+            for internal, row in zip(pairs.internal, pairs.coef, strict=True)
+        ]
+        self.n_classes = max(len(keys), 1)
+        coef = np.zeros((self.n_classes, pairs.coef.shape[1]))
+        cap = np.full(self.n_classes, math.inf)
+        self._class_data = [self.geometry_model.createData() for _ in range(len(keys))]
+        for gd in self._class_data:
+            gd.deactivateAllCollisionPairs()
+        for row, (k, c) in enumerate(zip(pairs.indices.tolist(), ids, strict=True)):
+            self._class_data[c].activateCollisionPair(k)
+            coef[c] = np.maximum(coef[c], pairs.coef[row])
+        for (internal, _), c in keys.items():
+            if not internal:
+                cap[c] = self.cap  # as the external clearance reports it
+        self._class_coef = coef * (1.0 + RATE_INFLATION)
+        self._class_cap = cap.tolist()
 
     # ------------------------------------------------------------------ configurations
     def is_collision_free(self, q: np.ndarray) -> bool:
-        """True when every active pair is farther apart than the margin."""
+        """True when every active pair is farther apart than the margin (Coal's collision
+        call with the margin as its security margin, stopping at the first contact)."""
         if not self.pairs.size:
             return True
-        k = pin.computeDistances(self.model, self.data, self.geometry_model, self.geometry_data, q)
-        return self._results[k].min_distance > self.margin
+        return not pin.computeCollisions(
+            self.model, self.data, self.geometry_model, self._collide, q, True
+        )
+
+    def class_clearances(self, q: np.ndarray, mask: np.ndarray, out: np.ndarray) -> None:
+        """The march's clearance at ``q`` of every class with ``mask`` into ``out``
+        (distance minus margin, m; external classes capped by the culled pairs' bound)."""
+        if not self._class_data:
+            out[:] = self.cap
+            return
+        model, data, gm = self.model, self.data, self.geometry_model
+        pin.forwardKinematics(model, data, q)
+        for c in np.flatnonzero(mask).tolist():
+            gd = self._class_data[c]
+            pin.updateGeometryPlacements(model, data, gm, gd)
+            k = pin.computeDistances(gm, gd)
+            out[c] = min(gd.distanceResults[k].min_distance - self.margin, self._class_cap[c])
 
     def external_clearance(self, q: np.ndarray) -> float:
         """Distance minus margin to the nearest external body (culled bound as cap), m."""
@@ -108,16 +160,16 @@ class CoalBackend:
 
     # ------------------------------------------------------------------ segments
     def _rates(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        delta = np.abs(b - a)
-        return np.array(
-            [float(self.external_reach @ delta), float(self.internal_reach @ delta)]
-        ) * (1.0 + RATE_INFLATION)
+        """Each class's bound on how fast its distance changes along a → b (m per unit s)."""
+        return self._class_coef @ np.abs(b - a)
 
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
     ) -> tuple[bool, int]:
-        """:func:`bpfps.collision.march.certify` of a → b with two classes."""
-        free, used, _ = march.certify(_CoalSegment(self, a, b), 2, least, max_queries, probe_count)
+        """:func:`bpfps.collision.march.certify` of a → b, one class per reach row."""
+        free, used, _ = march.certify(
+            _CoalSegment(self, a, b), self.n_classes, least, max_queries, probe_count
+        )
         return free, used
 
     def advance(
@@ -130,9 +182,15 @@ class CoalBackend:
         max_steps: int,
         min_radius: float,
     ) -> tuple[float, int]:
-        """:func:`bpfps.collision.march.advance` along a → b with two classes."""
+        """:func:`bpfps.collision.march.advance` along a → b, one class per reach row."""
         return march.advance(
-            _CoalSegment(self, a, b), 2, least, max_queries, probe_count, max_steps, min_radius
+            _CoalSegment(self, a, b),
+            self.n_classes,
+            least,
+            max_queries,
+            probe_count,
+            max_steps,
+            min_radius,
         )
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,21 +217,10 @@ class _CoalSegment:
         self.rates = backend._rates(a, b)
 
     def query(self, s: float, mask: np.ndarray, d: np.ndarray, r: np.ndarray) -> None:
-        backend = self.backend
-        q = self.a + s * (self.b - self.a)
-        kinematics = False
-        if mask[0] and backend._has_external:
-            d[0] = backend.external_clearance(q)  # runs forward kinematics
-            kinematics = True
-        else:
-            d[0] = backend.cap
-        if mask[1]:
-            if not kinematics:
-                pin.forwardKinematics(backend.model, backend.data, q)
-            d[1] = backend._internal_after_fk()
-        for c in (0, 1):
-            if mask[c]:
-                r[c] = d[c] / self.rates[c] if self.rates[c] > 0.0 else math.inf
+        self.backend.class_clearances(self.a + s * (self.b - self.a), mask, d)
+        rates = self.rates
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r[mask] = np.where(rates[mask] > 0.0, d[mask] / rates[mask], np.inf)
 
     def probe(self, s: float) -> bool:
         return not self.backend.is_collision_free(self.a + s * (self.b - self.a))
