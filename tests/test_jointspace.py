@@ -154,12 +154,18 @@ def test_flange_path_length_is_at_least_the_straight_flange_distance(table5, bac
     assert flange_path_length(checker, via) >= straight
 
 
-def test_flange_path_length_agrees_between_kernel_and_pinocchio(table5):
+@pytest.mark.parametrize("group", ["main", "both"])
+def test_flange_path_length_agrees_between_kernel_and_pinocchio(table5, group):
+    """The kernel's one compiled pass (FK per sample, all flanges) and Pinocchio's frames
+    on the densified path give the same length, on several segments and two flanges."""
     fixed = table5.full_configuration("start")
-    path = np.stack([table5.starts["main"], table5.goals["main"]])
-    kernel = flange_path_length(table5.scene.checker("main", fixed, "kernel"), path)
-    coal = flange_path_length(table5.scene.checker("main", fixed, "coal"), path)
+    g = table5.scene.robot.group(group)
+    rng = np.random.default_rng(5)
+    path = np.clip(rng.uniform(g.lower, g.upper, size=(5, g.size)), g.lower, g.upper)
+    kernel = flange_path_length(table5.scene.checker(group, fixed, "kernel"), path)
+    coal = flange_path_length(table5.scene.checker(group, fixed, "coal"), path)
     assert kernel == pytest.approx(coal, abs=1e-9)
+    assert kernel > 0.5  # random ends metres apart: a real length, not an empty pass
 
 
 def test_plan_arm_solves_the_slave_reaching_across_scene_with_independently_free_paths():

@@ -73,3 +73,52 @@ def test_shorten_greedy_keeps_two_point_paths() -> None:
     checker = PointSphereChecker(*TABLE4_SPHERES)
     path = np.array([[10.0, 10, 10], [20.0, 10, 10]])
     np.testing.assert_array_equal(shorten_greedy(path, checker), path)
+
+
+@pytest.mark.parametrize(
+    "name, group", [("paper-table5", "main"), ("paper-table5", "both"), ("shelf", "main")]
+)
+def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group):
+    """On the kernel the greedy pass, the shortcuts and the corner cutting run in one
+    compiled call; with the shortcut draws the Python stage would make, the path and the
+    query count are the Python stages' exactly."""
+    from dataclasses import replace
+
+    from bpfps.jointspace import joint_space_planners, plan_arm
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    start, goal, fixed = scenario.endpoints(group)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    compiled = checker.shorten_path  # the kernel's: present on a direct kernel checker
+    for options in (
+        joint_space_planners()["BPFPS-RRT"],
+        replace(joint_space_planners()["RRT-Connect"], shortcut_patience=3),
+        replace(joint_space_planners()["GBI-RRT"], shortcut_attempts=0),
+    ):
+        for seed in range(4):
+            fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+            del checker.shorten_path  # the Python stages
+            try:
+                slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+            finally:
+                checker.shorten_path = compiled
+            assert fast.result.success and slow.result.success
+            assert np.array_equal(fast.result.path, slow.result.path)
+            assert fast.result.collision_queries == slow.result.collision_queries
+            assert path_length(fast.result.path) < path_length(fast.result.raw_path)
+
+
+def test_the_compiled_stages_stop_at_the_deadline_with_the_path_as_it_is():
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    start, goal, fixed = scenario.endpoints("main")
+    checker = scenario.scene.checker("main", fixed=fixed)
+    rng = np.random.default_rng(0)
+    zigzag = np.stack([start, (start + goal) / 2 + 0.05, (start + goal) / 2 - 0.05, goal])
+    draws = rng.random((40, 4))
+    # a deadline already past: nothing is checked, nothing is removed
+    assert np.array_equal(checker.shorten_path(zigzag, draws, None, 2, deadline=0.0), zigzag)
+    done = checker.shorten_path(zigzag, draws, None, 2, deadline=float("inf"))
+    assert len(done) <= len(zigzag) and np.array_equal(done[[0, -1]], zigzag[[0, -1]])

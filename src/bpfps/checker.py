@@ -176,6 +176,9 @@ class GroupChecker:
             self.check_motion = self.motion.check_motion
             self.advance = self.motion.advance
             self.extend = self.motion.extend
+            if hasattr(self.backend, "shorten") and self.fixed_valid:
+                #: The optimisation stages compiled (the kernel); planners use it if there.
+                self.shorten_path = self.motion.shorten
 
     # ------------------------------------------------------------------ set-up
     def _fixed_clearance(self) -> float:

@@ -24,7 +24,13 @@ class WitnessRepulsion:
 
     def __init__(self, checker: GroupChecker) -> None:
         self.checker = checker
-        self.data = checker.model.createData()
+        self._data: pin.Data | None = None  # made on the first repulsion asked for
+
+    @property
+    def data(self) -> pin.Data:
+        if self._data is None:
+            self._data = self.checker.model.createData()
+        return self._data
 
     def clearance(self, q: np.ndarray) -> float:
         """Distance minus margin to the nearest obstacle or other-arm body, m."""

@@ -29,13 +29,14 @@ Example::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from bpfps.checker import Backend, GroupChecker
-from bpfps.collision.kernel import batch_frames
+from bpfps.collision.kernel import batch_frames, path_frames_length
 from bpfps.collision.validators import densify
 from bpfps.errors import OptionError
 from bpfps.field import WitnessRepulsion
@@ -291,7 +292,24 @@ def flange_path_length(
     """Cartesian length swept by the group's flange(s) along ``path``, in metres.
 
     Each segment is sampled every ``resolution`` rad; with two arms, their lengths add.
+    With the kernel, one compiled pass per flange (no sample array is built).
     """
+    if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
+        raise OptionError("resolution", resolution, "a finite step > 0 rad")
+    path = np.asarray(path, dtype=np.float64)
+    if checker.backend_name == "kernel" and len(path) >= 2:
+        model = checker.model
+        frames = [model.frames[model.getFrameId(name)] for name in flange_frames(checker)]
+        return float(
+            path_frames_length(
+                checker.backend.jt,
+                checker.full_batch(path),
+                np.array([f.parentJoint - 1 for f in frames], dtype=np.int64),
+                np.array([f.placement.rotation for f in frames], dtype=np.float64),
+                np.array([f.placement.translation for f in frames], dtype=np.float64),
+                float(resolution),
+            )
+        )
     points = flange_positions(checker, densify(path, resolution))
     if len(points) < 2:
         return 0.0

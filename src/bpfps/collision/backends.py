@@ -30,7 +30,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from bpfps.collision import kernel, march
+from bpfps.collision import kernel, kernel_shorten, march
 from bpfps.collision.pairs import PairSet
 
 #: Relative inflation of the rates (covers rounding in the bound's arithmetic).
@@ -288,6 +288,13 @@ class KernelBackend:
         self.advance(q, b, 1e-4, 4, 2, 2, 0.02)
         self.extend(q, b, 0.5, True, 1e-4, 4, 0.2, 2, 0.02)
         self.min_clearance_batch(np.stack([q, b]))
+        path = np.stack([q, b])
+        kernel.batch_frames(self.jt, path, 0, np.eye(3), np.zeros(3))
+        kernel.path_frames_length(
+            self.jt, path, np.zeros(1, dtype=np.int64), np.eye(3)[None], np.zeros((1, 3)), 0.5
+        )
+        zigzag = np.stack([q, b, q, b])
+        self.shorten(zigzag, np.full((2, 4), 0.5), 1, 1, 1e-4, 4, 0.2, math.inf)
         _WARM["kernel"] = True
 
     def is_collision_free(self, q: np.ndarray) -> bool:
@@ -398,6 +405,36 @@ class KernelBackend:
             probe_resolution,
             max_steps,
             min_radius,
+        )
+
+    def shorten(
+        self,
+        path: np.ndarray,
+        draws: np.ndarray,
+        patience: int,
+        corner_rounds: int,
+        least: float,
+        max_queries: int,
+        probe_resolution: float,
+        deadline: float,
+    ) -> tuple[np.ndarray, int]:
+        """:func:`bpfps.collision.kernel_shorten.shorten`: the shortening stages compiled."""
+        return kernel_shorten.shorten(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.coef,
+            self.owner,
+            self.reach,
+            self.margin,
+            writable(path),
+            writable(draws),
+            int(patience),
+            int(corner_rounds),
+            float(least),
+            int(max_queries),
+            float(probe_resolution),
+            float(deadline),
         )
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

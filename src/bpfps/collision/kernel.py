@@ -424,6 +424,48 @@ def batch_frames(jt, qs, joint, rot_f, pos_f):  # pragma: no cover - compiled
     return out
 
 
+@nb.njit(cache=True)
+def path_frames_length(jt, path, joints, rots, poss, resolution):  # pragma: no cover
+    """Summed length (m) swept by frames fixed on joint rows ``joints[f]`` (rotation
+    ``rots[f]``, offset ``poss[f]`` in that joint's frame) along the straight segments of
+    ``path`` (n, nq), each sampled at ``ceil(|b - a| / resolution)`` equal steps (the samples
+    of :func:`bpfps.collision.validators.densify`): one compiled pass, one forward
+    kinematics per sample for all frames."""
+    n_f = joints.shape[0]
+    rot = np.empty((jt.shape[0], 3, 3))
+    pos = np.empty((jt.shape[0], 3))
+    q = path[0].copy()
+    prev = np.empty((n_f, 3))
+    total = 0.0
+    for i in range(path.shape[0]):
+        steps = 1
+        if i > 0:
+            norm = 0.0
+            for j in range(path.shape[1]):
+                norm += (path[i, j] - path[i - 1, j]) ** 2
+            steps = max(1, math.ceil(math.sqrt(norm) / resolution))
+        for k in range(1, steps + 1):
+            if i > 0:
+                for j in range(path.shape[1]):
+                    q[j] = path[i - 1, j] + (k / steps) * (path[i, j] - path[i - 1, j])
+            forward(jt, q, rot, pos)
+            for f in range(n_f):
+                jf = joints[f]
+                step2 = 0.0
+                for r in range(3):
+                    x = (
+                        pos[jf, r]
+                        + rot[jf, r, 0] * poss[f, 0]
+                        + rot[jf, r, 1] * poss[f, 1]
+                        + rot[jf, r, 2] * poss[f, 2]
+                    )
+                    step2 += (x - prev[f, r]) ** 2
+                    prev[f, r] = x
+                if i > 0:
+                    total += math.sqrt(step2)
+    return total
+
+
 # --------------------------------------------------------------------------- whole edges
 
 #: Relative inflation of every rate (covers the rounding of the bound's arithmetic).

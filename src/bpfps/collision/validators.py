@@ -198,6 +198,33 @@ class CertifiedMotionValidator:
             return None, False
         return near + (target - near) * s, False
 
+    def shorten(
+        self,
+        path: np.ndarray,
+        draws: np.ndarray | None,
+        patience: int | None,
+        corner_rounds: int,
+        deadline: float,
+    ) -> np.ndarray:
+        """The shortening stages of :mod:`bpfps.planner.optimize` in one compiled call
+        (back-ends with a ``shorten``: the kernel): the greedy pass, the shortcuts drawn in
+        ``draws`` ((attempts, 4) uniforms; None: the greedy pass only), ``corner_rounds``
+        of corner cutting. Every new segment is certified as :meth:`check_motion` would."""
+        if draws is None:
+            draws = np.empty((0, 4))
+        path, used = self.backend.shorten(
+            path,
+            draws,
+            0 if patience is None else patience,
+            corner_rounds,
+            self.min_clearance_m,
+            self.max_queries,
+            self.probe_resolution,
+            deadline,
+        )
+        self.counter.queries += int(used)
+        return path
+
 
 #: A certified extension shorter than this share of its segment is not worth a node.
 MIN_PROGRESS = 1e-3

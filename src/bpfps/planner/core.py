@@ -105,6 +105,11 @@ class ValidityChecker(Protocol):
     along the path from the start to the goal (the goal tree checks its edges child →
     parent, as OMPL's RRTConnect does), so that a space where motions only run one way (time
     in space-time planning) works with every planner.
+
+    Two optional methods let a checker do a planner's inner loops in compiled code; the
+    planners use them when present: ``extend(near, toward, length, forward, certified)``
+    (steer and check one extension) and ``shorten_path(path, draws, patience, corner_rounds,
+    deadline)`` (the stages of :mod:`bpfps.planner.optimize` with the shortcut draws given).
     """
 
     queries: int

@@ -89,6 +89,8 @@ class GRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
+        shortcut_patience: stop the shortcuts after this many attempts in a row that
+            shortened nothing, >= 1 (None: make every attempt). Default None.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -103,10 +105,13 @@ class GRRTOptions:
     step_rule: StepRule = "fixed"
     shortcut_attempts: int = 0
     corner_rounds: int = 0
+    shortcut_patience: int | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        if self.shortcut_patience is not None:
+            _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
         _check_probability("goal_probability", self.goal_probability)
         _check_connect(self.connect_distance)
@@ -137,6 +142,8 @@ class VTRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
+        shortcut_patience: stop the shortcuts after this many attempts in a row that
+            shortened nothing, >= 1 (None: make every attempt). Default None.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -152,10 +159,13 @@ class VTRRTOptions:
     optimize: bool = False
     shortcut_attempts: int = 0
     corner_rounds: int = 0
+    shortcut_patience: int | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        if self.shortcut_patience is not None:
+            _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_min", self.step_min)
         _check_positive("step_max", self.step_max)
         if self.step_max < self.step_min:
@@ -185,6 +195,8 @@ class GBIRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
+        shortcut_patience: stop the shortcuts after this many attempts in a row that
+            shortened nothing, >= 1 (None: make every attempt). Default None.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -199,10 +211,13 @@ class GBIRRTOptions:
     step_rule: StepRule = "fixed"
     shortcut_attempts: int = 0
     corner_rounds: int = 0
+    shortcut_patience: int | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        if self.shortcut_patience is not None:
+            _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
         _check_probability("goal_probability", self.goal_probability)
         _check_connect(self.connect_distance)
@@ -229,6 +244,8 @@ class RRTConnectOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
+        shortcut_patience: stop the shortcuts after this many attempts in a row that
+            shortened nothing, >= 1 (None: make every attempt). Default None.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -241,10 +258,13 @@ class RRTConnectOptions:
     step_rule: StepRule = "fixed"
     shortcut_attempts: int = 0
     corner_rounds: int = 0
+    shortcut_patience: int | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        if self.shortcut_patience is not None:
+            _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
         _check_caps(self.max_iterations, self.max_time_s)
         _check_bool("optimize", self.optimize)
@@ -316,6 +336,8 @@ class BPFPSOptions:
             Default 0 (the paper's D).
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
+        shortcut_patience: stop the shortcuts after this many attempts in a row that
+            shortened nothing, >= 1 (None: make every attempt). Default None.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -345,10 +367,13 @@ class BPFPSOptions:
     min_step_fraction: float = 0.1
     shortcut_attempts: int = 0
     corner_rounds: int = 0
+    shortcut_patience: int | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        if self.shortcut_patience is not None:
+            _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
         _check_choice("step_rule", self.step_rule, ("fixed", "certified"))
         _check_choice("connect", self.connect, ("nearest", "greedy"))

@@ -266,6 +266,7 @@ class _Run:
         "deadline",
         "gen",
         "name",
+        "patience",
         "problem",
         "q0",
         "shortcuts",
@@ -280,6 +281,7 @@ class _Run:
         rng: RngLike,
         shortcut_attempts: int = 0,
         corner_rounds: int = 0,
+        shortcut_patience: int | None = None,
     ) -> None:
         self.problem = problem
         self.checker = problem.checker
@@ -290,6 +292,7 @@ class _Run:
         self.gen = make_rng(rng)
         self.shortcuts = shortcut_attempts
         self.corners = corner_rounds
+        self.patience = shortcut_patience
 
     def endpoints(self) -> PlanResult | None:
         if not self.checker.is_valid(self.problem.start):
@@ -313,13 +316,22 @@ class _Run:
         else:
             raw = _dedupe(raw_path)
             path = raw
-            if optimize and self.shortcuts:
+            fast = getattr(self.checker, "shorten_path", None) if optimize else None
+            if fast is not None:  # the same stages in one compiled call
+                draws = self.gen.random((self.shortcuts, 4)) if self.shortcuts else None
+                path = fast(raw, draws, self.patience, self.corners, self.deadline)
+            elif optimize and self.shortcuts:
                 path = shorten_shortcut(
-                    raw, self.checker, self.gen, self.shortcuts, deadline=self.deadline
+                    raw,
+                    self.checker,
+                    self.gen,
+                    self.shortcuts,
+                    deadline=self.deadline,
+                    patience=self.patience,
                 )
             elif optimize:
                 path = shorten_greedy(raw, self.checker, deadline=self.deadline)
-            if optimize and self.corners:
+            if optimize and self.corners and fast is None:
                 path = cut_corners(path, self.checker, self.corners, deadline=self.deadline)
         wall = time.perf_counter() - self.t0
         return PlanResult(
@@ -364,9 +376,10 @@ def _plan_single_tree(
     step_size: float,
     shortcut_attempts: int,
     corner_rounds: int,
+    shortcut_patience: int | None,
 ) -> PlanResult:
     """G-RRT (a constant step) or VT-RRT (``step_of``: the step from a node, by clearance)."""
-    run = _Run(problem, name, max_time_s, rng, shortcut_attempts, corner_rounds)
+    run = _Run(problem, name, max_time_s, rng, shortcut_attempts, corner_rounds, shortcut_patience)
     early = run.endpoints()
     if early is not None:
         return early
@@ -437,6 +450,7 @@ def plan_grrt(
         o.step_size,
         o.shortcut_attempts,
         o.corner_rounds,
+        o.shortcut_patience,
     )
 
 
@@ -476,6 +490,7 @@ def plan_vtrrt(
         o.step_max,
         o.shortcut_attempts,
         o.corner_rounds,
+        o.shortcut_patience,
     )
 
 
@@ -529,7 +544,15 @@ def _plan_bidirectional(
     recorder: ExtensionTrace | None,
 ) -> PlanResult:
     """The paper's bidirectional base with switchable parts A-D (see :class:`BPFPSOptions`)."""
-    run = _Run(problem, name, o.max_time_s, rng, o.shortcut_attempts, o.corner_rounds)
+    run = _Run(
+        problem,
+        name,
+        o.max_time_s,
+        rng,
+        o.shortcut_attempts,
+        o.corner_rounds,
+        o.shortcut_patience,
+    )
     early = run.endpoints()
     if early is not None:
         return early
@@ -771,6 +794,7 @@ def plan_gbirrt(
         step_rule=o.step_rule,
         shortcut_attempts=o.shortcut_attempts,
         corner_rounds=o.corner_rounds,
+        shortcut_patience=o.shortcut_patience,
     )
     return _plan_bidirectional(problem, inner, rng, "GBI-RRT", None)
 
@@ -843,7 +867,15 @@ def plan_rrt_connect(
         The :class:`~bpfps.planner.core.PlanResult` (two trees: start tree first).
     """
     o = options if options is not None else RRTConnectOptions()
-    run = _Run(problem, "RRT-Connect", o.max_time_s, rng, o.shortcut_attempts, o.corner_rounds)
+    run = _Run(
+        problem,
+        "RRT-Connect",
+        o.max_time_s,
+        rng,
+        o.shortcut_attempts,
+        o.corner_rounds,
+        o.shortcut_patience,
+    )
     early = run.endpoints()
     if early is not None:
         return early

@@ -1,0 +1,192 @@
+"""The path-shortening stages of :mod:`bpfps.planner.optimize`, compiled on the kernel.
+
+On the paper's problem a plan finds its path in about 1 ms and then spends three times that
+shortening it: some 130 certified motion checks, each a Python call into the kernel, inside
+Python loops. Here the same stages run in one compiled call, with the kernel's certified
+check (:func:`bpfps.collision.march.certify` on :func:`bpfps.collision.kernel.
+_segment_context`) called directly:
+
+1. the greedy pass ("farthest": from each kept node, the farthest node with a free motion);
+2. random shortcuts between points on two segments, from the caller's draws (the same
+   ``(attempts, 4)`` uniform numbers the Python stage draws, so the generator advances the
+   same way), stopping after ``patience`` idle attempts when ``patience`` >= 1;
+3. the duplicate points dropped and the greedy pass again;
+4. ``corner_rounds`` rounds of corner cutting (fractions 0.5, then 0.25), and the greedy
+   pass.
+
+Each stage is the Python one step for step (:mod:`bpfps.planner.optimize` documents the
+rules; the tests compare the two). The deadline is a ``time.perf_counter`` value read from
+compiled code (an object-mode block, well under a microsecond) before every check, as in
+Python; what is left when it passes is kept as it is (every segment of it already checked).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import numpy as np
+
+from bpfps.collision.kernel import _certify, _segment_context
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import numba as nb
+
+
+@nb.njit(cache=True)
+def _now():  # pragma: no cover - compiled
+    with nb.objmode(t="float64"):
+        t = time.perf_counter()
+    return t
+
+
+@nb.njit(cache=True)
+def _free(geo, a, b, least, max_queries, probe_resolution, used):  # pragma: no cover
+    """Certified check of a → b (probes every ``probe_resolution``); adds its queries to
+    ``used[0]``."""
+    jt, bd, pr, coef, owner, reach, margin = geo
+    length2 = 0.0
+    for k in range(a.shape[0]):
+        length2 += (b[k] - a[k]) ** 2
+    length = math.sqrt(length2)
+    probes = int(math.ceil(length / probe_resolution)) if length > 0.0 else 0  # noqa: RUF046
+    ctx = _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
+    free, n, _ = _certify(ctx, pr.shape[0], least, max_queries, probes)
+    used[0] += n
+    return free
+
+
+@nb.njit(cache=True)
+def _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used):  # pragma: no cover
+    n = pts.shape[0]
+    if n <= 2:
+        return pts.copy()
+    keep = np.empty(n, dtype=np.int64)
+    keep[0] = 0
+    m = 1
+    i = 0
+    while i < n - 1:
+        if _now() > deadline:
+            for k in range(i + 1, n):
+                keep[m] = k
+                m += 1
+            break
+        j = n - 1
+        while j > i + 1 and not _free(
+            geo, pts[i], pts[j], least, max_queries, probe_resolution, used
+        ):
+            j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return pts[keep[:m]]
+
+
+@nb.njit(cache=True)
+def _norms(pts):  # pragma: no cover - compiled
+    seg = np.empty(pts.shape[0] - 1)
+    for i in range(pts.shape[0] - 1):
+        s2 = 0.0
+        for k in range(pts.shape[1]):
+            s2 += (pts[i + 1, k] - pts[i, k]) ** 2
+        seg[i] = math.sqrt(s2)
+    return seg
+
+
+@nb.njit(cache=True)
+def _dedupe(pts):  # pragma: no cover - compiled
+    keep = np.ones(pts.shape[0], dtype=np.bool_)
+    for i in range(1, pts.shape[0]):
+        same = True
+        for k in range(pts.shape[1]):
+            if pts[i, k] != pts[i - 1, k]:
+                same = False
+                break
+        keep[i] = not same
+    return pts[keep]
+
+
+@nb.njit(cache=True)
+def shorten(
+    jt,
+    bd,
+    pr,
+    coef,
+    owner,
+    reach,
+    margin,
+    path,
+    draws,
+    patience,
+    corner_rounds,
+    least,
+    max_queries,
+    probe_resolution,
+    deadline,
+):  # pragma: no cover - compiled
+    """Greedy pass, shortcuts from ``draws`` (none: the greedy pass only), corner rounds.
+
+    Returns:
+        (path, queries used).
+    """
+    geo = (jt, bd, pr, coef, owner, reach, margin)
+    used = np.zeros(1, dtype=np.int64)
+    pts = _greedy(geo, path, least, max_queries, probe_resolution, deadline, used)
+    if draws.shape[0] > 0:
+        seg = _norms(pts)
+        idle = 0
+        for row in range(draws.shape[0]):
+            n = pts.shape[0]
+            if n < 3 or _now() > deadline or (patience >= 1 and idle >= patience):
+                break
+            idle += 1
+            u_i, u_j, ti, tj = draws[row, 0], draws[row, 1], draws[row, 2], draws[row, 3]
+            m = n - 1
+            i = min(int(u_i * m), m - 1)
+            j = min(int(u_j * (m - 1)), m - 2)
+            if j >= i:
+                j += 1
+            if i > j:
+                i, j = j, i
+            a = pts[i] + ti * (pts[i + 1] - pts[i])
+            b = pts[j] + tj * (pts[j + 1] - pts[j])
+            middle = 0.0
+            for k in range(i + 1, j):
+                middle += seg[k]
+            old = (1.0 - ti) * seg[i] + tj * seg[j] + middle
+            new = math.sqrt(np.sum((b - a) ** 2))
+            if new >= old - 1e-12:
+                continue
+            if _free(geo, a, b, least, max_queries, probe_resolution, used):
+                pts = np.concatenate(
+                    (pts[: i + 1], a.reshape(1, -1), b.reshape(1, -1), pts[j + 1 :])
+                )
+                seg = np.concatenate(
+                    (
+                        seg[:i],
+                        np.array([ti * seg[i], new, (1.0 - tj) * seg[j]]),
+                        seg[j + 1 :],
+                    )
+                )
+                idle = 0
+        pts = _greedy(geo, _dedupe(pts), least, max_queries, probe_resolution, deadline, used)
+    if corner_rounds > 0:
+        for _ in range(corner_rounds):
+            i = 1
+            while i < pts.shape[0] - 1:
+                if _now() > deadline:
+                    break
+                for f in (0.5, 0.25):
+                    a = pts[i] + f * (pts[i - 1] - pts[i])
+                    b = pts[i] + f * (pts[i + 1] - pts[i])
+                    if _free(geo, a, b, least, max_queries, probe_resolution, used):
+                        pts = np.concatenate(
+                            (pts[:i], a.reshape(1, -1), b.reshape(1, -1), pts[i + 1 :])
+                        )
+                        i += 1
+                        break
+                i += 1
+        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
+    return pts, used[0]
