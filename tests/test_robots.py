@@ -132,13 +132,15 @@ def test_certified_segments_are_free_on_other_robots(robot_name, group, request)
     _certificate_is_sound(scene, group, fixed, np.random.default_rng(7), 12)
 
 
-@pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates", "baxter-shelf"])
+@pytest.mark.parametrize(
+    "name", ["panda-shelf", "ur5-crates", "ur5-crates-capsules", "baxter-shelf"]
+)
 def test_scenarios_of_other_robots_load_with_valid_ends(name):
-
     scenario = load_scenario(name)
     start, goal, fixed = scenario.endpoints(scenario.group)
     checker = scenario.scene.checker(scenario.group, fixed=fixed)
-    assert checker.backend_name == "coal"  # meshes: the kernel does not cover them
+    # hulls: the kernel does not cover them; capsules: it does
+    assert checker.backend_name == ("kernel" if scenario.scene.robot.capsules else "coal")
     assert checker.is_valid(start) and checker.is_valid(goal)
     assert not checker.certify_segment(start, goal).free  # a planner is needed
 
@@ -167,6 +169,7 @@ def test_a_scenario_robot_section_is_validated(tmp_path):
 
     bad = {
         'example = "panda"\nconvex = "yes"': "convex",
+        'example = "panda"\nconvex = true\ncapsules = true': "exclude",
         'example = "panda"\nurdf = "x.urdf"': "one of",
         'generated = "dual_puma560"\nconvex = true': "apply to",
         'example = "panda"\nlocked = { panda_joint1 = "a" }': "locked",
@@ -222,3 +225,64 @@ def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_f
         else:
             refused += 1
     assert refused > 0  # the scene is close enough to the arm to refuse some motions
+
+
+def test_bounding_capsules_and_boxes_contain_their_points():
+    from bpfps.model import bounding_box, bounding_capsule
+
+    rng = np.random.default_rng(3)
+    for shape in range(20):
+        scale = rng.uniform(0.01, 0.3, size=3)
+        points = rng.normal(size=(rng.integers(4, 400), 3)) * scale + rng.normal(size=3)
+        if shape % 4 == 0:
+            points[:, rng.integers(3)] = 0.0  # flat: a plate
+        radius, half, placement = bounding_capsule(points)
+        local = (points - placement.translation) @ placement.rotation
+        along = np.clip(local[:, 2], -half, half)
+        gap = np.linalg.norm(local - np.c_[np.zeros((len(local), 2)), along], axis=1)
+        assert gap.max() <= radius
+        sides, box_at = bounding_box(points)
+        inside = np.abs((points - box_at.translation) @ box_at.rotation)
+        assert np.all(inside <= sides)
+        assert np.isclose(np.linalg.det(box_at.rotation), 1.0)
+
+
+def test_a_capsule_robot_is_conservative_runs_on_the_kernel_and_its_plans_are_free_for_meshes():
+    """UR5 with capsules: every pair at most as far apart as with the real meshes (so a
+    plan is free for the meshes too); the kernel covers it; plans of ur5-crates-capsules
+    pass an independent fine re-check on the mesh robot (Coal, no culling)."""
+    from bpfps.jointspace import plan_arm
+    from bpfps.recheck import PathRecheck
+
+    meshes = load_example_robot("ur5")
+    capsules = load_example_robot("ur5", capsules=True)
+    with pytest.raises(Exception, match="convex"):
+        load_example_robot("ur5", capsules=True, convex=True)
+    scenario = load_scenario("ur5-crates-capsules")
+    assert scenario.scene.robot.capsules
+    mesh_scene = Scene(meshes, safety_margin_m=scenario.scene.safety_margin_m)
+    capsule_scene = Scene(capsules, safety_margin_m=scenario.scene.safety_margin_m)
+    for name, obstacle in scenario.scene.obstacles.items():
+        mesh_scene.add_obstacle(name, obstacle)
+        capsule_scene.add_obstacle(name, obstacle)
+    group = scenario.group
+    g = meshes.group(group)
+    start, goal, fixed = scenario.endpoints(group)
+    mesh_checker = mesh_scene.checker(group, fixed=fixed, backend="coal")
+    capsule_checker = capsule_scene.checker(group, fixed=fixed)
+    assert capsule_checker.backend_name == "kernel" and mesh_checker.backend_name == "coal"
+    rng = np.random.default_rng(4)
+    compared = 0
+    for _ in range(40):
+        q = rng.uniform(g.lower, g.upper)
+        real = mesh_checker.pair_distances(q)
+        for pair, d in capsule_checker.pair_distances(q).items():
+            if pair in real:
+                assert d <= real[pair] + 1e-9, (pair, d, real[pair])
+                compared += 1
+    assert compared > 40 * 30
+    recheck = PathRecheck(mesh_scene, group, fixed)
+    for seed in range(5):
+        arm = plan_arm(scenario.scene, group, start, goal, rng=seed, fixed=fixed)
+        assert arm.result.success
+        assert recheck.path(arm.result.path, 0.002).free

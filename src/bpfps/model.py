@@ -17,7 +17,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from bpfps.errors import JointLimitError, ModelFileError, UnknownNameError, as_configuration
+from bpfps.errors import (
+    JointLimitError,
+    ModelFileError,
+    OptionError,
+    UnknownNameError,
+    as_configuration,
+)
 from bpfps.urdf.generate import DUAL_ARM_NAME, SINGLE_ARM_NAME
 
 #: Largest URDF/SRDF file accepted, in bytes (the generated dual URDF is ≈ 20 kB).
@@ -130,6 +136,15 @@ class RobotModel:
             a hull are 100-600× cheaper than to a mesh and never larger than to the mesh,
             so plans stay safe; they are more conservative near concave parts (UR5: the
             per-pair distance is up to 37 mm smaller, 11 mm at the 95th percentile).
+        capsules: replace every moving robot body that is not a capsule or sphere (meshes,
+            boxes, cylinders, ...) by a capsule that contains it (fitted along the body's
+            principal axes, the smallest of the three), and every fixed one (a base) by a
+            box that contains it; pairs on a joint and its child are then not checked
+            (their capsules meet at the joint). The compiled kernel then covers the robot:
+            each query is a few microseconds instead of Coal's 40-100 µs on hulls. Every
+            capsule contains its body, so plans stay safe for the real geometry; they are
+            more conservative still than hulls (a capsule fills the corners of a box or the
+            concave side of a link), which can close narrow passages. Not with ``convex``.
         groups: extra joint groups, name → joint names (added to the SRDF's).
         name: the robot's name (default: the URDF's).
 
@@ -153,9 +168,12 @@ class RobotModel:
         package_dirs: list[Path | str] | tuple[Path | str, ...] = (),
         locked: dict[str, float] | None = None,
         convex: bool = False,
+        capsules: bool = False,
         groups: dict[str, list[str]] | None = None,
         name: str | None = None,
     ) -> None:
+        if convex and capsules:
+            raise OptionError("capsules", capsules, "False when convex is True (one of them)")
         urdf_path = Path(urdf_path)
         _, urdf_root = read_xml(urdf_path, "robot")
         srdf_root = read_xml(srdf_path, "robot")[1] if srdf_path is not None else None
@@ -190,6 +208,8 @@ class RobotModel:
             )
         if convex:
             collision = _convex_hulls(collision)
+        if capsules:
+            collision = bounding_capsules(collision)
         collision.addAllCollisionPairs()
         if srdf_path is not None:
             try:
@@ -199,6 +219,8 @@ class RobotModel:
                     str(srdf_path), f"Pinocchio could not read it: {exc}"
                 ) from None
         _drop_rigid_pairs(model, collision)
+        if capsules:
+            _drop_adjacent_pairs(model, collision)
         self.name = name or urdf_root.get("name", urdf_path.stem)
         self.model = model
         self.collision_model = collision
@@ -207,6 +229,7 @@ class RobotModel:
         self.srdf_path = Path(srdf_path) if srdf_path is not None else None
         self.package_dirs = tuple(dirs)
         self.convex = bool(convex)
+        self.capsules = bool(capsules)
         self._visual_model: pin.GeometryModel | None = None
         self._scenes: weakref.WeakSet = weakref.WeakSet()  # told when the limits change
         self._end_effectors = _srdf_end_effectors(srdf_root)
@@ -495,6 +518,124 @@ def _convex_hulls(collision: pin.GeometryModel) -> pin.GeometryModel:
             copy.geometry = geometry.convex
         out.addGeometryObject(copy)
     return out
+
+
+def bounding_capsules(collision: pin.GeometryModel) -> pin.GeometryModel:
+    """The collision model with every moving body that is not a capsule or sphere replaced
+    by a capsule containing it (:func:`bounding_capsule`), and every fixed one (a base) that
+    is not a box by a box containing it (:func:`bounding_box`); names and joints kept."""
+    import coal
+
+    out = pin.GeometryModel()
+    for gobj in collision.geometryObjects:
+        copy = gobj.copy()
+        fixed = gobj.parentJoint == 0
+        keep = (coal.Box,) if fixed else (coal.Capsule, coal.Sphere)
+        if not isinstance(gobj.geometry, keep):
+            points = _shape_points(gobj.geometry)
+            in_joint = points @ gobj.placement.rotation.T + gobj.placement.translation
+            if fixed:  # a body that never moves (a base plate): a box fits it better
+                half_sides, placement = bounding_box(in_joint)
+                copy.geometry = coal.Box(*(2.0 * half_sides))
+            else:
+                radius, half, placement = bounding_capsule(in_joint)
+                copy.geometry = coal.Capsule(radius, 2.0 * half)
+            copy.placement = placement
+            copy.meshScale = np.ones(3)
+        out.addGeometryObject(copy)
+    return out
+
+
+def bounding_box(points: np.ndarray) -> tuple[np.ndarray, pin.SE3]:
+    """A box containing ``points`` (n, 3) along their principal axes: (half sides,
+    placement of its centre)."""
+    points = np.asarray(points, dtype=np.float64)
+    rel = points - points.mean(axis=0)
+    _, vectors = np.linalg.eigh(rel.T @ rel + 1e-18 * np.eye(3))
+    if np.linalg.det(vectors) < 0.0:
+        vectors[:, 0] = -vectors[:, 0]
+    local = points @ vectors
+    low, high = local.min(axis=0), local.max(axis=0)
+    half = 0.5 * (high - low) + 1e-9
+    return half, pin.SE3(vectors, vectors @ (0.5 * (low + high)))
+
+
+def _shape_points(shape) -> np.ndarray:
+    """Points whose convex hull contains ``shape`` (its own frame)."""
+    import coal
+
+    if isinstance(shape, coal.BVHModelBase):
+        return np.asarray(shape.vertices(), dtype=np.float64)
+    if isinstance(shape, coal.ConvexBase):
+        return np.asarray(shape.points(), dtype=np.float64)
+    if isinstance(shape, coal.Cylinder):  # its two end discs, sampled densely, radius grown
+        angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+        grow = 1.0 / np.cos(np.pi / 64)  # the 64-gon around the circle contains it
+        ring = np.stack([np.cos(angles), np.sin(angles)], axis=1) * shape.radius * grow
+        return np.concatenate(
+            [np.c_[ring, np.full(64, z)] for z in (-shape.halfLength, shape.halfLength)]
+        )
+    shape.computeLocalAABB()  # boxes and anything else: the corners of its bounding box
+    low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    return np.array(
+        [[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])]
+    )
+
+
+def bounding_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3]:
+    """A capsule containing ``points`` (n, 3): (radius, half length, placement with the
+    capsule's axis as the placement's z).
+
+    For each principal axis of the points: the radius is the largest distance from the
+    axis through their mean, and the segment is as short as that radius allows (each
+    point within the radius of the segment). The capsule of least volume is kept; a
+    tiny absolute slack (1e-9 m) covers rounding.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    centre = points.mean(axis=0)
+    rel = points - centre
+    _, vectors = np.linalg.eigh(rel.T @ rel + 1e-18 * np.eye(3))
+    best = None
+    for axis in vectors.T:
+        t = rel @ axis
+        perp = np.linalg.norm(rel - np.outer(t, axis), axis=1)
+        radius = float(perp.max())
+        room = np.sqrt(np.maximum(radius**2 - perp**2, 0.0))
+        lo, hi = float((t + room).min()), float((t - room).max())
+        if lo > hi:  # a sphere is enough
+            mid = 0.5 * (lo + hi)
+            radius = float(np.linalg.norm(rel - mid * axis, axis=1).max())
+            lo = hi = mid
+        radius += 1e-9  # after the segment is fixed: the slack covers its rounding
+        volume = np.pi * radius**2 * (hi - lo) + 4.0 / 3.0 * np.pi * radius**3
+        if best is None or volume < best[0]:
+            best = (volume, radius, 0.5 * (hi - lo), centre + 0.5 * (lo + hi) * axis, axis)
+    _, radius, half, middle, axis = best
+    return radius, half, pin.SE3(_frame_with_z(axis), middle)
+
+
+def _frame_with_z(z: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``z``."""
+    z = z / np.linalg.norm(z)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def _drop_adjacent_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:
+    """Remove pairs whose bodies sit on a joint and its child (MoveIt's "adjacent" rule):
+    their capsules overlap at the shared joint by construction."""
+    objects = collision.geometryObjects
+    adjacent = [
+        (cp.first, cp.second)
+        for cp in list(collision.collisionPairs)
+        if (a := objects[cp.first].parentJoint)
+        and (b := objects[cp.second].parentJoint)
+        and (model.parents[a] == b or model.parents[b] == a)
+    ]
+    for a, b in adjacent:
+        collision.removeCollisionPair(pin.CollisionPair(a, b))
 
 
 def _drop_rigid_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:

@@ -26,6 +26,7 @@ The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherw
     srdf = "my_robot.srdf"
     package_dirs = ["meshes"]    # where package:// URIs resolve
     convex = true                # convex hulls for mesh bodies (faster, conservative)
+    capsules = true              # or: a capsule around every body (kernel speed; not with convex)
     locked = { head_pan = 0.0 }  # joints held at fixed values (prismatic ones: at 0)
     group = "arm"                # the group to plan (default: main, or the only one)
     [robot.groups]               # extra joint groups
@@ -62,6 +63,7 @@ _ROBOT_KEYS = {
     "srdf",
     "package_dirs",
     "convex",
+    "capsules",
     "locked",
     "group",
     "groups",
@@ -193,10 +195,13 @@ def _robot(section: object, path: Path) -> RobotModel:
     if len(sources) > 1:
         raise ModelFileError(where, f"[robot]: give one of generated, example, urdf, not {sources}")
     options: dict[str, object] = {}
-    if "convex" in section:
-        if not isinstance(section["convex"], bool):
-            raise ModelFileError(where, "[robot] convex must be true or false")
-        options["convex"] = section["convex"]
+    for key in ("convex", "capsules"):
+        if key in section:
+            if not isinstance(section[key], bool):
+                raise ModelFileError(where, f"[robot] {key} must be true or false")
+            options[key] = section[key]
+    if options.get("convex") and options.get("capsules"):
+        raise ModelFileError(where, "[robot]: convex and capsules exclude each other")
     if "locked" in section:
         locked = section["locked"]
         if not isinstance(locked, dict) or not all(
