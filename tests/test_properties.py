@@ -12,7 +12,7 @@ Beyond the returned path, every segment the planner *certified* free while it pl
 independent fine check: the certificate itself is fuzzed, not only its final product.
 
 The CI sample is small (``BPFPS_FUZZ`` examples per property, default 12); the longer run
-is ``BPFPS_FUZZ=1500 pytest -s tests/test_properties.py`` (see the closing note for its
+is ``BPFPS_FUZZ=1300 pytest -s tests/test_properties.py`` (see the closing note for its
 counts). The counts of plans and checked segments are printed.
 """
 

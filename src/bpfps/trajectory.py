@@ -403,13 +403,21 @@ def _grid_for_line(n_grid: int, extra) -> np.ndarray:
     return np.array(out)
 
 
-def _profile_toppra(D, vmax, amax, wp_fracs_per_line, n_grid, switch_points):
+def load_toppra() -> None:
+    """Import toppra now (about 0.6 s the first time in a process), so that callers who
+    time their work (``plan_dual``) do not time the import."""
     global _CLASSES
-    import toppra.algorithm as ta_algo
-    from toppra.algorithm.algorithm import ParameterizationReturnCode
+    import toppra.algorithm  # noqa: F401
 
     if _CLASSES is None:
         _CLASSES = _toppra_classes()
+
+
+def _profile_toppra(D, vmax, amax, wp_fracs_per_line, n_grid, switch_points):
+    import toppra.algorithm as ta_algo
+    from toppra.algorithm.algorithm import ParameterizationReturnCode
+
+    load_toppra()
     _Polyline, _ZeroVelocityAt = _CLASSES
     L, dof = D.shape
     v, a, s1 = _trapezoid(D, vmax, amax)
