@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -62,22 +63,30 @@ def test_planner_different_seeds_give_different_trees(e2, name: str) -> None:
 @pytest.mark.parametrize("name", list(PLANNERS))
 def test_planner_solves_e2_and_paths_pass_independent_check(e2, name: str) -> None:
     centres, radii = TABLE4_SPHERES
-    solved = 0
+    options = PLANNERS[name]
+    statuses = []
     for seed in range(20):
-        result = plan(e2, PLANNERS[name], seed)
+        t = time.perf_counter()
+        result = plan(e2, options, seed)
+        outside = time.perf_counter() - t
+        statuses.append(result.status)
+        # every outcome counts: an unsolved run ends at a cap, within the cap (outside clock)
+        assert result.wall_time_s <= outside and outside <= options.max_time_s * 1.1 + 0.05
         if not result.success:
+            assert result.status in (PlanStatus.TIME_CAP, PlanStatus.ITERATION_CAP)
             continue
-        solved += 1
         np.testing.assert_array_equal(result.path[0], e2.start)
         np.testing.assert_array_equal(result.path[-1], e2.goal)
         assert not path_collides_sampled(result.path, centres, radii, 0.1)
         assert not path_collides_sampled(result.raw_path, centres, radii, 0.1)
-        assert result.path_length <= result.raw_path.shape[0] * 1e9  # finite
+        segments = np.linalg.norm(np.diff(result.path, axis=0), axis=1)
+        raw = np.linalg.norm(np.diff(result.raw_path, axis=0), axis=1).sum()
+        assert result.path_length == pytest.approx(segments.sum(), rel=1e-12)
+        assert result.path_length <= raw + 1e-9  # optimising never lengthens
         assert result.path_length >= np.linalg.norm(e2.goal - e2.start)
         assert result.path_nodes == result.path.shape[0]
-        assert result.collision_queries > 0
-        assert result.wall_time_s > 0
-    assert solved >= 19
+        assert result.collision_queries >= result.path_nodes - 1  # each edge was checked
+    assert statuses.count(PlanStatus.SOLVED) >= 19
 
 
 @pytest.mark.parametrize("name", ["G-RRT", "VT-RRT", "GBI-RRT", "RRT-Connect", "A+B+C+D"])
