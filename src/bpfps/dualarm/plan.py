@@ -99,6 +99,10 @@ class DualArmOptions:
         horizons: the slave's arrival times tried, as multiples of max(T_main, T_direct),
             each >= 1; a plan found is then compressed in time as far as it stays certified.
             Default (4.0, 8.0).
+        rounds: the horizons are tried in rounds; round k gives each horizon this share of
+            the slave's time cap (increasing, the last 1.0). A short first round over every
+            horizon keeps one hard horizon from holding the plan up while an easier one
+            would solve at once. Default (0.05, 1.0).
         time_scale: rad of space-time per second. Default 1.0.
         parameterization: ``"toppra"`` or ``"analytic"`` (the same time-optimal profile in
             closed form). Default "toppra".
@@ -114,6 +118,7 @@ class DualArmOptions:
         default_factory=lambda: PUMA560_ACCELERATION_LIMITS.copy()
     )
     horizons: tuple[float, ...] = (4.0, 8.0)
+    rounds: tuple[float, ...] = (0.05, 1.0)
     time_scale: float = 1.0
     parameterization: Literal["toppra", "analytic"] = "toppra"
     replay_step_s: float = 0.001
@@ -131,6 +136,14 @@ class DualArmOptions:
             not isinstance(h, int | float) or not (1.0 <= h < np.inf) for h in self.horizons
         ):
             raise OptionError("horizons", self.horizons, "factors >= 1")
+        rounds = self.rounds
+        if (
+            not rounds
+            or any(not isinstance(r, int | float) or not (0.0 < r <= 1.0) for r in rounds)
+            or list(rounds) != sorted(rounds)
+            or rounds[-1] != 1.0
+        ):
+            raise OptionError("rounds", rounds, "increasing shares in (0, 1], the last 1.0")
         if self.parameterization not in ("toppra", "analytic"):
             raise OptionError("parameterization", self.parameterization, "'toppra', 'analytic'")
         for name in ("time_scale", "replay_step_s", "replay_max_step_rad"):
@@ -417,14 +430,15 @@ def _prioritised(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
         o.time_scale,
     )
     result.timings_s["planning"] += time.perf_counter() - t0
-    for factor in o.horizons:
+    cap = slave_options.max_time_s
+    for share, factor in itertools.product(o.rounds, o.horizons):
         horizon = base * factor
         t0 = time.perf_counter()
         checker.set_horizon(horizon)
         problem = Problem(
             checker.space(), checker, checker.state(start, 0.0), checker.state(goal, horizon)
         )
-        last = plan(problem, slave_options, gen)
+        last = plan(problem, replace(slave_options, max_time_s=cap * share), gen)
         result.timings_s["planning"] += time.perf_counter() - t0
         if last.success:
             result.horizon_s = horizon
