@@ -230,6 +230,10 @@ def test_plan_dual_reports_a_start_in_collision_without_planning():
     [
         {"mode": "sideways"},
         {"horizons": (0.5,)},
+        {"rounds": (0.5,)},  # the last round must give the full cap
+        {"rounds": (1.0, 0.5)},  # increasing
+        {"rounds": ()},
+        {"rounds": (0.0, 1.0)},
         {"velocity_limits": np.zeros(6)},
         {"replay_step_s": 0.0},
     ],
