@@ -22,6 +22,7 @@ import contextlib
 import io
 import math
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
@@ -58,9 +59,12 @@ def ompl_available() -> bool:
 
 
 def pyroboplan_available() -> bool:
-    """True when pyroboplan's planning modules import."""
+    """True when pyroboplan's planning modules import (imported here, with meshcat's
+    deprecation warning that its visualisation import raises filtered)."""
     try:
-        import pyroboplan.planning.rrt  # noqa: F401
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import pyroboplan.planning.rrt  # noqa: F401
     except ImportError:
         return False
     return True
