@@ -93,14 +93,15 @@ def test_baxter_has_two_arms_and_a_14_dof_group(baxter):
     assert baxter.group("left_arm").size == 7
 
 
-def _certificate_is_sound(scene, group, fixed, rng, segments):
-    """Certified segments re-checked by Coal collision every 0.002 rad on the full model."""
+def _certificate_is_sound(scene, group, fixed, rng, segments, lengths=(0.1, 0.6)) -> int:
+    """Certified segments (``lengths`` rad long, from valid states) re-checked by Coal
+    collision every 0.002 rad on the full model; returns how many were refused."""
     from bpfps.recheck import PathRecheck
 
     checker = scene.checker(group, fixed=fixed)
     g = scene.robot.group(group)
     recheck = PathRecheck(scene, group, fixed)
-    certified = 0
+    certified = refused = 0
     tries = 0
     while certified < segments and tries < 50 * segments:
         tries += 1
@@ -108,11 +109,14 @@ def _certificate_is_sound(scene, group, fixed, rng, segments):
         if not checker.is_valid(a):
             continue
         d = rng.normal(size=g.size)
-        b = np.clip(a + rng.uniform(0.1, 0.6) * d / np.linalg.norm(d), g.lower, g.upper)
+        b = np.clip(a + rng.uniform(*lengths) * d / np.linalg.norm(d), g.lower, g.upper)
         if checker.certify_segment(a, b).free:
             certified += 1
             assert recheck.path(np.stack([a, b]), 0.002).free, (a, b)
+        else:
+            refused += 1
     assert certified == segments
+    return refused
 
 
 @pytest.mark.parametrize(
@@ -192,7 +196,6 @@ def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_f
     """The Coal back-end answers states with a collision call (the margin as Coal's security
     margin) and certifies with one class per reach row: both against plain distances and an
     independent fine re-check, on the long motions (up to 3 rad) the planners ask for."""
-    from bpfps.recheck import PathRecheck
 
     scenario = load_scenario(name)
     group = scenario.group
@@ -211,19 +214,7 @@ def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_f
             assert backend.is_collision_free(q) == (clearance > 0.0), clearance
             agree += 1
     assert agree > 250
-    recheck = PathRecheck(scenario.scene, group, fixed)
-    certified = refused = 0
-    while certified < 10:
-        a = rng.uniform(g.lower, g.upper)
-        if not checker.is_valid(a):
-            continue
-        d = rng.normal(size=g.size)
-        b = np.clip(a + rng.uniform(0.5, 3.0) * d / np.linalg.norm(d), g.lower, g.upper)
-        if checker.certify_segment(a, b).free:
-            certified += 1
-            assert recheck.path(np.stack([a, b]), 0.002).free, (a, b)
-        else:
-            refused += 1
+    refused = _certificate_is_sound(scenario.scene, group, fixed, rng, 10, lengths=(0.5, 3.0))
     assert refused > 0  # the scene is close enough to the arm to refuse some motions
 
 

@@ -29,7 +29,6 @@ Example::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +36,7 @@ import pinocchio as pin
 
 from bpfps.checker import Backend, GroupChecker
 from bpfps.collision.kernel import batch_frames, path_frames_length
-from bpfps.collision.validators import densify
+from bpfps.collision.validators import check_resolution, densify
 from bpfps.errors import OptionError
 from bpfps.field import WitnessRepulsion
 from bpfps.planner import (
@@ -292,10 +291,10 @@ def flange_path_length(
     """Cartesian length swept by the group's flange(s) along ``path``, in metres.
 
     Each segment is sampled every ``resolution`` rad; with two arms, their lengths add.
-    With the kernel, one compiled pass per flange (no sample array is built).
+    With the kernel, one compiled pass over the path for every flange at once (no sample
+    array is built).
     """
-    if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
-        raise OptionError("resolution", resolution, "a finite step > 0 rad")
+    check_resolution(resolution)
     path = np.asarray(path, dtype=np.float64)
     if checker.backend_name == "kernel" and len(path) >= 2:
         model = checker.model

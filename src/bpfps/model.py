@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 import weakref
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -218,7 +219,7 @@ class RobotModel:
                 raise ModelFileError(
                     str(srdf_path), f"Pinocchio could not read it: {exc}"
                 ) from None
-        _drop_rigid_pairs(model, collision)
+        _drop_rigid_pairs(collision)
         if capsules:
             _drop_adjacent_pairs(model, collision)
         self.name = name or urdf_root.get("name", urdf_path.stem)
@@ -623,31 +624,29 @@ def _frame_with_z(z: np.ndarray) -> np.ndarray:
     return np.stack([x, np.cross(z, x), z], axis=1)
 
 
+def _drop_pairs(collision: pin.GeometryModel, between: Callable[[int, int], bool]) -> None:
+    """Remove the pairs whose bodies' parent joints satisfy ``between(joint_a, joint_b)``
+    (the index pairs are copied first: removing while iterating corrupts the list)."""
+    objects = collision.geometryObjects
+    dropped = [
+        (cp.first, cp.second)
+        for cp in list(collision.collisionPairs)
+        if between(objects[cp.first].parentJoint, objects[cp.second].parentJoint)
+    ]
+    for a, b in dropped:
+        collision.removeCollisionPair(pin.CollisionPair(a, b))
+
+
 def _drop_adjacent_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:
     """Remove pairs whose bodies sit on a joint and its child (MoveIt's "adjacent" rule):
     their capsules overlap at the shared joint by construction."""
-    objects = collision.geometryObjects
-    adjacent = [
-        (cp.first, cp.second)
-        for cp in list(collision.collisionPairs)
-        if (a := objects[cp.first].parentJoint)
-        and (b := objects[cp.second].parentJoint)
-        and (model.parents[a] == b or model.parents[b] == a)
-    ]
-    for a, b in adjacent:
-        collision.removeCollisionPair(pin.CollisionPair(a, b))
+    parents = model.parents
+    _drop_pairs(collision, lambda a, b: bool(a and b and (parents[a] == b or parents[b] == a)))
 
 
-def _drop_rigid_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:
+def _drop_rigid_pairs(collision: pin.GeometryModel) -> None:
     """Remove pairs whose two bodies sit on the same joint (rigid to each other)."""
-    objects = collision.geometryObjects
-    rigid = [
-        (cp.first, cp.second)
-        for cp in list(collision.collisionPairs)
-        if objects[cp.first].parentJoint == objects[cp.second].parentJoint
-    ]
-    for a, b in rigid:
-        collision.removeCollisionPair(pin.CollisionPair(a, b))
+    _drop_pairs(collision, lambda a, b: a == b)
 
 
 def _reduce(full: pin.Model, reduced: pin.Model, q: np.ndarray) -> np.ndarray:

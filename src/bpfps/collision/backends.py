@@ -71,7 +71,6 @@ class CoalBackend:
         self._has_external = bool((~pairs.internal).any())
         self._has_internal = bool(pairs.internal.any())
         self._results = self.geometry_data.distanceResults
-        self._indices = pairs.indices.tolist()
         self.external_reach = pairs.external_reach
         self.internal_reach = pairs.internal_reach
         self.cap = pairs.culled_clearance_m
@@ -287,8 +286,8 @@ class KernelBackend:
         self.certify(q, b, 1e-4, 4, 2)
         self.advance(q, b, 1e-4, 4, 2, 2, 0.02)
         self.extend(q, b, 0.5, True, 1e-4, 4, 0.2, 2, 0.02)
-        self.min_clearance_batch(np.stack([q, b]))
         path = np.stack([q, b])
+        self.min_clearance_batch(path)
         kernel.batch_frames(self.jt, path, 0, np.eye(3), np.zeros(3))
         kernel.path_frames_length(
             self.jt, path, np.zeros(1, dtype=np.int64), np.eye(3)[None], np.zeros((1, 3)), 0.5

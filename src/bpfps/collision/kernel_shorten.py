@@ -3,8 +3,7 @@
 On the paper's problem a plan finds its path in about 1 ms and then spends three times that
 shortening it: some 130 certified motion checks, each a Python call into the kernel, inside
 Python loops. Here the same stages run in one compiled call, with the kernel's certified
-check (:func:`bpfps.collision.march.certify` on :func:`bpfps.collision.kernel.
-_segment_context`) called directly:
+check (:func:`bpfps.collision.kernel.certify_segment`) called directly:
 
 1. the greedy pass ("farthest": from each kept node, the farthest node with a free motion);
 2. random shortcuts between points on two segments, from the caller's draws (the same
@@ -28,7 +27,7 @@ import warnings
 
 import numpy as np
 
-from bpfps.collision.kernel import _certify, _segment_context
+from bpfps.collision.kernel import certify_segment
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -52,8 +51,9 @@ def _free(geo, a, b, least, max_queries, probe_resolution, used):  # pragma: no 
         length2 += (b[k] - a[k]) ** 2
     length = math.sqrt(length2)
     probes = int(math.ceil(length / probe_resolution)) if length > 0.0 else 0  # noqa: RUF046
-    ctx = _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
-    free, n, _ = _certify(ctx, pr.shape[0], least, max_queries, probes)
+    free, n = certify_segment(
+        jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probes
+    )
     used[0] += n
     return free
 

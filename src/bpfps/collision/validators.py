@@ -301,6 +301,12 @@ def interpolate_at(a: np.ndarray, b: np.ndarray, resolution: float, with_s: bool
     yield (1.0, b) if with_s else b
 
 
+def check_resolution(resolution: object) -> None:
+    """Raise :class:`~bpfps.errors.OptionError` unless ``resolution`` is a finite step > 0."""
+    if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
+        raise OptionError("resolution", resolution, "a finite step > 0 rad")
+
+
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     """The path's configurations with every segment sampled at most ``resolution`` apart.
 
@@ -309,8 +315,7 @@ def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     Raises:
         OptionError: ``resolution`` not a finite number > 0.
     """
-    if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
-        raise OptionError("resolution", resolution, "a finite step > 0 rad")
+    check_resolution(resolution)
     path = np.asarray(path, dtype=np.float64)
     if path.shape[0] < 2:
         return path.copy()

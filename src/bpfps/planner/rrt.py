@@ -316,23 +316,25 @@ class _Run:
         else:
             raw = _dedupe(raw_path)
             path = raw
-            fast = getattr(self.checker, "shorten_path", None) if optimize else None
-            if fast is not None:  # the same stages in one compiled call
+            fast = getattr(self.checker, "shorten_path", None)
+            if optimize and fast is not None:  # the same stages in one compiled call
+                # the draws shorten_shortcut would make, so that the generator advances alike
                 draws = self.gen.random((self.shortcuts, 4)) if self.shortcuts else None
                 path = fast(raw, draws, self.patience, self.corners, self.deadline)
-            elif optimize and self.shortcuts:
-                path = shorten_shortcut(
-                    raw,
-                    self.checker,
-                    self.gen,
-                    self.shortcuts,
-                    deadline=self.deadline,
-                    patience=self.patience,
-                )
             elif optimize:
-                path = shorten_greedy(raw, self.checker, deadline=self.deadline)
-            if optimize and self.corners and fast is None:
-                path = cut_corners(path, self.checker, self.corners, deadline=self.deadline)
+                if self.shortcuts:
+                    path = shorten_shortcut(
+                        raw,
+                        self.checker,
+                        self.gen,
+                        self.shortcuts,
+                        deadline=self.deadline,
+                        patience=self.patience,
+                    )
+                else:
+                    path = shorten_greedy(raw, self.checker, deadline=self.deadline)
+                if self.corners:
+                    path = cut_corners(path, self.checker, self.corners, deadline=self.deadline)
         wall = time.perf_counter() - self.t0
         return PlanResult(
             status=status,
