@@ -32,8 +32,12 @@ def _nearest(nodes, n, q):  # pragma: no cover - compiled
     return arg, best
 
 
-# compile (or load from numba's cache) at import, never inside a planner's time cap
+# compile (or load from numba's cache) at import, never inside a planner's time cap: for
+# writable and read-only queries (the planners' batched uniform draws are read-only views)
 _nearest(np.zeros((1, 1)), 1, np.zeros(1))
+_READ_ONLY = np.zeros(1)
+_READ_ONLY.flags.writeable = False
+_nearest(np.zeros((1, 1)), 1, _READ_ONLY)
 
 
 class ArrayTree:
@@ -75,10 +79,9 @@ class ArrayTree:
 
     def nearest(self, q: np.ndarray) -> tuple[int, float]:
         """Index of the node nearest to ``q`` and its squared distance."""
-        if not (q.flags.writeable and q.flags.c_contiguous and q.dtype == np.float64):
-            q = np.array(q, dtype=np.float64)  # one compiled version for every call
-        i, d2 = _nearest(self.nodes, self.n, q)
-        return int(i), float(d2)
+        if q.dtype != np.float64:
+            q = q.astype(np.float64)
+        return _nearest(self.nodes, self.n, q)
 
     def branch(self, i: int) -> np.ndarray:
         """States from the root to node ``i`` (inclusive), shape (k, dim)."""

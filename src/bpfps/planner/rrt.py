@@ -39,6 +39,7 @@ import numpy as np
 
 from bpfps.errors import OptionError
 from bpfps.planner._arraytree import ArrayTree
+from bpfps.planner._compiled import bpfps_proposal
 from bpfps.planner.core import PlanResult, PlanStatus, Problem, RngLike, make_rng
 from bpfps.planner.optimize import cut_corners, shorten_greedy, shorten_shortcut
 from bpfps.planner.options import (
@@ -92,10 +93,6 @@ class _Draws:
         return self.gammas[k], self.states[k]
 
 
-def _inside(q: np.ndarray, lower: list[float], upper: list[float]) -> bool:
-    return all(lo <= v <= hi for lo, v, hi in zip(lower, q.tolist(), upper, strict=True))
-
-
 def steer(near: np.ndarray, toward: np.ndarray, length: float) -> tuple[np.ndarray, float]:
     """The point at most ``length`` from ``near`` toward ``toward``, and its distance.
 
@@ -128,6 +125,16 @@ class _Extend:
         if self.certified and self.advance is None:
             raise OptionError("step_rule", rule, "a checker with advance() for 'certified'")
 
+    def to(self, near: np.ndarray, target: np.ndarray, forward: bool) -> np.ndarray | None:
+        """The extension all the way to ``target`` (which differs from ``near``): the state
+        reached (``target`` itself when the rule checks the whole step), or None."""
+        if self.fast is not None:
+            return self.fast(near, target, math.inf, forward, self.certified)[0]
+        if not self.certified:
+            ok = self.check(near, target) if forward else self.check(target, near)
+            return target if ok else None
+        return self._advance(near, target, target, forward)[0]
+
     def __call__(
         self, near: np.ndarray, toward: np.ndarray, length: float, forward: bool
     ) -> tuple[np.ndarray | None, bool]:
@@ -139,6 +146,9 @@ class _Extend:
         if not self.certified:
             ok = self.check(near, target) if forward else self.check(target, near)
             return (target, target is toward) if ok else (None, False)
+        return self._advance(near, target, toward, forward)
+
+    def _advance(self, near, target, toward, forward) -> tuple[np.ndarray | None, bool]:
         s = self.advance(near, target, forward)
         if s >= 1.0:
             return target, target is toward
@@ -562,7 +572,7 @@ def _plan_bidirectional(
     draws = _Draws(run.gen, space.lower, space.upper)
     checker = problem.checker
     extend = _Extend(checker, o.step_rule)
-    lower, upper = space.lower.tolist(), space.upper.tolist()
+    lower_a, upper_a = space.lower, space.upper
     cap = _capacity(o.max_iterations)
     trees = [ArrayTree(problem.start, cap), ArrayTree(problem.goal, cap)]
     delta = o.step_size
@@ -584,6 +594,7 @@ def _plan_bidirectional(
     reps: list[np.ndarray] = []
     if use_rep:
         reps = [np.full_like(t.nodes, np.nan) for t in trees]
+    no_rep = np.zeros(space.dim)
     failures = [np.zeros(cap, dtype=np.int64) for _ in trees] if o.node_failures else []
     stall = _Stall(o.stall_iterations, o.fallback_iterations)
     # adaptive step: each node's share of δ (see _NodeSteps)
@@ -618,12 +629,7 @@ def _plan_bidirectional(
             side = 1 - side
             continue
         q_near = a.nodes[i_near]
-        d1 = q_rand - q_near
         n1 = math.sqrt(d2)
-        dg = goal - q_near
-        ng2 = float(dg @ dg)
-        ng = math.sqrt(ng2)
-        dot = float(d1 @ dg)
         # adaptive steps: every other extension (by a bit of γ below its first ten, which is
         # independent of the comparisons with Pa) takes the node's factor, the rest the full δ
         delta_a = delta
@@ -634,41 +640,41 @@ def _plan_bidirectional(
             and (gamma * 1024.0) % 1.0 < ADAPT_SHARE
         ):
             delta_a = delta * steps[side].factor[i_near]
-        if use_b and heuristics:
-            # θ <= π/2  <=>  D1·D2 >= 0 (θ = 0 when Qnear is the goal itself)
-            step = delta_a * (2.0 - gamma) if dot >= 0.0 else delta_a * gamma
-        else:
-            step = delta_a
         field_step = heuristics and use_c and (goal_sample or field_for_uniform)
+        rep = no_rep
+        if field_step and use_rep:
+            rep = reps[side][i_near]
+            if rep[0] != rep[0]:  # NaN: first use of this node
+                rep[:] = _repulsion_vector(problem.field, q_near, o.repulsion_distance)
+        # parts B and C in one compiled call: S, the field's target and whether it is usable
+        step, dot, ng, proposed, _nf, usable = bpfps_proposal(
+            q_near,
+            q_rand,
+            goal,
+            d2,
+            gamma,
+            delta_a,
+            use_b and heuristics,
+            field_step,
+            kr,
+            kg,
+            rep,
+            k_rep,
+            o.repulsion_fade,
+            lower_a,
+            upper_a,
+        )
         took_fallback = False
-        proposed = None
         if field_step:
-            # F = α·D1 + β·D2 with α = S·kr/|D1|, β = S·kg/|D2|; |F| from the dot products
-            alpha = step * kr / n1
-            beta = step * kg / ng if ng > 0.0 else 0.0
-            if use_rep:
-                rep = reps[side][i_near]
-                if rep[0] != rep[0]:  # NaN: first use of this node
-                    rep[:] = _repulsion_vector(problem.field, q_near, o.repulsion_distance)
-                weight = step * k_rep
-                if o.repulsion_fade > 0.0:
-                    weight *= min(1.0, ng / o.repulsion_fade)
-                force = d1 * alpha + dg * beta + weight * rep
-                nf = math.sqrt(float(force @ force))
-            else:
-                nf2 = alpha * alpha * d2 + beta * beta * ng2 + 2.0 * alpha * beta * dot
-                nf = math.sqrt(max(nf2, 0.0))
-                force = d1 * alpha + dg * beta
-            scale = ng / nf if nf > ng > 0.0 else 1.0
-            proposed = q_near + force * scale
             q_new = None
-            if nf > 0.0 and _inside(proposed, lower, upper):
-                q_new, _ = extend(q_near, proposed, math.inf, forward)
+            if usable:
+                q_new = extend.to(q_near, proposed, forward)
             if q_new is None and fallback:
                 took_fallback = True
                 proposed = None
                 q_new, _ = extend(q_near, q_rand, delta_a, forward)
         else:
+            proposed = None
             q_new, _ = extend(q_near, q_rand, step, forward)
         ok = q_new is not None
         if recorder is not None:
