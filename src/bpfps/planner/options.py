@@ -326,10 +326,12 @@ class BPFPSOptions:
         repulsion_fade: the repulsion fades linearly to zero within this distance of the
             tree's goal (the goal may lie close to obstacles), space unit, >= 0; 0: no
             fade. Default 0.0.
-        adaptive_step: beyond the paper: each tree's step is δ times a factor that halves
-            when one of its extensions is refused and grows by 1.5 (up to 1) when one
-            succeeds, so a tree rooted in a narrow passage takes small steps while the other
-            keeps long ones. Default False.
+        adaptive_step: beyond the paper: each node keeps a step factor that halves (down
+            to ``min_step_fraction``) when an extension from it is refused; a new node
+            starts at 1. A stuck tree (the other one holds over 100 nodes and 20× as many)
+            takes its node's factor on half of its extensions, and CONNECT takes it once
+            the trees hold over 30 nodes together, so a tree at the mouth of a narrow
+            passage also tries short steps. Default False.
         min_step_fraction: the smallest factor of ``adaptive_step``, in (0, 1]. Default 0.1.
         shortcut_attempts: with ``optimize`` (part D), random shortcuts tried after the
             greedy pass (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0.

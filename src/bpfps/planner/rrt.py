@@ -56,6 +56,10 @@ _INITIAL_CAPACITY = 256
 _DRAW_BATCH = 64
 
 ADAPT_SHARE = 0.5
+#: CONNECT takes its nodes' step factors only once the two trees hold more nodes than
+#: this: early on a refused CONNECT says little about the room there, and short CONNECT
+#: steps fill the trees with nodes by the obstacles (docs/planners.md, the sweep).
+CONNECT_ADAPT_NODES = 30
 STUCK_MIN = 100
 STUCK_RATIO = 20
 
@@ -166,15 +170,18 @@ def _connect(
     forward: bool,
     deadline: float,
     steps: _NodeSteps | None = None,
+    scaled: bool = True,
 ) -> tuple[bool, int]:
     """Kuffner's CONNECT: grow ``tree`` from node ``start`` toward ``target`` until it gets
     there (True) or an extension is refused or the deadline passes (False); the last node.
 
-    With ``steps`` each extension takes its node's own share of ``step`` (and updates it).
+    With ``steps`` the per-node step factors are kept up to date (a refusal halves the
+    node's, a new node gets its own) and, when ``scaled``, each extension takes its node's
+    share of ``step``.
     """
     i = start
     while True:
-        length = step if steps is None else step * steps.factor[i]
+        length = step * steps.factor[i] if steps is not None and scaled else step
         new, reached = extend(tree.nodes[i], target, length, forward)
         if new is None:
             if steps is not None and not reached:
@@ -714,6 +721,7 @@ def _plan_bidirectional(
                     not forward,
                     run.deadline,
                     None if steps is None else steps[1 - side],
+                    a.n + b.n > CONNECT_ADAPT_NODES,
                 )
                 if reached:
                     return run.finish(
