@@ -106,7 +106,9 @@ def test_kernel_raises_KernelUnsupported_for_a_mesh_and_the_checker_falls_back_t
     with pytest.raises(KernelUnsupported, match="plate"):
         kernel.kernel_model(robot.model, robot.collision_model)
     scene = Scene(robot)
-    assert scene.checker("main").backend_name == "coal"
+    # Coal answers, with the kernel's bounding capsule of the plate as a first filter
+    assert scene.checker("main").backend_name == "coal-bounded"
+    assert scene.checker("main", backend="coal").backend_name == "coal"
     with pytest.raises(OptionError, match="kernel does not cover"):
         scene.checker("main", backend="kernel")
 

@@ -93,12 +93,14 @@ def test_baxter_has_two_arms_and_a_14_dof_group(baxter):
     assert baxter.group("left_arm").size == 7
 
 
-def _certificate_is_sound(scene, group, fixed, rng, segments, lengths=(0.1, 0.6)) -> int:
+def _certificate_is_sound(
+    scene, group, fixed, rng, segments, lengths=(0.1, 0.6), backend="auto"
+) -> int:
     """Certified segments (``lengths`` rad long, from valid states) re-checked by Coal
     collision every 0.002 rad on the full model; returns how many were refused."""
     from bpfps.recheck import PathRecheck
 
-    checker = scene.checker(group, fixed=fixed)
+    checker = scene.checker(group, fixed=fixed, backend=backend)
     g = scene.robot.group(group)
     recheck = PathRecheck(scene, group, fixed)
     certified = refused = 0
@@ -143,8 +145,9 @@ def test_scenarios_of_other_robots_load_with_valid_ends(name):
     scenario = load_scenario(name)
     start, goal, fixed = scenario.endpoints(scenario.group)
     checker = scenario.scene.checker(scenario.group, fixed=fixed)
-    # hulls: the kernel does not cover them; capsules: it does
-    assert checker.backend_name == ("kernel" if scenario.scene.robot.capsules else "coal")
+    # hulls: the kernel does not cover them (Coal, with the kernel's bounds); capsules: it does
+    expected = "kernel" if scenario.scene.robot.capsules else "coal-bounded"
+    assert checker.backend_name == expected
     assert checker.is_valid(start) and checker.is_valid(goal)
     assert not checker.certify_segment(start, goal).free  # a planner is needed
 
@@ -192,17 +195,20 @@ def test_a_scenario_robot_section_is_validated(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
-def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_free(name):
-    """The Coal back-end answers states with a collision call (the margin as Coal's security
-    margin) and certifies with one class per reach row: both against plain distances and an
-    independent fine re-check, on the long motions (up to 3 rad) the planners ask for."""
+@pytest.mark.parametrize("which", ["coal", "bounded"])
+def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_free(name, which):
+    """The Coal back-ends answer states with a collision call (the margin as Coal's security
+    margin; "bounded": the kernel's bounding bodies first) and certify with one class per
+    reach row: both against plain distances and an independent fine re-check, on the long
+    motions (up to 3 rad) the planners ask for."""
 
     scenario = load_scenario(name)
     group = scenario.group
     _start, _goal, fixed = scenario.endpoints(group)
-    checker = scenario.scene.checker(group, fixed=fixed)
+    checker = scenario.scene.checker(group, fixed=fixed, backend=which)
     backend = checker.backend
-    assert backend.name == "coal" and backend.n_classes > 2
+    assert backend.name == {"coal": "coal", "bounded": "coal-bounded"}[which]
+    assert backend.n_classes > 2
     g = scenario.scene.robot.group(group)
     rng = np.random.default_rng(11)
     agree = 0
@@ -214,8 +220,42 @@ def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_f
             assert backend.is_collision_free(q) == (clearance > 0.0), clearance
             agree += 1
     assert agree > 250
-    refused = _certificate_is_sound(scenario.scene, group, fixed, rng, 10, lengths=(0.5, 3.0))
+    refused = _certificate_is_sound(
+        scenario.scene, group, fixed, rng, 10, lengths=(0.5, 3.0), backend=which
+    )
     assert refused > 0  # the scene is close enough to the arm to refuse some motions
+
+
+@pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
+def test_bounded_coal_answers_as_coal_does_with_lower_bounds_where_far(name):
+    """Bounded Coal: every state's validity is Coal's; every class clearance is at most
+    Coal's (a lower bound), and Coal's own wherever it is near (below ``exact_below``);
+    most pairs are answered without Coal."""
+    scenario = load_scenario(name)
+    group = scenario.group
+    start, goal, fixed = scenario.endpoints(group)
+    bounded = scenario.scene.checker(group, fixed=fixed).backend
+    coal = scenario.scene.checker(group, fixed=fixed, backend="coal").backend
+    assert bounded.name == "coal-bounded" and coal.name == "coal"
+    g = scenario.scene.robot.group(group)
+    rng = np.random.default_rng(5)
+    mask = np.ones(coal.n_classes, dtype=bool)
+    exact, lower = np.empty(coal.n_classes), np.empty(coal.n_classes)
+    full = scenario.scene.checker(group, fixed=fixed).full
+    states = [full(rng.uniform(g.lower, g.upper)).copy() for _ in range(150)]
+    states += [full(start + t * (goal - start)).copy() for t in np.linspace(0.0, 1.0, 50)]
+    near = far = 0
+    for q in states:
+        assert bounded.is_collision_free(q) == coal.is_collision_free(q)
+        coal.class_clearances(q, mask, exact)
+        bounded.class_clearances(q, mask, lower)
+        # Coal's GJK stops within its tolerance, from the last query's guess: 1e-6 m
+        assert np.all(lower <= exact + 1e-6)
+        close = lower < bounded.exact_below
+        assert np.allclose(lower[close], exact[close], atol=1e-6)
+        near += int(close.sum())
+        far += int((~close).sum())
+    assert near > 0 and far > near  # both kinds occur; most classes need no Coal call
 
 
 def test_bounding_capsules_and_boxes_contain_their_points():

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import pinocchio as pin
 
-from bpfps.collision.backends import CoalBackend, KernelBackend
+from bpfps.collision.backends import BoundedCoalBackend, CoalBackend, KernelBackend
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.pairs import PairSet, classify_pairs, range_cull
 from bpfps.collision.validators import (
@@ -41,14 +41,16 @@ from bpfps.collision.validators import (
     range_check,
 )
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
-from bpfps.model import JointGroup
+from bpfps.model import JointGroup, bounding_geometry
 
 if TYPE_CHECKING:
     from bpfps.scene import Scene
 
-Backend = Literal["auto", "kernel", "coal"]
+Backend = Literal["auto", "kernel", "bounded", "coal"]
 """Which geometry back-end a checker uses: ``"auto"`` is the kernel where it covers the
-scene (capsules, spheres, fixed boxes; revolute/prismatic joints) and Coal otherwise."""
+scene (capsules, spheres, fixed boxes; revolute/prismatic joints), else ``"bounded"`` (Coal's
+exact answers, with the kernel's distances between bounding capsules and boxes as lower
+bounds that spare most Coal calls), else ``"coal"`` (Coal alone)."""
 
 
 @dataclass(frozen=True)
@@ -91,13 +93,14 @@ class GroupChecker:
         scene: the scene (robot, obstacles, margin).
         group: the joint group to move.
         fixed: full configuration giving the joints outside the group, rad.
-        backend: ``"auto"`` (default), ``"kernel"`` or ``"coal"``.
+        backend: ``"auto"`` (default), ``"kernel"``, ``"bounded"`` or ``"coal"``.
         ignore: joint groups whose bodies are left out of every pair (e.g. the slave, when
             the main arm is planned "among the static obstacles" only, as in the paper's
             prioritised planning).
 
     Raises:
-        OptionError: unknown ``backend``, or ``"kernel"`` for a scene it does not cover.
+        OptionError: unknown ``backend``, or ``"kernel"`` / ``"bounded"`` for a scene they
+            do not cover.
     """
 
     def __init__(
@@ -108,8 +111,8 @@ class GroupChecker:
         backend: Backend = "auto",
         ignore: tuple[str, ...] = (),
     ) -> None:
-        if backend not in ("auto", "kernel", "coal"):
-            raise OptionError("backend", backend, "'auto', 'kernel' or 'coal'")
+        if backend not in ("auto", "kernel", "bounded", "coal"):
+            raise OptionError("backend", backend, "'auto', 'kernel', 'bounded' or 'coal'")
         self.scene = scene
         self.group = group
         #: The full configuration holding the joints outside the group, rad.
@@ -149,17 +152,7 @@ class GroupChecker:
         self.fixed_valid = self.fixed_clearance_m > 0.0
         #: Coal, always there: the reference, and witness points for people and the field.
         self.coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
-        self.backend = self.coal
-        if backend != "coal":
-            try:
-                self.backend = KernelBackend(
-                    self.model, self.geometry_model, self.pairs, self.margin
-                )
-            except KernelUnsupported as exc:
-                if backend == "kernel":
-                    raise OptionError(
-                        "backend", backend, f"the kernel does not cover {exc}"
-                    ) from None
+        self.backend = self._backend(backend)
         self.counter = QueryCounter()
         self.state = StateValidator(
             range_check(group.lower, group.upper),
@@ -181,6 +174,30 @@ class GroupChecker:
                 self.shorten_path = self.motion.shorten
 
     # ------------------------------------------------------------------ set-up
+    def _backend(self, backend: Backend):
+        """The hot path's back-end: the kernel, else bounded Coal, else Coal (``"auto"``)."""
+        if backend == "coal":
+            return self.coal
+        if backend in ("auto", "kernel"):
+            try:
+                return KernelBackend(self.model, self.geometry_model, self.pairs, self.margin)
+            except KernelUnsupported as exc:
+                if backend == "kernel":
+                    raise OptionError(
+                        "backend", backend, f"the kernel does not cover {exc}"
+                    ) from None
+        try:
+            bounds = bounding_geometry(self.geometry_model)
+            return BoundedCoalBackend(
+                self.model, self.geometry_model, self.pairs, self.margin, bounds
+            )
+        except (KernelUnsupported, OptionError) as exc:
+            if backend == "bounded":
+                raise OptionError(
+                    "backend", backend, f"the kernel cannot bound this scene: {exc}"
+                ) from None
+        return self.coal
+
     def _fixed_clearance(self) -> float:
         """Clearance of the pairs the group cannot move (evaluated once), m."""
         if not self.pairs.fixed:

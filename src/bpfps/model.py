@@ -527,13 +527,33 @@ def bounding_capsules(collision: pin.GeometryModel) -> pin.GeometryModel:
     is not a box by a box containing it (:func:`bounding_box`); names and joints kept."""
     import coal
 
+    return _bounded(collision, (coal.Capsule, coal.Sphere), (coal.Box,))
+
+
+def bounding_geometry(collision: pin.GeometryModel) -> pin.GeometryModel:
+    """Bodies the compiled kernel measures, each containing the body it stands for: as
+    :func:`bounding_capsules`, but fixed spheres and capsules stay as they are (obstacles
+    too). Its distances are lower bounds on the real ones (the Coal back-end's accelerator).
+
+    Raises:
+        OptionError: a body whose extent is not finite (a plane, a half-space).
+    """
+    import coal
+
+    return _bounded(collision, (coal.Capsule, coal.Sphere), (coal.Box, coal.Capsule, coal.Sphere))
+
+
+def _bounded(collision: pin.GeometryModel, moving_keep: tuple, fixed_keep: tuple):
+    import coal
+
     out = pin.GeometryModel()
     for gobj in collision.geometryObjects:
         copy = gobj.copy()
         fixed = gobj.parentJoint == 0
-        keep = (coal.Box,) if fixed else (coal.Capsule, coal.Sphere)
-        if not isinstance(gobj.geometry, keep):
+        if not isinstance(gobj.geometry, fixed_keep if fixed else moving_keep):
             points = _shape_points(gobj.geometry)
+            if not np.all(np.isfinite(points)):
+                raise OptionError("body", gobj.name, "a body of finite extent to bound")
             in_joint = points @ gobj.placement.rotation.T + gobj.placement.translation
             if fixed:  # a body that never moves (a base plate): a box fits it better
                 half_sides, placement = bounding_box(in_joint)

@@ -36,6 +36,10 @@ from bpfps.collision.pairs import PairSet
 #: Relative inflation of the rates (covers rounding in the bound's arithmetic).
 RATE_INFLATION = kernel.RATE_INFLATION
 
+#: :class:`BoundedCoalBackend`: pairs whose bounding clearance is below this (m) are
+#: measured by Coal; the others keep the bounding clearance (a lower bound).
+EXACT_BELOW_M = 0.05
+
 
 class CoalBackend:
     """Coal distance queries through Pinocchio, reusing one Data/GeometryData per class.
@@ -86,19 +90,17 @@ class CoalBackend:
             for internal, row in zip(pairs.internal, pairs.coef, strict=True)
         ]
         self.n_classes = max(len(keys), 1)
+        self._pair_class = np.array(ids, dtype=np.int64)
         coef = np.zeros((self.n_classes, pairs.coef.shape[1]))
-        cap = np.full(self.n_classes, math.inf)
         self._class_data = [self.geometry_model.createData() for _ in range(len(keys))]
         for gd in self._class_data:
             gd.deactivateAllCollisionPairs()
         for row, (k, c) in enumerate(zip(pairs.indices.tolist(), ids, strict=True)):
             self._class_data[c].activateCollisionPair(k)
             coef[c] = np.maximum(coef[c], pairs.coef[row])
-        for (internal, _), c in keys.items():
-            if not internal:
-                cap[c] = self.cap  # as the external clearance reports it
+        # no cap from the culled pairs here: they are proven out of range over the whole
+        # joint box, so a class answers for its own pairs only (as in the kernel)
         self._class_coef = coef * (1.0 + RATE_INFLATION)
-        self._class_cap = cap.tolist()
 
     # ------------------------------------------------------------------ configurations
     def is_collision_free(self, q: np.ndarray) -> bool:
@@ -112,7 +114,7 @@ class CoalBackend:
 
     def class_clearances(self, q: np.ndarray, mask: np.ndarray, out: np.ndarray) -> None:
         """The march's clearance at ``q`` of every class with ``mask`` into ``out``
-        (distance minus margin, m; external classes capped by the culled pairs' bound)."""
+        (distance minus margin, m)."""
         if not self._class_data:
             out[:] = self.cap
             return
@@ -122,7 +124,7 @@ class CoalBackend:
             gd = self._class_data[c]
             pin.updateGeometryPlacements(model, data, gm, gd)
             k = pin.computeDistances(gm, gd)
-            out[c] = min(gd.distanceResults[k].min_distance - self.margin, self._class_cap[c])
+            out[c] = gd.distanceResults[k].min_distance - self.margin
 
     def external_clearance(self, q: np.ndarray) -> float:
         """Distance minus margin to the nearest external body (culled bound as cap), m."""
@@ -204,6 +206,117 @@ class CoalBackend:
             values[n] = self._results[k].min_distance - self.margin
             which[n] = position.get(k, -1)
         return values, which
+
+
+class BoundedCoalBackend(CoalBackend):
+    """Coal's exact answers, most of them found without Coal: the compiled kernel first
+    measures every pair on *bounding* geometry (each body that is not a capsule or sphere
+    replaced by a capsule or, fixed, a box that contains it, :func:`bounding_geometry`).
+
+    Bounding bodies contain the real ones, so a bounding distance is a lower bound on the
+    real distance of separated bodies. A pair whose bounding clearance is at least
+    ``exact_below`` keeps that lower bound (a smaller proven radius, never a wrong one);
+    only the pairs below it are measured by Coal, in one call. A collision probe or state
+    check is answered by the kernel when every bounding clearance is positive and by Coal's
+    collision call on the other pairs otherwise, so validity is exactly Coal's. Refusals
+    stay exact too: the march refuses only on a clearance at or below ``least`` (well under
+    ``exact_below``), which is then Coal's own.
+
+    Args:
+        model, geometry_model, pairs, margin: as :class:`CoalBackend`.
+        bounds: the bounding geometry model (same objects, same order, kernel shapes).
+        exact_below: bounding clearance (m) under which a pair is measured by Coal.
+
+    Raises:
+        KernelUnsupported: the bounding geometry or the joints are not the kernel's.
+    """
+
+    name = "coal-bounded"
+
+    def __init__(
+        self,
+        model: pin.Model,
+        geometry_model: pin.GeometryModel,
+        pairs: PairSet,
+        margin: float,
+        bounds: pin.GeometryModel,
+        exact_below: float = EXACT_BELOW_M,
+    ) -> None:
+        km = kernel.kernel_model(model, bounds)
+        super().__init__(model, geometry_model, pairs, margin)
+        self.exact_below = float(exact_below)
+        self.jt, self.bd = km.jt, km.bd
+        self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
+        self._rot = np.empty((km.joints, 3, 3))
+        self._pos = np.empty((km.joints, 3))
+        self._world = np.empty((km.bd.shape[0], 6))
+        self._all = np.ones(pairs.size, dtype=np.bool_)
+        self._out = np.empty(pairs.size)
+        self._index = pairs.indices.astype(np.int64)
+        # one GeometryData for the near pairs' distances (pair by pair), one for their
+        # collision calls (the pairs of a probe are switched on, computed, switched off)
+        self._near = geometry_model.createData()
+        self._near_collide = geometry_model.createData()
+        self._near_collide.deactivateAllCollisionPairs()
+        for k in self._index.tolist():
+            self._near_collide.collisionRequests[k].security_margin = margin
+        # pairs sorted by class, so that a class's clearance is one reduceat
+        cls = self._pair_class
+        self._order = np.argsort(cls, kind="stable")
+        self._starts = np.searchsorted(cls[self._order], np.arange(self.n_classes))
+        self._empty = np.bincount(cls, minlength=self.n_classes) == 0
+        if not _WARM.get("bounded"):  # compile or load the kernel's entry point now
+            self._bounds(np.zeros(model.nq))
+            _WARM["bounded"] = True
+
+    def _bounds(self, q: np.ndarray) -> np.ndarray:
+        """Every pair's bounding clearance at ``q`` (a buffer, overwritten next call)."""
+        kernel.pair_clearances(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.margin,
+            writable(q),
+            self._all,
+            self._out,
+            self._rot,
+            self._pos,
+            self._world,
+        )
+        return self._out
+
+    def is_collision_free(self, q: np.ndarray) -> bool:
+        if not self.pairs.size:
+            return True
+        c = self._bounds(q)
+        near = np.flatnonzero(c <= 0.0)
+        if not near.size:
+            return True
+        gd = self._near_collide
+        ks = self._index[near].tolist()
+        for k in ks:
+            gd.activateCollisionPair(k)
+        hit = pin.computeCollisions(self.model, self.data, self.geometry_model, gd, q, True)
+        for k in ks:
+            gd.deactivateCollisionPair(k)
+        return not hit
+
+    def class_clearances(self, q: np.ndarray, mask: np.ndarray, out: np.ndarray) -> None:
+        if not self._class_data:
+            out[:] = self.cap
+            return
+        c = self._bounds(q)
+        near = np.flatnonzero((c < self.exact_below) & mask[self._pair_class])
+        if near.size:  # Coal for these pairs only, each on its own (no pair switching)
+            model, data, gm, gd = self.model, self.data, self.geometry_model, self._near
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, gm, gd)
+            margin = self.margin
+            for row, k in zip(near.tolist(), self._index[near].tolist(), strict=True):
+                c[row] = pin.computeDistance(gm, gd, k).min_distance - margin
+        values = np.minimum.reduceat(c[self._order], self._starts)
+        values[self._empty] = math.inf
+        out[mask] = values[mask]
 
 
 class _CoalSegment:
