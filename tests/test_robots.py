@@ -227,35 +227,36 @@ def test_coal_state_checks_agree_with_distances_and_long_certified_motions_are_f
 
 
 @pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
-def test_bounded_coal_answers_as_coal_does_with_lower_bounds_where_far(name):
-    """Bounded Coal: every state's validity is Coal's; every class clearance is at most
-    Coal's (a lower bound), and Coal's own wherever it is near (below ``exact_below``);
-    most pairs are answered without Coal."""
+def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bounds(name):
+    """Bounded Coal: every state's validity is Coal's; every pair's bounding clearance is
+    at most its Coal clearance where the bodies are apart; the exact path gives Coal's."""
     scenario = load_scenario(name)
     group = scenario.group
     start, goal, fixed = scenario.endpoints(group)
-    bounded = scenario.scene.checker(group, fixed=fixed).backend
+    checker = scenario.scene.checker(group, fixed=fixed)
+    bounded = checker.backend
     coal = scenario.scene.checker(group, fixed=fixed, backend="coal").backend
     assert bounded.name == "coal-bounded" and coal.name == "coal"
     g = scenario.scene.robot.group(group)
     rng = np.random.default_rng(5)
-    mask = np.ones(coal.n_classes, dtype=bool)
-    exact, lower = np.empty(coal.n_classes), np.empty(coal.n_classes)
-    full = scenario.scene.checker(group, fixed=fixed).full
-    states = [full(rng.uniform(g.lower, g.upper)).copy() for _ in range(150)]
-    states += [full(start + t * (goal - start)).copy() for t in np.linspace(0.0, 1.0, 50)]
-    near = far = 0
+    states = [checker.full(rng.uniform(g.lower, g.upper)).copy() for _ in range(150)]
+    states += [checker.full(start + t * (goal - start)).copy() for t in np.linspace(0, 1, 50)]
+    rows = np.arange(bounded.pairs.size)
+    near = 0
     for q in states:
         assert bounded.is_collision_free(q) == coal.is_collision_free(q)
-        coal.class_clearances(q, mask, exact)
-        bounded.class_clearances(q, mask, lower)
+        lower = bounded.bounding_clearances(q).copy()
+        exact = bounded.exact_distances(q, rows) - bounded.margin
+        _, data = coal.all_distances(q)
+        reference = np.array(
+            [data.distanceResults[k].min_distance for k in bounded.pairs.indices.tolist()]
+        )
         # Coal's GJK stops within its tolerance, from the last query's guess: 1e-6 m
-        assert np.all(lower <= exact + 1e-6)
-        close = lower < bounded.exact_below
-        assert np.allclose(lower[close], exact[close], atol=1e-6)
-        near += int(close.sum())
-        far += int((~close).sum())
-    assert near > 0 and far > near  # both kinds occur; most classes need no Coal call
+        assert np.allclose(exact, reference - bounded.margin, atol=1e-6)
+        apart = exact > 0.0
+        assert np.all(lower[apart] <= exact[apart] + 1e-6)
+        near += int((lower < bounded.exact_below).sum())
+    assert 0 < near < 0.5 * len(states) * len(rows)  # most pairs need no Coal call
 
 
 def test_bounding_capsules_and_boxes_contain_their_points():

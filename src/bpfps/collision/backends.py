@@ -30,7 +30,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from bpfps.collision import kernel, kernel_shorten, march
+from bpfps.collision import kernel, kernel_bounded, kernel_shorten, march
 from bpfps.collision.pairs import PairSet
 
 #: Relative inflation of the rates (covers rounding in the bound's arithmetic).
@@ -38,7 +38,7 @@ RATE_INFLATION = kernel.RATE_INFLATION
 
 #: :class:`BoundedCoalBackend`: pairs whose bounding clearance is below this (m) are
 #: measured by Coal; the others keep the bounding clearance (a lower bound).
-EXACT_BELOW_M = 0.05
+EXACT_BELOW_M = 0.02
 
 
 class CoalBackend:
@@ -209,18 +209,19 @@ class CoalBackend:
 
 
 class BoundedCoalBackend(CoalBackend):
-    """Coal's exact answers, most of them found without Coal: the compiled kernel first
-    measures every pair on *bounding* geometry (each body that is not a capsule or sphere
-    replaced by a capsule or, fixed, a box that contains it, :func:`bounding_geometry`).
+    """Coal's exact answers, most of them found without Coal: the compiled kernel measures
+    every pair on *bounding* geometry first (each body that is not a capsule or sphere
+    replaced by a capsule or, fixed, a box that contains it, see
+    :func:`bpfps.model.bounding_geometry`).
 
     Bounding bodies contain the real ones, so a bounding distance is a lower bound on the
-    real distance of separated bodies. A pair whose bounding clearance is at least
-    ``exact_below`` keeps that lower bound (a smaller proven radius, never a wrong one);
-    only the pairs below it are measured by Coal, in one call. A collision probe or state
-    check is answered by the kernel when every bounding clearance is positive and by Coal's
-    collision call on the other pairs otherwise, so validity is exactly Coal's. Refusals
-    stay exact too: the march refuses only on a clearance at or below ``least`` (well under
-    ``exact_below``), which is then Coal's own.
+    real distance of separated bodies. A state check is the kernel's when every bounding
+    clearance is positive, else Coal's collision call on the other pairs: validity is
+    exactly Coal's. A segment is certified by the compiled march of
+    :mod:`bpfps.collision.kernel_bounded` (one class per pair, the lever-arm radius of the
+    bounding bodies): pairs whose bounding clearance is at least ``exact_below`` keep that
+    lower bound (a smaller proven radius, never a wrong one), the others get Coal's distance.
+    A refusal (a clearance at or below the march's ``least``) is always on Coal's distance.
 
     Args:
         model, geometry_model, pairs, margin: as :class:`CoalBackend`.
@@ -247,30 +248,38 @@ class BoundedCoalBackend(CoalBackend):
         self.exact_below = float(exact_below)
         self.jt, self.bd = km.jt, km.bd
         self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
+        self.coef = np.ascontiguousarray(pairs.coef)
+        self.owner = np.ascontiguousarray(pairs.owner, dtype=np.int64)
+        self.reach = np.ascontiguousarray(pairs.body_reach)
         self._rot = np.empty((km.joints, 3, 3))
         self._pos = np.empty((km.joints, 3))
         self._world = np.empty((km.bd.shape[0], 6))
         self._all = np.ones(pairs.size, dtype=np.bool_)
         self._out = np.empty(pairs.size)
         self._index = pairs.indices.astype(np.int64)
-        # one GeometryData for the near pairs' distances (pair by pair), one for their
-        # collision calls (the pairs of a probe are switched on, computed, switched off)
+        # Coal for the near pairs: distances pair by pair on placements of their own, and
+        # collision calls with the pairs of a probe switched on, computed, switched off
         self._near = geometry_model.createData()
         self._near_collide = geometry_model.createData()
         self._near_collide.deactivateAllCollisionPairs()
         for k in self._index.tolist():
             self._near_collide.collisionRequests[k].security_margin = margin
-        # pairs sorted by class, so that a class's clearance is one reduceat
-        cls = self._pair_class
-        self._order = np.argsort(cls, kind="stable")
-        self._starts = np.searchsorted(cls[self._order], np.arange(self.n_classes))
-        self._empty = np.bincount(cls, minlength=self.n_classes) == 0
-        if not _WARM.get("bounded"):  # compile or load the kernel's entry point now
-            self._bounds(np.zeros(model.nq))
-            _WARM["bounded"] = True
+        self.token = kernel_bounded.register(self)
+        self._warm_up()
 
-    def _bounds(self, q: np.ndarray) -> np.ndarray:
-        """Every pair's bounding clearance at ``q`` (a buffer, overwritten next call)."""
+    def _warm_up(self) -> None:
+        """Compile (or load) the entry points now, never inside a planner's time cap."""
+        if _WARM.get("bounded") or not self.pairs.size:
+            return
+        q = np.zeros(self.model.nq)
+        self.is_collision_free(q)
+        self.certify(q, q + 0.5, 1e-4, 4, 2)
+        self.advance(q, q + 0.5, 1e-4, 4, 2, 2, 0.02)
+        _WARM["bounded"] = True
+
+    def bounding_clearances(self, q: np.ndarray) -> np.ndarray:
+        """Every pair's bounding clearance at ``q``, m (a lower bound on its clearance
+        where the bodies are apart; a buffer, overwritten by the next call)."""
         kernel.pair_clearances(
             self.jt,
             self.bd,
@@ -285,38 +294,89 @@ class BoundedCoalBackend(CoalBackend):
         )
         return self._out
 
+    def exact_distances(self, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Coal's distance (m, margin not subtracted) of each pair row in ``rows`` at q."""
+        model, data, gm, gd = self.model, self.data, self.geometry_model, self._near
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        return np.array(
+            [pin.computeDistance(gm, gd, k).min_distance for k in self._index[rows].tolist()]
+        )
+
+    def exact_collides(self, q: np.ndarray, rows: np.ndarray) -> bool:
+        """Coal's collision call (the margin as security margin) on the pair rows ``rows``."""
+        gd = self._near_collide
+        ks = self._index[rows].tolist()
+        for k in ks:
+            gd.activateCollisionPair(k)
+        try:
+            return bool(
+                pin.computeCollisions(self.model, self.data, self.geometry_model, gd, q, True)
+            )
+        finally:
+            for k in ks:
+                gd.deactivateCollisionPair(k)
+
     def is_collision_free(self, q: np.ndarray) -> bool:
         if not self.pairs.size:
             return True
-        c = self._bounds(q)
-        near = np.flatnonzero(c <= 0.0)
-        if not near.size:
-            return True
-        gd = self._near_collide
-        ks = self._index[near].tolist()
-        for k in ks:
-            gd.activateCollisionPair(k)
-        hit = pin.computeCollisions(self.model, self.data, self.geometry_model, gd, q, True)
-        for k in ks:
-            gd.deactivateCollisionPair(k)
-        return not hit
+        near = np.flatnonzero(self.bounding_clearances(q) <= 0.0)
+        return not near.size or not self.exact_collides(q, near)
 
-    def class_clearances(self, q: np.ndarray, mask: np.ndarray, out: np.ndarray) -> None:
-        if not self._class_data:
-            out[:] = self.cap
-            return
-        c = self._bounds(q)
-        near = np.flatnonzero((c < self.exact_below) & mask[self._pair_class])
-        if near.size:  # Coal for these pairs only, each on its own (no pair switching)
-            model, data, gm, gd = self.model, self.data, self.geometry_model, self._near
-            pin.forwardKinematics(model, data, q)
-            pin.updateGeometryPlacements(model, data, gm, gd)
-            margin = self.margin
-            for row, k in zip(near.tolist(), self._index[near].tolist(), strict=True):
-                c[row] = pin.computeDistance(gm, gd, k).min_distance - margin
-        values = np.minimum.reduceat(c[self._order], self._starts)
-        values[self._empty] = math.inf
-        out[mask] = values[mask]
+    def certify(
+        self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
+    ) -> tuple[bool, int]:
+        """:func:`bpfps.collision.march.certify` of a → b, compiled on the bounding bodies."""
+        if not self.pairs.size:
+            return True, 0
+        return kernel_bounded.certify_bounded(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.coef,
+            self.owner,
+            self.reach,
+            self.margin,
+            writable(a),
+            writable(b),
+            least,
+            max_queries,
+            probe_count,
+            self.token,
+            self.exact_below,
+        )
+
+    def advance(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        least: float,
+        max_queries: int,
+        probe_count: int,
+        max_steps: int,
+        min_radius: float,
+    ) -> tuple[float, int]:
+        """:func:`bpfps.collision.march.advance` along a → b, compiled on the bounding bodies."""
+        if not self.pairs.size:
+            return 1.0, 0
+        return kernel_bounded.advance_bounded(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.coef,
+            self.owner,
+            self.reach,
+            self.margin,
+            writable(a),
+            writable(b),
+            least,
+            max_queries,
+            probe_count,
+            max_steps,
+            min_radius,
+            self.token,
+            self.exact_below,
+        )
 
 
 class _CoalSegment:

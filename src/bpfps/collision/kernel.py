@@ -522,31 +522,37 @@ def _radii(
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
     levers(jt, bd, reach, rot, pos, world, lever)
-    inflate = 1.0 + RATE_INFLATION
     for p in range(pr.shape[0]):
         if not mask[p]:
             continue
-        i, k = pr[p, 0], pr[p, 1]
-        dist = pair_distance(bd, world, i, k) - margin
+        dist = pair_distance(bd, world, pr[p, 0], pr[p, 1]) - margin
         d[p] = dist
-        if dist <= 0.0:
-            r[p] = 0.0
+        r[p] = pair_radius(p, dist, pr, delta, rates, owner, growth, lever)
+
+
+@nb.njit(cache=True)
+def pair_radius(p, dist, pr, delta, rates, owner, growth, lever):  # pragma: no cover
+    """The proven radius of pair ``p`` at clearance ``dist`` (see :func:`_radii`); the
+    levers and growth of the query's configuration and segment."""
+    if dist <= 0.0:
+        return 0.0
+    i, k = pr[p, 0], pr[p, 1]
+    lin = 0.0
+    quad = 0.0
+    for c in range(delta.shape[0]):
+        side = owner[p, c]
+        if side == 0 or delta[c] == 0.0:
             continue
-        lin = 0.0
-        quad = 0.0
-        for c in range(q.shape[0]):
-            side = owner[p, c]
-            if side == 0 or delta[c] == 0.0:
-                continue
-            body = i if side == 1 else k
-            lin += delta[c] * lever[body, c]
-            quad += delta[c] * growth[body, c]
-        lin *= inflate
-        quad *= inflate
-        radius = math.inf if rates[p] <= 0.0 else dist / rates[p]
-        if lin > 0.0 or quad > 0.0:
-            radius = max(radius, 2.0 * dist / (lin + math.sqrt(lin * lin + 2.0 * quad * dist)))
-        r[p] = radius
+        body = i if side == 1 else k
+        lin += delta[c] * lever[body, c]
+        quad += delta[c] * growth[body, c]
+    inflate = 1.0 + RATE_INFLATION
+    lin *= inflate
+    quad *= inflate
+    radius = math.inf if rates[p] <= 0.0 else dist / rates[p]
+    if lin > 0.0 or quad > 0.0:
+        radius = max(radius, 2.0 * dist / (lin + math.sqrt(lin * lin + 2.0 * quad * dist)))
+    return radius
 
 
 @nb.njit(cache=True)

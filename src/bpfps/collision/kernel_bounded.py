@@ -1,0 +1,210 @@
+"""The certified march on *bounding* bodies, compiled, with Coal for the pairs near contact.
+
+The bounded Coal back-end (:class:`bpfps.collision.backends.BoundedCoalBackend`) gives the
+kernel a bounding body for every real one (a capsule, or a box for a fixed body, that
+contains it). This module runs :func:`bpfps.collision.march.certify` and
+:func:`~bpfps.collision.march.advance` compiled on those bodies, one class per pair as the
+kernel does, and asks Coal (from compiled code, through numba's object mode) only for the
+pairs whose bounding clearance falls below ``exact_below``:
+
+* a query computes every masked pair's bounding clearance — a lower bound on the real
+  clearance of separated bodies — and its proven radius from the lever arms of the bounding
+  bodies (every real point lies inside them, so their lever arms bound the real ones; the
+  growth terms use the real bodies' reach); pairs below ``exact_below`` get Coal's distance
+  and the radius for it;
+* a probe is free when every bounding clearance is positive, else Coal's collision call on
+  the pairs that are not decides.
+
+A refusal (a clearance at or below the march's ``least``, which is far below
+``exact_below``) is therefore always on Coal's own distance, and the state checks are
+exactly Coal's. Coal is reached through a registry of back-ends by token: compiled code
+carries an integer, the Python callbacks look the back-end up.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+import weakref
+
+import numpy as np
+
+from bpfps.collision import kernel, march
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import numba as nb
+    from numba.extending import overload
+
+#: Back-ends that answer exact questions for compiled code, by token.
+_BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+_TOKENS = itertools.count(1)
+
+#: Number of entries of a bounded segment context (see :func:`_bounded_context`).
+_BOUNDED_CTX = 20
+
+
+def register(backend) -> int:
+    """A token by which compiled code reaches ``backend`` (held weakly)."""
+    token = next(_TOKENS)
+    _BACKENDS[token] = backend
+    return token
+
+
+def _exact_distances(token: int, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Coal's distances (m, without the margin) of pair rows ``rows`` at ``q``."""
+    return _BACKENDS[token].exact_distances(q, rows)
+
+
+def _exact_collides(token: int, q: np.ndarray, rows: np.ndarray) -> bool:
+    """Coal's collision call (the margin as security margin) on pair rows ``rows`` at q."""
+    return _BACKENDS[token].exact_collides(q, rows)
+
+
+@nb.njit(cache=True)
+def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
+    (
+        jt,
+        bd,
+        pr,
+        margin,
+        a,
+        b,
+        q,
+        rot,
+        pos,
+        world,
+        delta,
+        rates,
+        owner,
+        reach,
+        growth,
+        lever,
+        token,
+        exact_below,
+        _all,
+        _out,
+    ) = ctx
+    for k in range(q.shape[0]):
+        q[k] = a[k] + s * (b[k] - a[k])
+    kernel._radii(
+        jt,
+        bd,
+        pr,
+        margin,
+        q,
+        rot,
+        pos,
+        world,
+        delta,
+        rates,
+        owner,
+        reach,
+        growth,
+        lever,
+        mask,
+        d,
+        r,
+    )
+    count = 0
+    for p in range(pr.shape[0]):
+        if mask[p] and d[p] < exact_below:
+            count += 1
+    if count == 0:
+        return
+    rows = np.empty(count, dtype=np.int64)
+    count = 0
+    for p in range(pr.shape[0]):
+        if mask[p] and d[p] < exact_below:
+            rows[count] = p
+            count += 1
+    with nb.objmode(exact="float64[:]"):
+        exact = _exact_distances(token, q, rows)
+    for n in range(count):
+        p = rows[n]
+        dist = exact[n] - margin
+        d[p] = dist
+        r[p] = kernel.pair_radius(p, dist, pr, delta, rates, owner, growth, lever)
+
+
+@nb.njit(cache=True)
+def _bounded_probe(ctx, s):  # pragma: no cover - compiled
+    jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
+    token, _, everything, out = ctx[16:]
+    for k in range(q.shape[0]):
+        q[k] = a[k] + s * (b[k] - a[k])
+    kernel.pair_clearances(jt, bd, pr, margin, q, everything, out, rot, pos, world)
+    count = 0
+    for p in range(pr.shape[0]):
+        if out[p] <= 0.0:
+            count += 1
+    if count == 0:
+        return False
+    rows = np.empty(count, dtype=np.int64)
+    count = 0
+    for p in range(pr.shape[0]):
+        if out[p] <= 0.0:
+            rows[count] = p
+            count += 1
+    with nb.objmode(hit="boolean"):
+        hit = _exact_collides(token, q, rows)
+    return hit
+
+
+@overload(march.query, jit_options={"cache": True})
+def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
+    if len(ctx) == _BOUNDED_CTX:
+        return lambda ctx, s, mask, d, r: _bounded_query(ctx, s, mask, d, r)
+    return None
+
+
+@overload(march.probe, jit_options={"cache": True})
+def _probe_overload(ctx, s):  # pragma: no cover - compiled
+    if len(ctx) == _BOUNDED_CTX:
+        return lambda ctx, s: _bounded_probe(ctx, s)
+    return None
+
+
+@nb.njit(cache=True)
+def _bounded_context(
+    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below
+):  # pragma: no cover
+    base = kernel._segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
+    everything = np.ones(pr.shape[0], dtype=np.bool_)
+    out = np.empty(pr.shape[0])
+    return (*base, token, exact_below, everything, out)
+
+
+@nb.njit(cache=True)
+def certify_bounded(
+    jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probe_count, token, below
+):  # pragma: no cover
+    """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact."""
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below)
+    free, used, _ = kernel._certify(ctx, pr.shape[0], least, max_queries, probe_count)
+    return free, used
+
+
+@nb.njit(cache=True)
+def advance_bounded(
+    jt,
+    bd,
+    pr,
+    coef,
+    owner,
+    reach,
+    margin,
+    a,
+    b,
+    least,
+    max_queries,
+    probe_count,
+    max_steps,
+    min_radius,
+    token,
+    below,
+):  # pragma: no cover
+    """:func:`bpfps.collision.march.advance` along a → b on bounding bodies, Coal near
+    contact."""
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below)
+    return kernel._advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
