@@ -14,8 +14,9 @@ $(STAMP): pyproject.toml
 	# installed without its dependencies (its planning code runs on our pin 4.1)
 	$(BIN)/python -m pip install --quiet --no-deps pyroboplan==1.3.1
 	# compile the numba kernels once into their cache (~30 s on 2 cores), so that no
-	# later run pays for it
+	# later run pays for it: the kernel (PUMA) and bounded Coal (a mesh robot)
 	$(BIN)/bpfps plan paper-table5 --out $(VENV)/.compile > /dev/null
+	$(BIN)/bpfps plan ur5-crates --out $(VENV)/.compile > /dev/null
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -238,11 +238,9 @@ def _generic_extend(validator, near, toward, length, forward, certified):
         return None, True
     target = toward if dist <= length else near + d * (length / dist)
     if not certified:
-        ok = (
-            validator.check_motion(near, target)
-            if forward
-            else validator.check_motion(target, near)
-        )
+        # near → target whichever way the path runs (a static scene): the march queries
+        # its end first, and the new state is the one that may be in collision
+        ok = validator.check_motion(near, target)
         return (target, target is toward) if ok else (None, False)
     s = validator.advance(near, target, forward)
     if s >= 1.0:
