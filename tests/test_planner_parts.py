@@ -118,3 +118,83 @@ def test_recorder_does_not_change_the_result() -> None:
     plain = plan_bpfps(problem, BPFPSOptions(), 11)
     traced = plan_bpfps(problem, BPFPSOptions(), 11, recorder=ExtensionTrace())
     np.testing.assert_array_equal(plain.path, traced.path)
+
+
+def _proposal_reference(q_near, q_rand, goal, gamma, delta, angle, kr, kg, rep, k_rep, fade):
+    """Parts B and C written out with numpy, as the paper states them."""
+    d1, dg = q_rand - q_near, goal - q_near
+    ng = float(np.linalg.norm(dg))
+    step = (delta * (2.0 - gamma) if d1 @ dg >= 0.0 else delta * gamma) if angle else delta
+    weight = step * k_rep * (min(1.0, ng / fade) if fade > 0.0 else 1.0)
+    force = step * kr * d1 / np.linalg.norm(d1) + weight * rep
+    if ng > 0.0:
+        force = force + step * kg * dg / ng
+    nf = float(np.linalg.norm(force))
+    scale = ng / nf if nf > ng > 0.0 else 1.0
+    return step, q_near + force * scale, nf
+
+
+def test_the_compiled_field_proposal_is_the_papers_parts_b_and_c() -> None:
+    """bpfps_proposal (one compiled call per BPFPS-RRT iteration) against the formulas:
+    the step S, the field target (capped at the goal), |F| and whether the target is
+    usable (a move, inside the box), with and without repulsion and its fade."""
+    from bpfps.planner._compiled import bpfps_proposal
+
+    rng = np.random.default_rng(4)
+    lower, upper = np.zeros(3), np.full(3, 10.0)
+    outside = 0
+    for n in range(400):
+        q_near, q_rand, goal = (rng.uniform(0.0, 10.0, 3) for _ in range(3))
+        rep = rng.normal(size=3) if n % 2 else np.zeros(3)
+        gamma, delta = rng.uniform(), rng.uniform(0.1, 4.0)
+        k_rep, fade = (2.0, 3.0) if n % 4 == 1 else (0.0, 0.0)
+        angle = n % 3 != 0
+        d2 = float((q_rand - q_near) @ (q_rand - q_near))
+        step, dot, ng, target, nf, usable = bpfps_proposal(
+            q_near,
+            q_rand,
+            goal,
+            d2,
+            gamma,
+            delta,
+            angle,
+            True,
+            1.0,
+            1.5,
+            rep,
+            k_rep,
+            fade,
+            lower,
+            upper,
+        )
+        ref_step, ref_target, ref_nf = _proposal_reference(
+            q_near, q_rand, goal, gamma, delta, angle, 1.0, 1.5, rep, k_rep, fade
+        )
+        assert step == pytest.approx(ref_step, rel=1e-12)
+        assert dot == pytest.approx(float((q_rand - q_near) @ (goal - q_near)), rel=1e-9, abs=1e-12)
+        assert ng == pytest.approx(float(np.linalg.norm(goal - q_near)), rel=1e-12)
+        assert np.allclose(target, ref_target, rtol=1e-12, atol=1e-12)
+        assert nf == pytest.approx(ref_nf, rel=1e-12)
+        inside = bool(np.all((ref_target >= lower) & (ref_target <= upper)))
+        assert usable == (inside and ref_nf > 0.0)
+        outside += not inside
+        # part C off: only S, and no usable target
+        off = bpfps_proposal(
+            q_near,
+            q_rand,
+            goal,
+            d2,
+            gamma,
+            delta,
+            angle,
+            False,
+            1.0,
+            1.5,
+            rep,
+            k_rep,
+            fade,
+            lower,
+            upper,
+        )
+        assert off[0] == step and not off[5]
+    assert outside > 0  # some targets leave the box and are refused
