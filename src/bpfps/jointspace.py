@@ -114,16 +114,18 @@ class ArmPlan:
 def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> BPFPSOptions:
     """BPFPS-RRT in joint space as the toolkit ships it (see ``docs/planners.md``).
 
-    All four parts stay on (A: Pa = 0.2, B, C with the paper's gains kg = 1.5, kr = 1, D);
-    beyond the paper, chosen by the sweep over every shipped scenario (one arm and both):
-    a 3 rad step (OMPL's range is 0.2 × the joint-space extent, 2.9 rad here), each motion
-    certified whole; Kuffner's greedy CONNECT to join the trees; per-node adaptive steps down
-    to 5 % of the step (narrow passages); the stall fallback to uniform RRT-Connect after 20
+    All four parts stay on (A, B, C with the paper's gains kg = 1.5, kr = 1, D); beyond the
+    paper, chosen by the sweeps over every shipped scenario (one arm and both, the other
+    robots too): a goal bias Pa = 0.1 (the paper's 0.2 held Baxter's 14 joints back); a 3 rad
+    step (OMPL's range is 0.2 × the joint-space extent, 2.9 rad here), each motion certified
+    whole; Kuffner's greedy CONNECT to join the trees; per-node adaptive steps down to 5 % of
+    the step (narrow passages); the stall fallback to uniform RRT-Connect after 20
     iterations without the trees closing in; and, after the greedy pass, 40 random shortcuts
     and two rounds of corner cutting. No obstacle repulsion (it held trees out of shelves).
     """
     return BPFPSOptions(
         step_size=3.0,
+        goal_probability=0.1,
         connect="greedy",
         adaptive_step=True,
         min_step_fraction=0.05,
