@@ -41,6 +41,57 @@ RATE_INFLATION = kernel.RATE_INFLATION
 EXACT_BELOW_M = 0.02
 
 
+class _KernelTables:
+    """The kernel's arrays for a (reduced) model, bodies the kernel covers and the checked
+    pairs, with scratch buffers: what the compiled entry points take."""
+
+    def _tables(
+        self, model: pin.Model, bodies: pin.GeometryModel, pairs: PairSet, margin: float
+    ) -> None:
+        km = kernel.kernel_model(model, bodies)  # raises KernelUnsupported
+        self.jt, self.bd = km.jt, km.bd
+        self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
+        self.coef = np.ascontiguousarray(pairs.coef)
+        self.owner = np.ascontiguousarray(pairs.owner, dtype=np.int64)
+        self.reach = np.ascontiguousarray(pairs.body_reach)
+        self._rot = np.empty((km.joints, 3, 3))
+        self._pos = np.empty((km.joints, 3))
+        self._world = np.empty((km.bd.shape[0], 6))
+        self._mask = np.ones(pairs.size, dtype=np.bool_)
+        self._out = np.empty(pairs.size)
+
+    def pair_clearances(self, q: np.ndarray) -> np.ndarray:
+        """Every pair's clearance at ``q`` on the kernel's bodies (a buffer, overwritten by
+        the next call)."""
+        kernel.pair_clearances(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.margin,
+            writable(q),
+            self._mask,
+            self._out,
+            self._rot,
+            self._pos,
+            self._world,
+        )
+        return self._out
+
+    def _segment(self, a: np.ndarray, b: np.ndarray) -> tuple:
+        """The leading arguments of the compiled segment checks for a → b."""
+        return (
+            self.jt,
+            self.bd,
+            self.pr,
+            self.coef,
+            self.owner,
+            self.reach,
+            self.margin,
+            writable(a),
+            writable(b),
+        )
+
+
 class CoalBackend:
     """Coal distance queries through Pinocchio, reusing one Data/GeometryData per class.
 
@@ -208,7 +259,7 @@ class CoalBackend:
         return values, which
 
 
-class BoundedCoalBackend(CoalBackend):
+class BoundedCoalBackend(CoalBackend, _KernelTables):
     """Coal's exact answers, most of them found without Coal: the compiled kernel measures
     every pair on *bounding* geometry first (each body that is not a capsule or sphere
     replaced by a capsule or, fixed, a box that contains it, see
@@ -243,19 +294,9 @@ class BoundedCoalBackend(CoalBackend):
         bounds: pin.GeometryModel,
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
-        km = kernel.kernel_model(model, bounds)
+        self._tables(model, bounds, pairs, margin)  # first: raises KernelUnsupported
         super().__init__(model, geometry_model, pairs, margin)
         self.exact_below = float(exact_below)
-        self.jt, self.bd = km.jt, km.bd
-        self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
-        self.coef = np.ascontiguousarray(pairs.coef)
-        self.owner = np.ascontiguousarray(pairs.owner, dtype=np.int64)
-        self.reach = np.ascontiguousarray(pairs.body_reach)
-        self._rot = np.empty((km.joints, 3, 3))
-        self._pos = np.empty((km.joints, 3))
-        self._world = np.empty((km.bd.shape[0], 6))
-        self._all = np.ones(pairs.size, dtype=np.bool_)
-        self._out = np.empty(pairs.size)
         self._index = pairs.indices.astype(np.int64)
         # Coal for the near pairs: distances pair by pair on placements of their own, and
         # collision calls with the pairs of a probe switched on, computed, switched off
@@ -280,19 +321,7 @@ class BoundedCoalBackend(CoalBackend):
     def bounding_clearances(self, q: np.ndarray) -> np.ndarray:
         """Every pair's bounding clearance at ``q``, m (a lower bound on its clearance
         where the bodies are apart; a buffer, overwritten by the next call)."""
-        kernel.pair_clearances(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.margin,
-            writable(q),
-            self._all,
-            self._out,
-            self._rot,
-            self._pos,
-            self._world,
-        )
-        return self._out
+        return self.pair_clearances(q)
 
     def exact_distances(self, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Coal's distance (m, margin not subtracted) of each pair row in ``rows`` at q."""
@@ -330,20 +359,7 @@ class BoundedCoalBackend(CoalBackend):
         if not self.pairs.size:
             return True, 0
         return kernel_bounded.certify_bounded(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(a),
-            writable(b),
-            least,
-            max_queries,
-            probe_count,
-            self.token,
-            self.exact_below,
+            *self._segment(a, b), least, max_queries, probe_count, self.token, self.exact_below
         )
 
     def advance(
@@ -360,15 +376,7 @@ class BoundedCoalBackend(CoalBackend):
         if not self.pairs.size:
             return 1.0, 0
         return kernel_bounded.advance_bounded(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(a),
-            writable(b),
+            *self._segment(a, b),
             least,
             max_queries,
             probe_count,
@@ -413,7 +421,7 @@ def writable(x: np.ndarray) -> np.ndarray:
     return np.array(x, dtype=np.float64, order="C")
 
 
-class KernelBackend:
+class KernelBackend(_KernelTables):
     """The compiled kernel for one group (same interface as :class:`CoalBackend`).
 
     Raises:
@@ -425,23 +433,13 @@ class KernelBackend:
     def __init__(
         self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
     ) -> None:
-        km = kernel.kernel_model(model, geometry_model)
+        self._tables(model, geometry_model, pairs, margin)
         self.model = model
         self.geometry_model = geometry_model
         self.pairs = pairs
         self.margin = margin
-        self.jt, self.bd = km.jt, km.bd
-        self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
-        self.coef = np.ascontiguousarray(pairs.coef)
-        self.owner = np.ascontiguousarray(pairs.owner, dtype=np.int64)
-        self.reach = np.ascontiguousarray(pairs.body_reach)
         self.internal = pairs.internal
         self.cap = pairs.culled_clearance_m
-        self._rot = np.empty((km.joints, 3, 3))
-        self._pos = np.empty((km.joints, 3))
-        self._world = np.empty((km.bd.shape[0], 6))
-        self._mask = np.ones(pairs.size, dtype=np.bool_)
-        self._out = np.empty(pairs.size)
         ext = np.flatnonzero(~pairs.internal)
         self._external_rows = ext
         self._warm_up()
@@ -474,22 +472,6 @@ class KernelBackend:
             self.jt, self.bd, self.pr, self.margin, writable(q), self._rot, self._pos, self._world
         )
 
-    def pair_clearances(self, q: np.ndarray) -> np.ndarray:
-        """Every active pair's clearance at ``q`` (a view, overwritten by the next call)."""
-        kernel.pair_clearances(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.margin,
-            writable(q),
-            self._mask,
-            self._out,
-            self._rot,
-            self._pos,
-            self._world,
-        )
-        return self._out
-
     def external_clearance(self, q: np.ndarray) -> float:
         out = self.pair_clearances(q)
         if not self._external_rows.size:
@@ -505,20 +487,7 @@ class KernelBackend:
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
     ) -> tuple[bool, int]:
-        return kernel.certify_segment(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(a),
-            writable(b),
-            least,
-            max_queries,
-            probe_count,
-        )
+        return kernel.certify_segment(*self._segment(a, b), least, max_queries, probe_count)
 
     def advance(
         self,
@@ -531,20 +500,7 @@ class KernelBackend:
         min_radius: float,
     ) -> tuple[float, int]:
         return kernel.advance_segment(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(a),
-            writable(b),
-            least,
-            max_queries,
-            probe_count,
-            max_steps,
-            min_radius,
+            *self._segment(a, b), least, max_queries, probe_count, max_steps, min_radius
         )
 
     def extend(

@@ -62,65 +62,34 @@ def _exact_collides(token: int, q: np.ndarray, rows: np.ndarray) -> bool:
 
 
 @nb.njit(cache=True)
-def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    (
-        jt,
-        bd,
-        pr,
-        margin,
-        a,
-        b,
-        q,
-        rot,
-        pos,
-        world,
-        delta,
-        rates,
-        owner,
-        reach,
-        growth,
-        lever,
-        token,
-        exact_below,
-        _all,
-        _out,
-    ) = ctx
-    for k in range(q.shape[0]):
-        q[k] = a[k] + s * (b[k] - a[k])
-    kernel._radii(
-        jt,
-        bd,
-        pr,
-        margin,
-        q,
-        rot,
-        pos,
-        world,
-        delta,
-        rates,
-        owner,
-        reach,
-        growth,
-        lever,
-        mask,
-        d,
-        r,
-    )
+def _rows_at_most(values, mask, limit):  # pragma: no cover - compiled
+    """Indices p with ``mask[p]`` and ``values[p] <= limit``."""
     count = 0
-    for p in range(pr.shape[0]):
-        if mask[p] and d[p] < exact_below:
+    for p in range(values.shape[0]):
+        if mask[p] and values[p] <= limit:
             count += 1
-    if count == 0:
-        return
     rows = np.empty(count, dtype=np.int64)
     count = 0
-    for p in range(pr.shape[0]):
-        if mask[p] and d[p] < exact_below:
+    for p in range(values.shape[0]):
+        if mask[p] and values[p] <= limit:
             rows[count] = p
             count += 1
+    return rows
+
+
+@nb.njit(cache=True)
+def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
+    # the kernel's query on the bounding bodies, then Coal for the pairs near contact
+    kernel._segment_query(ctx[:16], s, mask, d, r)
+    pr, margin, q = ctx[2], ctx[3], ctx[6]
+    delta, rates, owner, growth, lever = ctx[10], ctx[11], ctx[12], ctx[14], ctx[15]
+    token, exact_below = ctx[16], ctx[17]
+    rows = _rows_at_most(d, mask, exact_below)
+    if rows.shape[0] == 0:
+        return
     with nb.objmode(exact="float64[:]"):
         exact = _exact_distances(token, q, rows)
-    for n in range(count):
+    for n in range(rows.shape[0]):
         p = rows[n]
         dist = exact[n] - margin
         d[p] = dist
@@ -130,22 +99,13 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _bounded_probe(ctx, s):  # pragma: no cover - compiled
     jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
-    token, _, everything, out = ctx[16:]
+    token, everything, out = ctx[16], ctx[18], ctx[19]
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     kernel.pair_clearances(jt, bd, pr, margin, q, everything, out, rot, pos, world)
-    count = 0
-    for p in range(pr.shape[0]):
-        if out[p] <= 0.0:
-            count += 1
-    if count == 0:
+    rows = _rows_at_most(out, everything, 0.0)  # bounding bodies within the margin
+    if rows.shape[0] == 0:
         return False
-    rows = np.empty(count, dtype=np.int64)
-    count = 0
-    for p in range(pr.shape[0]):
-        if out[p] <= 0.0:
-            rows[count] = p
-            count += 1
     with nb.objmode(hit="boolean"):
         hit = _exact_collides(token, q, rows)
     return hit
