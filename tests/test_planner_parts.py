@@ -150,23 +150,10 @@ def test_the_compiled_field_proposal_is_the_papers_parts_b_and_c() -> None:
         k_rep, fade = (2.0, 3.0) if n % 4 == 1 else (0.0, 0.0)
         angle = n % 3 != 0
         d2 = float((q_rand - q_near) @ (q_rand - q_near))
-        step, dot, ng, target, nf, usable = bpfps_proposal(
-            q_near,
-            q_rand,
-            goal,
-            d2,
-            gamma,
-            delta,
-            angle,
-            True,
-            1.0,
-            1.5,
-            rep,
-            k_rep,
-            fade,
-            lower,
-            upper,
-        )
+
+        head = (q_near, q_rand, goal, d2, gamma, delta, angle)
+        tail = (1.0, 1.5, rep, k_rep, fade, lower, upper)
+        step, dot, ng, target, nf, usable = bpfps_proposal(*head, True, *tail)
         ref_step, ref_target, ref_nf = _proposal_reference(
             q_near, q_rand, goal, gamma, delta, angle, 1.0, 1.5, rep, k_rep, fade
         )
@@ -179,22 +166,6 @@ def test_the_compiled_field_proposal_is_the_papers_parts_b_and_c() -> None:
         assert usable == (inside and ref_nf > 0.0)
         outside += not inside
         # part C off: only S, and no usable target
-        off = bpfps_proposal(
-            q_near,
-            q_rand,
-            goal,
-            d2,
-            gamma,
-            delta,
-            angle,
-            False,
-            1.0,
-            1.5,
-            rep,
-            k_rep,
-            fade,
-            lower,
-            upper,
-        )
+        off = bpfps_proposal(*head, False, *tail)
         assert off[0] == step and not off[5]
     assert outside > 0  # some targets leave the box and are refused

@@ -45,9 +45,7 @@ class _KernelTables:
     """The kernel's arrays for a (reduced) model, bodies the kernel covers and the checked
     pairs, with scratch buffers: what the compiled entry points take."""
 
-    def _tables(
-        self, model: pin.Model, bodies: pin.GeometryModel, pairs: PairSet, margin: float
-    ) -> None:
+    def _tables(self, model: pin.Model, bodies: pin.GeometryModel, pairs: PairSet) -> None:
         km = kernel.kernel_model(model, bodies)  # raises KernelUnsupported
         self.jt, self.bd = km.jt, km.bd
         self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
@@ -141,7 +139,6 @@ class CoalBackend:
             for internal, row in zip(pairs.internal, pairs.coef, strict=True)
         ]
         self.n_classes = max(len(keys), 1)
-        self._pair_class = np.array(ids, dtype=np.int64)
         coef = np.zeros((self.n_classes, pairs.coef.shape[1]))
         self._class_data = [self.geometry_model.createData() for _ in range(len(keys))]
         for gd in self._class_data:
@@ -294,7 +291,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         bounds: pin.GeometryModel,
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
-        self._tables(model, bounds, pairs, margin)  # first: raises KernelUnsupported
+        self._tables(model, bounds, pairs)  # first: raises KernelUnsupported
         super().__init__(model, geometry_model, pairs, margin)
         self.exact_below = float(exact_below)
         self._index = pairs.indices.astype(np.int64)
@@ -433,7 +430,7 @@ class KernelBackend(_KernelTables):
     def __init__(
         self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
     ) -> None:
-        self._tables(model, geometry_model, pairs, margin)
+        self._tables(model, geometry_model, pairs)
         self.model = model
         self.geometry_model = geometry_model
         self.pairs = pairs

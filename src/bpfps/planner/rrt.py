@@ -135,8 +135,7 @@ class _Extend:
         if self.fast is not None:
             return self.fast(near, target, math.inf, forward, self.certified)[0]
         if not self.certified:
-            ok = self.check(near, target) if forward else self.check(target, near)
-            return target if ok else None
+            return target if self._whole(near, target, forward) else None
         return self._advance(near, target, target, forward)[0]
 
     def __call__(
@@ -148,9 +147,13 @@ class _Extend:
         if dist == 0.0:
             return None, True  # already there: nothing to add
         if not self.certified:
-            ok = self.check(near, target) if forward else self.check(target, near)
+            ok = self._whole(near, target, forward)
             return (target, target is toward) if ok else (None, False)
         return self._advance(near, target, toward, forward)
+
+    def _whole(self, near, target, forward) -> bool:
+        """The fixed rule: the whole motion, checked in the direction of the path."""
+        return self.check(near, target) if forward else self.check(target, near)
 
     def _advance(self, near, target, toward, forward) -> tuple[np.ndarray | None, bool]:
         s = self.advance(near, target, forward)
@@ -579,7 +582,6 @@ def _plan_bidirectional(
     draws = _Draws(run.gen, space.lower, space.upper)
     checker = problem.checker
     extend = _Extend(checker, o.step_rule)
-    lower_a, upper_a = space.lower, space.upper
     cap = _capacity(o.max_iterations)
     trees = [ArrayTree(problem.start, cap), ArrayTree(problem.goal, cap)]
     delta = o.step_size
@@ -668,8 +670,8 @@ def _plan_bidirectional(
             rep,
             k_rep,
             o.repulsion_fade,
-            lower_a,
-            upper_a,
+            space.lower,
+            space.upper,
         )
         took_fallback = False
         if field_step:
