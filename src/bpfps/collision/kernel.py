@@ -250,25 +250,25 @@ def _slope(p0, d0, h0, p1, d1, h1, p2, d2, h2, t):  # pragma: no cover - compile
 
 
 @nb.njit(cache=True)
-def segment_box(ax, ay, az, bx, by, bz, box):  # pragma: no cover - compiled
-    """Distance between segment [a, b] and a box row of ``bd`` (0 when they meet).
+def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
+    """Distance between segment [a, b] and box ``bd[k]`` (0 when they meet).
 
     In the box frame the squared distance f(t) of the point a + t(b − a) to the box is
     convex and piecewise quadratic, so f' is piecewise linear and non-decreasing with kinks
     where a coordinate crosses a face plane. The minimiser is t = 0 or 1, or the zero of f'
     between the last kink where f' <= 0 and the first where f' >= 0 (f' is linear there).
     """
-    cx, cy, cz = box[3], box[4], box[5]
-    hx, hy, hz = box[6], box[7], box[8]
+    cx, cy, cz = bd[k, 3], bd[k, 4], bd[k, 5]
+    hx, hy, hz = bd[k, 6], bd[k, 7], bd[k, 8]
     ex, ey, ez = ax - cx, ay - cy, az - cz
     fx, fy, fz = bx - ax, by - ay, bz - az
     # local = Rᵀ (x − c), R stored row-major in box[9:18]
-    p0 = box[9] * ex + box[12] * ey + box[15] * ez
-    p1 = box[10] * ex + box[13] * ey + box[16] * ez
-    p2 = box[11] * ex + box[14] * ey + box[17] * ez
-    d0 = box[9] * fx + box[12] * fy + box[15] * fz
-    d1 = box[10] * fx + box[13] * fy + box[16] * fz
-    d2 = box[11] * fx + box[14] * fy + box[17] * fz
+    p0 = bd[k, 9] * ex + bd[k, 12] * ey + bd[k, 15] * ez
+    p1 = bd[k, 10] * ex + bd[k, 13] * ey + bd[k, 16] * ez
+    p2 = bd[k, 11] * ex + bd[k, 14] * ey + bd[k, 17] * ez
+    d0 = bd[k, 9] * fx + bd[k, 12] * fy + bd[k, 15] * fz
+    d1 = bd[k, 10] * fx + bd[k, 13] * fy + bd[k, 16] * fz
+    d2 = bd[k, 11] * fx + bd[k, 14] * fy + bd[k, 17] * fz
     g0 = _slope(p0, d0, hx, p1, d1, hy, p2, d2, hz, 0.0)
     g1 = _slope(p0, d0, hx, p1, d1, hy, p2, d2, hz, 1.0)
     if g0 >= 0.0:
@@ -277,13 +277,13 @@ def segment_box(ax, ay, az, bx, by, bz, box):  # pragma: no cover - compiled
         t = 1.0
     else:
         t_lo, g_lo, t_hi, g_hi = 0.0, g0, 1.0, g1
-        for k in range(6):
-            p = p0 if k < 2 else (p1 if k < 4 else p2)
-            d = d0 if k < 2 else (d1 if k < 4 else d2)
-            h = hx if k < 2 else (hy if k < 4 else hz)
+        for e in range(6):
+            p = p0 if e < 2 else (p1 if e < 4 else p2)
+            d = d0 if e < 2 else (d1 if e < 4 else d2)
+            h = hx if e < 2 else (hy if e < 4 else hz)
             if d == 0.0:
                 continue
-            t = ((h if k % 2 == 0 else -h) - p) / d
+            t = ((h if e % 2 == 0 else -h) - p) / d
             if not (t_lo < t < t_hi):
                 continue
             g = _slope(p0, d0, hx, p1, d1, hy, p2, d2, hz, t)
@@ -306,7 +306,7 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
     ax, ay, az = world[i, 0], world[i, 1], world[i, 2]
     bx, by, bz = world[i, 3], world[i, 4], world[i, 5]
     if bd[k, 1] == 1.0:
-        return segment_box(ax, ay, az, bx, by, bz, bd[k]) - bd[i, 2]
+        return segment_box(ax, ay, az, bx, by, bz, bd, k) - bd[i, 2]
     return (
         segment_segment(
             ax,
@@ -328,13 +328,59 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def pair_distances(bd, world, pr, margin, mask, out, stop):  # pragma: no cover - compiled
+    """Distance − margin of every pair p with ``mask[p]`` (every pair for an empty mask)
+    into ``out[p]`` (not stored for an empty ``out``), bodies as placed in ``world``.
+
+    With ``stop``, returns at the first pair within the margin: its row (else −1).
+
+    :func:`pair_distance` written out over the pairs: numba's calls with array arguments
+    cost more than a pair's arithmetic (reference counts on every array), so the hot loops
+    of the kernel go through here, one call per configuration rather than per pair.
+    """
+    every = mask.shape[0] == 0
+    keep = out.shape[0] > 0
+    for p in range(pr.shape[0]):
+        if not every and not mask[p]:
+            continue
+        a, b = pr[p, 0], pr[p, 1]
+        if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
+            a, b = b, a
+        if bd[b, 1] == 1.0:
+            dist = segment_box(
+                world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
+            )
+            dist -= bd[a, 2]
+        else:
+            dist = segment_segment(
+                world[a, 0],
+                world[a, 1],
+                world[a, 2],
+                world[a, 3],
+                world[a, 4],
+                world[a, 5],
+                world[b, 0],
+                world[b, 1],
+                world[b, 2],
+                world[b, 3],
+                world[b, 4],
+                world[b, 5],
+            )
+            dist = dist - bd[a, 2] - bd[b, 2]
+        dist -= margin
+        if keep:
+            out[p] = dist
+        if stop and dist <= 0.0:
+            return p
+    return -1
+
+
+@nb.njit(cache=True)
 def pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world):  # pragma: no cover
     """``out[p]`` = distance − margin of every pair ``p`` with ``mask[p]``, at ``q``."""
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    for p in range(pr.shape[0]):
-        if mask[p]:
-            out[p] = pair_distance(bd, world, pr[p, 0], pr[p, 1]) - margin
+    pair_distances(bd, world, pr, margin, mask, out, False)
 
 
 @nb.njit(cache=True)
@@ -342,10 +388,8 @@ def is_free(jt, bd, pr, margin, q, rot, pos, world):  # pragma: no cover - compi
     """True when every pair is farther apart than the margin (stops at the first that is not)."""
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    for p in range(pr.shape[0]):
-        if pair_distance(bd, world, pr[p, 0], pr[p, 1]) <= margin:
-            return False
-    return True
+    every, unstored = np.empty(0, dtype=np.bool_), np.empty(0)
+    return pair_distances(bd, world, pr, margin, every, unstored, True) < 0
 
 
 @nb.njit(cache=True)
@@ -472,7 +516,7 @@ def path_frames_length(jt, path, joints, rots, poss, resolution):  # pragma: no 
 RATE_INFLATION = 1e-6
 
 #: Number of entries of a straight-segment context (see :func:`_segment_context`).
-_SEGMENT_CTX = 16
+_SEGMENT_CTX = 17
 
 
 @nb.njit(cache=True)
@@ -506,7 +550,24 @@ def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compile
 
 @nb.njit(cache=True)
 def _radii(
-    jt, bd, pr, margin, q, rot, pos, world, delta, rates, owner, reach, growth, lever, mask, d, r
+    jt,
+    bd,
+    pr,
+    margin,
+    q,
+    rot,
+    pos,
+    world,
+    delta,
+    rates,
+    owner,
+    reach,
+    growth,
+    lever,
+    terms,
+    mask,
+    d,
+    r,
 ):  # pragma: no cover
     """Clearance ``d`` and proven radius ``r`` of every masked pair at configuration ``q``.
 
@@ -517,39 +578,44 @@ def _radii(
     distance grows by at most ``growth[b, c] = Σ_{k below c} delta[k]·reach[b, k]`` per unit,
     so the pair moves at most ``A·u + B·u²/2`` within a parameter distance u, with
     ``A = Σ_c delta[c]·lever`` and ``B = Σ_c delta[c]·growth`` over the joints that move one
-    body of the pair alone.
+    body of the pair alone; ``terms[p]`` keeps (A, B) for :func:`radius_of`.
+
+    The hottest loop of every certified check: the lever sums are written out here rather
+    than called per pair (see :func:`pair_distances`).
     """
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
     levers(jt, bd, reach, rot, pos, world, lever)
+    pair_distances(bd, world, pr, margin, mask, d, False)
     for p in range(pr.shape[0]):
         if not mask[p]:
             continue
-        dist = pair_distance(bd, world, pr[p, 0], pr[p, 1]) - margin
-        d[p] = dist
-        r[p] = pair_radius(p, dist, pr, delta, rates, owner, growth, lever)
+        i, k = pr[p, 0], pr[p, 1]
+        dist = d[p]
+        lin = 0.0
+        quad = 0.0
+        for c in range(delta.shape[0]):
+            side = owner[p, c]
+            if side == 0 or delta[c] == 0.0:
+                continue
+            body = i if side == 1 else k
+            lin += delta[c] * lever[body, c]
+            quad += delta[c] * growth[body, c]
+        terms[p, 0] = lin
+        terms[p, 1] = quad
+        r[p] = radius_of(dist, rates[p], lin, quad)
 
 
 @nb.njit(cache=True)
-def pair_radius(p, dist, pr, delta, rates, owner, growth, lever):  # pragma: no cover
-    """The proven radius of pair ``p`` at clearance ``dist`` (see :func:`_radii`); the
-    levers and growth of the query's configuration and segment."""
+def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
+    """The proven radius (in the segment's parameter) of a pair at clearance ``dist``, with
+    static rate ``rate`` and lever sums ``lin``, ``quad`` (see :func:`_radii`)."""
     if dist <= 0.0:
         return 0.0
-    i, k = pr[p, 0], pr[p, 1]
-    lin = 0.0
-    quad = 0.0
-    for c in range(delta.shape[0]):
-        side = owner[p, c]
-        if side == 0 or delta[c] == 0.0:
-            continue
-        body = i if side == 1 else k
-        lin += delta[c] * lever[body, c]
-        quad += delta[c] * growth[body, c]
     inflate = 1.0 + RATE_INFLATION
     lin *= inflate
     quad *= inflate
-    radius = math.inf if rates[p] <= 0.0 else dist / rates[p]
+    radius = math.inf if rate <= 0.0 else dist / rate
     if lin > 0.0 or quad > 0.0:
         radius = max(radius, 2.0 * dist / (lin + math.sqrt(lin * lin + 2.0 * quad * dist)))
     return radius
@@ -558,7 +624,9 @@ def pair_radius(p, dist, pr, delta, rates, owner, growth, lever):  # pragma: no 
 @nb.njit(cache=True)
 def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     """Clearance and proven radius of every masked pair at s along a → b (see _radii)."""
-    jt, bd, pr, margin, a, b, q, rot, pos, world, delta, rates, owner, reach, growth, lever = ctx
+    jt, bd, pr, margin, a, b, q, rot, pos, world, delta, rates, owner, reach, growth, lever = ctx[
+        :16
+    ]
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     _radii(
@@ -576,6 +644,7 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         reach,
         growth,
         lever,
+        ctx[16],
         mask,
         d,
         r,
@@ -646,7 +715,26 @@ def _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b):  # pragma: n
     pos = np.empty((jt.shape[0], 3))
     world = np.empty((bd.shape[0], 6))
     lever = np.zeros((bd.shape[0], nq))
-    ctx = (jt, bd, pr, margin, a, b, q, rot, pos, world, delta, rates, owner, reach, growth, lever)
+    terms = np.empty((pr.shape[0], 2))
+    ctx = (
+        jt,
+        bd,
+        pr,
+        margin,
+        a,
+        b,
+        q,
+        rot,
+        pos,
+        world,
+        delta,
+        rates,
+        owner,
+        reach,
+        growth,
+        lever,
+        terms,
+    )
     return ctx
 
 
@@ -738,7 +826,7 @@ def extend_segment(
 # --------------------------------------------------------------------------- space-time
 
 #: Number of entries of a space-time context (see :func:`_spacetime_context`).
-_SPACETIME_CTX = 25
+_SPACETIME_CTX = 26
 
 
 @nb.njit(cache=True)
@@ -828,6 +916,7 @@ def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
         reach,
         growth,
         lever,
+        ctx[25],
         mask,
         d,
         r,
@@ -892,6 +981,7 @@ def _spacetime_context(
         theirs,
         traj,
         other,
+        np.empty((pr.shape[0], 2)),
     )
 
 

@@ -41,7 +41,7 @@ _BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 _TOKENS = itertools.count(1)
 
 #: Number of entries of a bounded segment context (see :func:`_bounded_context`).
-_BOUNDED_CTX = 20
+_BOUNDED_CTX = 21
 
 
 def register(backend) -> int:
@@ -80,10 +80,9 @@ def _rows_at_most(values, mask, limit):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     # the kernel's query on the bounding bodies, then Coal for the pairs near contact
-    kernel._segment_query(ctx[:16], s, mask, d, r)
-    pr, margin, q = ctx[2], ctx[3], ctx[6]
-    delta, rates, owner, growth, lever = ctx[10], ctx[11], ctx[12], ctx[14], ctx[15]
-    token, exact_below = ctx[16], ctx[17]
+    kernel._segment_query(ctx[:17], s, mask, d, r)
+    margin, q, rates, terms = ctx[3], ctx[6], ctx[11], ctx[16]
+    token, exact_below = ctx[17], ctx[18]
     rows = _rows_at_most(d, mask, exact_below)
     if rows.shape[0] == 0:
         return
@@ -93,13 +92,13 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         p = rows[n]
         dist = exact[n] - margin
         d[p] = dist
-        r[p] = kernel.pair_radius(p, dist, pr, delta, rates, owner, growth, lever)
+        r[p] = kernel.radius_of(dist, rates[p], terms[p, 0], terms[p, 1])
 
 
 @nb.njit(cache=True)
 def _bounded_probe(ctx, s):  # pragma: no cover - compiled
     jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
-    token, everything, out = ctx[16], ctx[18], ctx[19]
+    token, everything, out = ctx[17], ctx[19], ctx[20]
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     kernel.pair_clearances(jt, bd, pr, margin, q, everything, out, rot, pos, world)
