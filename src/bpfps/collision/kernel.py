@@ -124,7 +124,7 @@ def kernel_model(model: pin.Model, geometry_model: pin.GeometryModel) -> KernelM
 # --------------------------------------------------------------------------- kinematics
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, inline="always")
 def forward(jt, q, rot, pos):  # pragma: no cover - compiled
     """World rotation ``rot[j]`` (3×3) and origin ``pos[j]`` of every joint at ``q``."""
     for j in range(jt.shape[0]):
@@ -173,7 +173,7 @@ def forward(jt, q, rot, pos):  # pragma: no cover - compiled
             rot[j, r, 2] = x * m02 + y * m12 + z * m22
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def place_bodies(bd, rot, pos, world):  # pragma: no cover - compiled
     """World segment ends ``world[i] = (p0, p1)`` of every moving segment body."""
     for i in range(bd.shape[0]):
@@ -327,7 +327,7 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def pair_distances(bd, world, pr, margin, mask, out, stop):  # pragma: no cover - compiled
     """Distance − margin of every pair p with ``mask[p]`` (every pair for an empty mask)
     into ``out[p]`` (not stored for an empty ``out``), bodies as placed in ``world``.
@@ -519,7 +519,7 @@ RATE_INFLATION = 1e-6
 _SEGMENT_CTX = 17
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compiled
     """``lever[b, c]``: the largest distance (m) of body b from the axis of the joint with
     configuration column c, at the configuration of the last :func:`forward` (1 for a
@@ -548,7 +548,7 @@ def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compile
             lever[b, c] = far + bd[b, 2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _radii(
     jt,
     bd,
@@ -621,7 +621,7 @@ def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
     return radius
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     """Clearance and proven radius of every masked pair at s along a → b (see _radii)."""
     jt, bd, pr, margin, a, b, q, rot, pos, world, delta, rates, owner, reach, growth, lever = ctx[

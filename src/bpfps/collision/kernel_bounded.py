@@ -81,11 +81,16 @@ def _rows_at_most(values, mask, limit):  # pragma: no cover - compiled
 def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     # the kernel's query on the bounding bodies, then Coal for the pairs near contact
     kernel._segment_query(ctx[:17], s, mask, d, r)
-    margin, q, rates, terms = ctx[3], ctx[6], ctx[11], ctx[16]
-    token, exact_below = ctx[17], ctx[18]
-    rows = _rows_at_most(d, mask, exact_below)
-    if rows.shape[0] == 0:
-        return
+    rows = _rows_at_most(d, mask, ctx[18])
+    if rows.shape[0] > 0:
+        _exact_rows(ctx, rows, d, r)
+
+
+@nb.njit(cache=True)
+def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
+    """Coal's distance and its proven radius for pair ``rows`` (the object-mode call is kept
+    out of the inlined query: numba compiles a function with one differently)."""
+    margin, q, rates, terms, token = ctx[3], ctx[6], ctx[11], ctx[16], ctx[17]
     with nb.objmode(exact="float64[:]"):
         exact = _exact_distances(token, q, rows)
     for n in range(rows.shape[0]):
@@ -98,13 +103,17 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _bounded_probe(ctx, s):  # pragma: no cover - compiled
     jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
-    token, everything, out = ctx[17], ctx[19], ctx[20]
+    everything, out = ctx[19], ctx[20]
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     kernel.pair_clearances(jt, bd, pr, margin, q, everything, out, rot, pos, world)
     rows = _rows_at_most(out, everything, 0.0)  # bounding bodies within the margin
-    if rows.shape[0] == 0:
-        return False
+    return rows.shape[0] > 0 and _collides(ctx[17], q, rows)
+
+
+@nb.njit(cache=True)
+def _collides(token, q, rows):  # pragma: no cover - compiled
+    """Coal's collision call on pair ``rows`` (object mode, out of the inlined probe)."""
     with nb.objmode(hit="boolean"):
         hit = _exact_collides(token, q, rows)
     return hit
