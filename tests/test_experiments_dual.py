@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from bpfps.errors import OptionError
-from bpfps.experiments.table6 import format_table6, run_table6, table6_options
+from bpfps.experiments.table6 import _verdict, _words, format_table6, run_table6, table6_options
 from bpfps.experiments.workspace import overlap, reachable
 
 
@@ -55,3 +55,14 @@ def test_table6_runs_every_planner_and_prints_the_papers_columns():
 def test_table6_options_raise_OptionError_for_an_unknown_configuration():
     with pytest.raises(OptionError, match="config"):
         table6_options("BPFPS-RRT", "fast")  # type: ignore[arg-type]
+
+
+def test_table6_claims_an_equal_figure_does_not_reproduce_a_paper_reduction():
+    # equal paths (both planners found the same one) are no reduction, whatever the sign
+    assert _words(0.0) == "unchanged"
+    assert _verdict(0.0, 19.4) == "does not reproduce"
+    assert _verdict(-0.0, -5.0) == "does not reproduce"
+    assert _verdict(0.01, 0.0) == "reproduces"
+    assert _verdict(12.0, 19.4) == "reproduces in sign"
+    assert _verdict(-3.0, 19.4) == "does not reproduce"
+    assert _words(-3.0) == "increased by 3.0 %"

@@ -245,15 +245,24 @@ def format_table6(result: Table6Result) -> str:
     return "\n".join(lines)
 
 
+#: Relative differences below this (%) read as "unchanged": no sign to reproduce.
+UNCHANGED_PCT = 0.05
+
+
 def _words(pct: float) -> str:
     if not math.isfinite(pct):
         return "n/a"
+    if abs(pct) < UNCHANGED_PCT:
+        return "unchanged"
     return f"{'reduced' if pct >= 0 else 'increased'} by {abs(pct):.1f} %"
 
 
 def _verdict(ours: float, paper: float) -> str:
     if not (math.isfinite(ours) and math.isfinite(paper)):
         return "no paper figure"
+    same_ours, same_paper = abs(ours) < UNCHANGED_PCT, abs(paper) < UNCHANGED_PCT
+    if same_ours or same_paper:
+        return "reproduces" if same_ours and same_paper else "does not reproduce"
     if (ours >= 0) == (paper >= 0):
         return "reproduces in sign"
     return "does not reproduce"
