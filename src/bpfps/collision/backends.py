@@ -320,14 +320,22 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         where the bodies are apart; a buffer, overwritten by the next call)."""
         return self.pair_clearances(q)
 
-    def exact_distances(self, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """Coal's distance (m, margin not subtracted) of each pair row in ``rows`` at q."""
-        model, data, gm, gd = self.model, self.data, self.geometry_model, self._near
-        pin.forwardKinematics(model, data, q)
-        pin.updateGeometryPlacements(model, data, gm, gd)
-        return np.array(
-            [pin.computeDistance(gm, gd, k).min_distance for k in self._index[rows].tolist()]
-        )
+    def exact_distances(
+        self, q: np.ndarray, rows: np.ndarray, stop: float = -math.inf
+    ) -> np.ndarray:
+        """Coal's distance (m, margin not subtracted) of each pair row in ``rows`` at q, in
+        order, up to and including the first whose clearance (distance − margin) is at
+        most ``stop``: a prefix of ``rows`` (all of them with the default)."""
+        gm, gd = self.geometry_model, self._near
+        pin.updateGeometryPlacements(self.model, self.data, gm, gd, q)  # with the kinematics
+        limit = stop + self.margin
+        out = []
+        for k in self._index[rows].tolist():
+            dist = pin.computeDistance(gm, gd, k).min_distance
+            out.append(dist)
+            if dist <= limit:
+                break
+        return np.array(out)
 
     def exact_collides(self, q: np.ndarray, rows: np.ndarray) -> bool:
         """Coal's collision call (the margin as security margin) on the pair rows ``rows``."""

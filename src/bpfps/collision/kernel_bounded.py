@@ -41,7 +41,7 @@ _BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 _TOKENS = itertools.count(1)
 
 #: Number of entries of a bounded segment context (see :func:`_bounded_context`).
-_BOUNDED_CTX = 21
+_BOUNDED_CTX = 22
 
 
 def register(backend) -> int:
@@ -51,9 +51,10 @@ def register(backend) -> int:
     return token
 
 
-def _exact_distances(token: int, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Coal's distances (m, without the margin) of pair rows ``rows`` at ``q``."""
-    return _BACKENDS[token].exact_distances(q, rows)
+def _exact_distances(token: int, q: np.ndarray, rows: np.ndarray, stop: float) -> np.ndarray:
+    """Coal's distances (m, without the margin) of pair rows ``rows`` at ``q``, in order,
+    up to the first whose clearance is at most ``stop`` (a prefix of ``rows``)."""
+    return _BACKENDS[token].exact_distances(q, rows, stop)
 
 
 def _exact_collides(token: int, q: np.ndarray, rows: np.ndarray) -> bool:
@@ -83,17 +84,20 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     kernel._segment_query(ctx[:17], s, mask, d, r)
     rows = _rows_at_most(d, mask, ctx[18])
     if rows.shape[0] > 0:
-        _exact_rows(ctx, rows, d, r)
+        _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
 
 
 @nb.njit(cache=True)
 def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
-    """Coal's distance and its proven radius for pair ``rows`` (the object-mode call is kept
-    out of the inlined query: numba compiles a function with one differently)."""
-    margin, q, rates, terms, token = ctx[3], ctx[6], ctx[11], ctx[16], ctx[17]
+    """Coal's distance and its proven radius for pair ``rows``, closest bounding bodies
+    first, up to the first at or below the march's least clearance: that pair refuses the
+    segment whatever the others measure, and they keep their bounding clearance (a lower
+    bound). The object-mode call is kept out of the inlined query (numba compiles a
+    function with one differently)."""
+    margin, q, rates, terms, token, least = ctx[3], ctx[6], ctx[11], ctx[16], ctx[17], ctx[21]
     with nb.objmode(exact="float64[:]"):
-        exact = _exact_distances(token, q, rows)
-    for n in range(rows.shape[0]):
+        exact = _exact_distances(token, q, rows, least)
+    for n in range(exact.shape[0]):
         p = rows[n]
         dist = exact[n] - margin
         d[p] = dist
@@ -135,12 +139,12 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _bounded_context(
-    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below
+    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least
 ):  # pragma: no cover
     base = kernel._segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
     everything = np.ones(pr.shape[0], dtype=np.bool_)
     out = np.empty(pr.shape[0])
-    return (*base, token, exact_below, everything, out)
+    return (*base, token, exact_below, everything, out, least)
 
 
 @nb.njit(cache=True)
@@ -148,7 +152,7 @@ def certify_bounded(
     jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probe_count, token, below
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below)
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least)
     free, used, _ = kernel._certify(ctx, pr.shape[0], least, max_queries, probe_count)
     return free, used
 
@@ -174,5 +178,5 @@ def advance_bounded(
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.advance` along a → b on bounding bodies, Coal near
     contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below)
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least)
     return kernel._advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
