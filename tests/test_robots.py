@@ -256,6 +256,12 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         apart = exact > 0.0
         assert np.all(lower[apart] <= exact[apart] + 1e-6)
         near += int((lower < bounded.exact_below).sum())
+        # with a stop: the same distances, up to and including the first at or below it
+        stop = 0.01
+        prefix = bounded.exact_distances(q, rows, stop) - bounded.margin
+        first = np.flatnonzero(exact <= stop)
+        assert len(prefix) == (first[0] + 1 if first.size else len(rows))
+        assert np.array_equal(prefix, exact[: len(prefix)])
     assert 0 < near < 0.5 * len(states) * len(rows)  # most pairs need no Coal call
 
 

@@ -128,6 +128,10 @@ class CoalBackend:
         self.internal_reach = pairs.internal_reach
         self.cap = pairs.culled_clearance_m
         self._classes(pairs)
+        for gd in (self.geometry_data, self._external, self._internal, self._collide):
+            _history_free(gd, pairs.indices)
+        for gd in self._class_data:
+            _history_free(gd, pairs.indices)
 
     def _classes(self, pairs: PairSet) -> None:
         """The march's classes: pairs with the same side and the same reach row share one
@@ -302,6 +306,8 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         self._near_collide.deactivateAllCollisionPairs()
         for k in self._index.tolist():
             self._near_collide.collisionRequests[k].security_margin = margin
+        _history_free(self._near, self._index)
+        _history_free(self._near_collide, self._index)
         self.token = kernel_bounded.register(self)
         self._warm_up()
 
@@ -390,6 +396,20 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.token,
             self.exact_below,
         )
+
+
+def _history_free(data: pin.GeometryData, pairs: np.ndarray) -> None:
+    """Coal's GJK starts every query of ``pairs`` from its default guess, not from the last
+    query's answer: a distance then depends on the configuration alone (the last answer
+    moves it within Coal's tolerance, and planners that share a checker would see each
+    other's history)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # the flag is Coal 3's way
+        for k in pairs.tolist():
+            data.distanceRequests[k].enable_cached_gjk_guess = False
+            data.collisionRequests[k].enable_cached_gjk_guess = False
 
 
 class _CoalSegment:
