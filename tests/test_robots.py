@@ -251,7 +251,7 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         reference = np.array(
             [data.distanceResults[k].min_distance for k in bounded.pairs.indices.tolist()]
         )
-        # Coal's GJK stops within its tolerance, from the last query's guess: 1e-6 m
+        # Coal's GJK stops within its tolerance: 1e-6 m
         assert np.allclose(exact, reference - bounded.margin, atol=1e-6)
         apart = exact > 0.0
         assert np.all(lower[apart] <= exact[apart] + 1e-6)
@@ -262,6 +262,10 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         first = np.flatnonzero(exact <= stop)
         assert len(prefix) == (first[0] + 1 if first.size else len(rows))
         assert np.array_equal(prefix, exact[: len(prefix)])
+    # a distance depends on the configuration alone, not on the queries made before it
+    again = [bounded.exact_distances(q, rows) for q in states[::-1]][::-1]
+    first_pass = [bounded.exact_distances(q, rows) for q in states]
+    assert all(np.array_equal(x, y) for x, y in zip(first_pass, again, strict=True))
     assert 0 < near < 0.5 * len(states) * len(rows)  # most pairs need no Coal call
 
 
