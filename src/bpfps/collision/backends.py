@@ -130,13 +130,14 @@ class CoalBackend:
         self._classes(pairs)
         for gd in (self.geometry_data, self._external, self._internal, self._collide):
             _history_free(gd, pairs.indices)
-        for gd in self._class_data:
-            _history_free(gd, pairs.indices)
 
     def _classes(self, pairs: PairSet) -> None:
         """The march's classes: pairs with the same side and the same reach row share one
-        (their rate is the same). Each class has a ``GeometryData`` with only its pairs
-        active, so that a query computes only the classes the march still has open."""
+        (their rate is the same). Each class gets a ``GeometryData`` with only its pairs
+        active (so that a query computes only the classes the march still has open), built
+        on the first march: a robot with many classes (Baxter: 193, each a copy of every
+        pair's requests) would otherwise pay seconds at set-up for a march it may never run
+        (the kernel and bounded back-ends march on their own)."""
         keys: dict[tuple[bool, bytes], int] = {}
         ids = [
             keys.setdefault((bool(internal), row.tobytes()), len(keys))
@@ -144,15 +145,27 @@ class CoalBackend:
         ]
         self.n_classes = max(len(keys), 1)
         coef = np.zeros((self.n_classes, pairs.coef.shape[1]))
-        self._class_data = [self.geometry_model.createData() for _ in range(len(keys))]
-        for gd in self._class_data:
-            gd.deactivateAllCollisionPairs()
+        self._class_pairs: list[list[int]] = [[] for _ in range(len(keys))]
         for row, (k, c) in enumerate(zip(pairs.indices.tolist(), ids, strict=True)):
-            self._class_data[c].activateCollisionPair(k)
+            self._class_pairs[c].append(k)
             coef[c] = np.maximum(coef[c], pairs.coef[row])
+        self._class_data: list[pin.GeometryData] | None = None
         # no cap from the culled pairs here: they are proven out of range over the whole
         # joint box, so a class answers for its own pairs only (as in the kernel)
         self._class_coef = coef * (1.0 + RATE_INFLATION)
+
+    def _class_geometry(self) -> list[pin.GeometryData]:
+        """Each class's ``GeometryData`` (built on first use)."""
+        if self._class_data is None:
+            self._class_data = []
+            for members in self._class_pairs:
+                gd = self.geometry_model.createData()
+                gd.deactivateAllCollisionPairs()
+                for k in members:
+                    gd.activateCollisionPair(k)
+                _history_free(gd, self.pairs.indices)
+                self._class_data.append(gd)
+        return self._class_data
 
     # ------------------------------------------------------------------ configurations
     def is_collision_free(self, q: np.ndarray) -> bool:
@@ -167,13 +180,14 @@ class CoalBackend:
     def class_clearances(self, q: np.ndarray, mask: np.ndarray, out: np.ndarray) -> None:
         """The march's clearance at ``q`` of every class with ``mask`` into ``out``
         (distance minus margin, m)."""
-        if not self._class_data:
+        classes = self._class_geometry()
+        if not classes:
             out[:] = self.cap
             return
         model, data, gm = self.model, self.data, self.geometry_model
         pin.forwardKinematics(model, data, q)
         for c in np.flatnonzero(mask).tolist():
-            gd = self._class_data[c]
+            gd = classes[c]
             pin.updateGeometryPlacements(model, data, gm, gd)
             k = pin.computeDistances(gm, gd)
             out[c] = gd.distanceResults[k].min_distance - self.margin
