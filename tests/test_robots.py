@@ -328,3 +328,22 @@ def test_a_capsule_robot_is_conservative_runs_on_the_kernel_and_its_plans_are_fr
         arm = plan_arm(scenario.scene, group, start, goal, rng=seed, fixed=fixed)
         assert arm.result.success
         assert recheck.path(arm.result.path, 0.002).free
+
+
+def test_plan_group_counts_building_the_checkers_as_setup_not_planning():
+    """``bpfps plan`` on another robot: the checkers' set-up (pair classes, culling,
+    bounding bodies, warm-up) is its own timing, paid once per scene."""
+    from bpfps.dualarm import plan_group
+
+    scenario = load_scenario("ur5-crates-capsules")
+    group = scenario.group
+    start, goal, fixed = scenario.endpoints(group)
+    first = plan_group(scenario.scene, group, start, goal, fixed, rng=0)
+    t = first.timings_s
+    assert first.status.solved and t["setup"] > 0.0
+    parts = t["setup"] + t["planning"] + t["parameterization"] + t["validation"]
+    assert parts <= t["total"] + 1e-9
+    assert first.arms[group].wall_time_s <= t["planning"] + 1e-9
+    again = plan_group(scenario.scene, group, start, goal, fixed, rng=0)
+    assert again.timings_s["setup"] < 0.1 * t["setup"]  # the scene keeps its checkers
+    assert np.array_equal(again.arms[group].path, first.arms[group].path)

@@ -188,8 +188,9 @@ def _summary(scenario, plan, planner, seed, straight, flange, written) -> str:
     what = "both arms" if plan.mode != "single" else "the group"
     lines.append(f"no planning ({what} straight at once): {straight.summary()}")
     t = plan.timings_s
+    setup = f"set-up {t['setup'] * 1e3:.1f} ms, " if t.get("setup") else ""
     lines.append(
-        f"time: planning {t['planning'] * 1e3:.1f} ms, parameterisation "
+        f"time: {setup}planning {t['planning'] * 1e3:.1f} ms, parameterisation "
         f"{t['parameterization'] * 1e3:.1f} ms, validation {t['validation'] * 1e3:.1f} ms, "
         f"total {t['total'] * 1e3:.1f} ms"
     )

@@ -166,7 +166,7 @@ class DualPlan:
         motion: both arms over time (None unless both arms were planned).
         replay: the replay of ``motion`` (None unless run).
         timings_s: seconds spent on ``planning``, ``parameterization``, ``validation`` and
-            ``total``.
+            ``total`` (:func:`plan_group` also ``setup``: building the scene's checkers).
         horizon_s: the slave's arrival time (prioritised), s.
         options: the options used.
     """
@@ -290,10 +290,14 @@ def plan_group(
         f = base.copy()
         f[g.q_indices] = g.check(q, f"{group} {which}")
         full[which] = f
-    timings = {"planning": 0.0, "parameterization": 0.0, "validation": 0.0}
+    timings = {"setup": 0.0, "planning": 0.0, "parameterization": 0.0, "validation": 0.0}
     result = DualPlan(DualStatus.SOLVED, "", "single", timings_s=timings)
+    # the checkers first (cached by the scene): pair classes, culling, bounding bodies and
+    # compiled warm-up are set-up, not planning (0.5 s for Baxter's 679 pairs)
+    everything = _timed(result, "setup", scene.checker, "all")
+    _timed(result, "setup", scene.checker, group, fixed=base)
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
-        closest = scene.checker("all").closest(full[which])
+        closest = everything.closest(full[which])
         if closest.clearance_m <= 0.0:
             result.status = status
             result.message = (
