@@ -107,7 +107,8 @@ class CertifiedMotionValidator:
         min_clearance_m: the smallest clearance accepted as progress, m (default 1e-4).
         max_queries: queries one check may use before it refuses the motion (500).
         probe_resolution: spacing (in the configuration norm) of the coarse collision probes
-            run before a long certification (0.2).
+            run before a long certification (0.4 rad: the sweep in
+            ``docs/results/probe-resolution.md``).
         advance_steps: queries :meth:`advance` may use (default 8).
         advance_min_fraction: :meth:`advance` stops when its proven step falls below this
             share of the motion (default 0.02).
@@ -119,7 +120,7 @@ class CertifiedMotionValidator:
         self.fixed_valid = fixed_valid
         self.min_clearance_m = 1e-4
         self.max_queries = 500
-        self.probe_resolution = 0.2
+        self.probe_resolution = 0.4
         self.advance_steps = 8
         self.advance_min_fraction = 0.02
 
