@@ -129,7 +129,7 @@ class CoalBackend:
         self.cap = pairs.culled_clearance_m
         self._classes(pairs)
         for gd in (self.geometry_data, self._external, self._internal, self._collide):
-            _history_free(gd, pairs.indices)
+            _history_free(gd, pairs.indices.tolist())
 
     def _classes(self, pairs: PairSet) -> None:
         """The march's classes: pairs with the same side and the same reach row share one
@@ -163,7 +163,7 @@ class CoalBackend:
                 gd.deactivateAllCollisionPairs()
                 for k in members:
                     gd.activateCollisionPair(k)
-                _history_free(gd, self.pairs.indices)
+                _history_free(gd, members)  # the only pairs this class queries
                 self._class_data.append(gd)
         return self._class_data
 
@@ -318,10 +318,11 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         self._near = geometry_model.createData()
         self._near_collide = geometry_model.createData()
         self._near_collide.deactivateAllCollisionPairs()
-        for k in self._index.tolist():
+        near = self._index.tolist()
+        for k in near:
             self._near_collide.collisionRequests[k].security_margin = margin
-        _history_free(self._near, self._index)
-        _history_free(self._near_collide, self._index)
+        _history_free(self._near, near)
+        _history_free(self._near_collide, near)
         self.token = kernel_bounded.register(self)
         self._warm_up()
 
@@ -412,7 +413,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         )
 
 
-def _history_free(data: pin.GeometryData, pairs: np.ndarray) -> None:
+def _history_free(data: pin.GeometryData, pairs: list[int]) -> None:
     """Coal's GJK starts every query of ``pairs`` from its default guess, not from the last
     query's answer: a distance then depends on the configuration alone (the last answer
     moves it within Coal's tolerance, and planners that share a checker would see each
@@ -421,7 +422,7 @@ def _history_free(data: pin.GeometryData, pairs: np.ndarray) -> None:
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # the flag is Coal 3's way
-        for k in pairs.tolist():
+        for k in pairs:
             data.distanceRequests[k].enable_cached_gjk_guess = False
             data.collisionRequests[k].enable_cached_gjk_guess = False
 
@@ -556,15 +557,7 @@ class KernelBackend(_KernelTables):
     ) -> tuple[float, int, np.ndarray, bool]:
         """:func:`bpfps.collision.kernel.extend_segment`: steer and certify in one call."""
         return kernel.extend_segment(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(near),
-            writable(toward),
+            *self._segment(near, toward),
             float(length),
             certified,
             least,
