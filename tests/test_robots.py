@@ -242,7 +242,7 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
     states = [checker.full(rng.uniform(g.lower, g.upper)).copy() for _ in range(150)]
     states += [checker.full(start + t * (goal - start)).copy() for t in np.linspace(0, 1, 50)]
     rows = np.arange(bounded.pairs.size)
-    near = 0
+    near = inner_contacts = 0
     for q in states:
         assert bounded.is_collision_free(q) == coal.is_collision_free(q)
         lower = bounded.bounding_clearances(q).copy()
@@ -255,6 +255,11 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         assert np.allclose(exact, reference - bounded.margin, atol=1e-6)
         apart = exact > 0.0
         assert np.all(lower[apart] <= exact[apart] + 1e-6)
+        # inner bodies: within the margin only where the real ones are, farther elsewhere
+        inner = bounded.inner_clearances(q).copy()
+        assert np.all(exact[inner <= 0.0] <= 1e-6)
+        assert np.all(inner[apart] >= exact[apart] - 1e-6)
+        inner_contacts += int((inner <= 0.0).sum())
         near += int((lower < bounded.exact_below).sum())
         # with a stop: the same distances, up to and including the first at or below it
         stop = 0.01
@@ -267,6 +272,88 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
     first_pass = [bounded.exact_distances(q, rows) for q in states]
     assert all(np.array_equal(x, y) for x, y in zip(first_pass, again, strict=True))
     assert 0 < near < 0.5 * len(states) * len(rows)  # most pairs need no Coal call
+    assert inner_contacts > 0  # some contacts are proven without Coal
+
+
+@pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
+def test_inner_bodies_change_the_cost_of_bounded_checks_not_their_answers(name):
+    """With and without inner bodies, the bounded back-end certifies and advances the
+    same motions with the same number of queries (inner bodies only end a query early
+    where Coal would refuse), and its state checks agree."""
+    from bpfps.collision.backends import BoundedCoalBackend
+    from bpfps.model import bounding_geometry
+
+    scenario = load_scenario(name)
+    group = scenario.group
+    start, goal, fixed = scenario.endpoints(group)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    fast = checker.backend
+    plain = BoundedCoalBackend(
+        checker.model,
+        checker.geometry_model,
+        checker.pairs,
+        checker.margin,
+        bounding_geometry(checker.geometry_model),
+    )
+    assert np.all(np.isinf(plain.inner_clearances(checker.full(start))))
+    g = scenario.scene.robot.group(group)
+    rng = np.random.default_rng(11)
+    answers = {"free": 0, "refused": 0}
+    for _ in range(120):
+        a = checker.full(start + rng.uniform(0.0, 1.0) * (goal - start)).copy()
+        b = checker.full(rng.uniform(g.lower, g.upper)).copy()
+        assert fast.is_collision_free(b) == plain.is_collision_free(b)
+        certified = fast.certify(a, b, 1e-4, 500, 4)
+        assert certified == plain.certify(a, b, 1e-4, 500, 4)
+        answers["free" if certified[0] else "refused"] += 1
+        assert fast.advance(a, b, 1e-4, 500, 4, 8, 0.02) == plain.advance(
+            a, b, 1e-4, 500, 4, 8, 0.02
+        )
+    assert answers["free"] > 0 and answers["refused"] > 0
+
+
+def test_inscribed_capsules_lie_inside_their_hulls():
+    import coal
+    from scipy.spatial import ConvexHull
+
+    from bpfps.model import inner_geometry, inscribed_capsule
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        scale = rng.uniform(0.01, 0.3, size=3)
+        points = rng.normal(size=(rng.integers(8, 400), 3)) * scale + rng.normal(size=3)
+        hull = ConvexHull(points)
+        radius, half, placement = inscribed_capsule(points)
+        # points on the capsule's surface: both end balls and the side
+        u = rng.normal(size=(2000, 3))
+        u /= np.linalg.norm(u, axis=1)[:, None]
+        along = rng.uniform(-half, half, size=2000)
+        surface = placement.translation + np.outer(along, placement.rotation[:, 2]) + radius * u
+        assert np.max(surface @ hull.equations[:, :3].T + hull.equations[:, 3]) <= 0.0
+        # at least as big as the ball about the points' centroid that fits the hull
+        centroid = points[hull.vertices].mean(axis=0)
+        ball = -np.max(hull.equations[:, :3] @ centroid + hull.equations[:, 3])
+        volume = np.pi * radius**2 * 2.0 * half + 4.0 / 3.0 * np.pi * radius**3
+        assert volume >= 4.0 / 3.0 * np.pi * (ball - 1e-6) ** 3
+    flat = rng.normal(size=(50, 3))
+    flat[:, 2] = 0.0
+    assert inscribed_capsule(flat) is None
+    # solids get inner capsules, triangle meshes (surfaces for Coal) none
+    model = pin.GeometryModel()
+    for k, shape in enumerate(
+        [coal.Box(0.2, 0.1, 0.4), coal.Cylinder(0.05, 0.3), coal.Cone(0.1, 0.2)]
+    ):
+        model.addGeometryObject(pin.GeometryObject(f"solid{k}", 1, 1, pin.SE3.Identity(), shape))
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(1, 3)
+    mesh.addTriangle(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
+    mesh.endModel()
+    model.addGeometryObject(pin.GeometryObject("mesh", 1, 1, pin.SE3.Identity(), mesh))
+    inner, inside = inner_geometry(model)
+    assert inside.tolist() == [True, True, True, False]
+    box, cylinder = inner.geometryObjects[0].geometry, inner.geometryObjects[1].geometry
+    assert isinstance(box, coal.Capsule) and box.radius <= 0.05 + 1e-12
+    assert cylinder.radius <= 0.05 and cylinder.halfLength + cylinder.radius <= 0.15 + 1e-9
 
 
 def test_bounding_capsules_and_boxes_contain_their_points():

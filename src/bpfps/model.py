@@ -543,6 +543,118 @@ def bounding_geometry(collision: pin.GeometryModel) -> pin.GeometryModel:
     return _bounded(collision, (coal.Capsule, coal.Sphere), (coal.Box, coal.Capsule, coal.Sphere))
 
 
+def inner_geometry(collision: pin.GeometryModel) -> tuple[pin.GeometryModel, np.ndarray]:
+    """Bodies the compiled kernel measures, each *inside* the body it stands for: capsules,
+    spheres and boxes as they are, every other solid body (convex hulls, moving boxes,
+    cylinders, cones) replaced by a capsule it contains (:func:`inscribed_capsule`). An
+    inner distance is therefore an upper bound on the real one: inner bodies within the
+    margin prove the real ones are, without asking Coal.
+
+    Returns:
+        (geometry model, inside): ``inside[i]`` is False where body i has no inner body
+        (a triangle mesh, which Coal treats as a surface, or a degenerate solid); its
+        stand-in sphere must not be used.
+    """
+    import coal
+
+    out = pin.GeometryModel()
+    inside = np.ones(len(collision.geometryObjects), dtype=bool)
+    for i, gobj in enumerate(collision.geometryObjects):
+        copy = gobj.copy()
+        shape = gobj.geometry
+        fixed = gobj.parentJoint == 0
+        if not isinstance(shape, (coal.Capsule, coal.Sphere) + ((coal.Box,) if fixed else ())):
+            points = _solid_points(shape)
+            found = None
+            if points is not None:
+                in_joint = points @ gobj.placement.rotation.T + gobj.placement.translation
+                found = inscribed_capsule(in_joint)
+            if found is None:
+                inside[i] = False
+                copy.geometry = coal.Sphere(1.0)
+                copy.placement = pin.SE3.Identity()
+            else:
+                radius, half, placement = found
+                copy.geometry = coal.Capsule(radius, 2.0 * half)
+                copy.placement = placement
+            copy.meshScale = np.ones(3)
+        out.addGeometryObject(copy)
+    return out, inside
+
+
+def _solid_points(shape) -> np.ndarray | None:
+    """Points whose convex hull lies inside the solid ``shape`` (its own frame), or None
+    (a triangle mesh: Coal collides its surface only; an ellipsoid or anything else)."""
+    import coal
+
+    if isinstance(shape, coal.ConvexBase):
+        return np.asarray(shape.points(), dtype=np.float64)
+    if isinstance(shape, coal.Box):
+        h = np.asarray(shape.halfSide)
+        return np.array(
+            [[x, y, z] for x in (-h[0], h[0]) for y in (-h[1], h[1]) for z in (-h[2], h[2])]
+        )
+    if isinstance(shape, coal.Cylinder | coal.Cone):  # a 64-gon inscribed in each circle
+        angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+        ring = np.stack([np.cos(angles), np.sin(angles)], axis=1) * shape.radius
+        base = np.c_[ring, np.full(64, -shape.halfLength)]
+        if isinstance(shape, coal.Cone):
+            return np.concatenate([base, [[0.0, 0.0, shape.halfLength]]])
+        return np.concatenate([base, np.c_[ring, np.full(64, shape.halfLength)]])
+    return None
+
+
+def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None:
+    """A capsule inside the convex hull of ``points`` (n, 3): (radius, half length,
+    placement with the capsule's axis as the placement's z), or None when the hull is
+    flat.
+
+    The hull's faces are half-spaces ``n·x + o <= 0``. From the centre of the largest ball
+    inside them (a linear programme), along each principal axis of the points, a capsule
+    of radius ρ fits from ``lo(ρ)`` to ``hi(ρ)`` (the ends' balls inside every face, so the
+    whole capsule is); over a grid of ρ the largest volume is kept. A tiny slack (1e-9 m)
+    is taken off the radius for rounding.
+    """
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, QhullError
+
+    points = np.asarray(points, dtype=np.float64)
+    try:
+        faces = ConvexHull(points).equations  # unit normals, n·x + o <= 0 inside
+    except QhullError:
+        return None
+    normals, offsets = faces[:, :3], faces[:, 3]
+    # the largest ball: maximise ρ subject to n·c + ρ <= −o
+    ball = linprog(
+        [0.0, 0.0, 0.0, -1.0],
+        A_ub=np.c_[normals, np.ones(len(faces))],
+        b_ub=-offsets,
+        bounds=[(None, None)] * 3 + [(0.0, None)],
+    )
+    if not ball.success or ball.x[3] <= 1e-9:
+        return None
+    centre = ball.x[:3]
+    room = -(normals @ centre + offsets)  # each face's distance from the centre, >= ρ_ball
+    rel = points - points.mean(axis=0)
+    _, vectors = np.linalg.eigh(rel.T @ rel + 1e-18 * np.eye(3))
+    best = None
+    for axis in vectors.T:
+        g = normals @ axis  # a point c + t·axis has room − t·g to face j
+        radii = np.linspace(0.0, room.min(), 201)[1:]
+        slack = room[None, :] - radii[:, None]  # (ρ, face)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = slack / g[None, :]
+        hi = np.where(g > 0.0, bound, np.inf).min(axis=1)
+        lo = np.where(g < 0.0, bound, -np.inf).max(axis=1)
+        volume = np.pi * radii**2 * (hi - lo) + 4.0 / 3.0 * np.pi * radii**3
+        k = int(np.argmax(volume))
+        if best is None or volume[k] > best[0]:
+            best = (volume[k], radii[k], lo[k], hi[k], axis)
+    _, radius, lo, hi, axis = best
+    middle = centre + 0.5 * (lo + hi) * axis
+    return float(radius) - 1e-9, 0.5 * float(hi - lo), pin.SE3(_frame_with_z(axis), middle)
+
+
 def _bounded(collision: pin.GeometryModel, moving_keep: tuple, fixed_keep: tuple):
     import coal
 

@@ -287,11 +287,16 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
     :mod:`bpfps.collision.kernel_bounded` (one class per pair, the lever-arm radius of the
     bounding bodies): pairs whose bounding clearance is at least ``exact_below`` keep that
     lower bound (a smaller proven radius, never a wrong one), the others get Coal's distance.
-    A refusal (a clearance at or below the march's ``least``) is always on Coal's distance.
+    A refusal (a clearance at or below the march's ``least``) is always on Coal's distance
+    or on *inner* bodies (each inside its real body, see :func:`bpfps.model.inner_geometry`)
+    within the margin: where bounding bodies touch, inner ones that touch too prove contact
+    without Coal, and the query or state check ends there.
 
     Args:
         model, geometry_model, pairs, margin: as :class:`CoalBackend`.
         bounds: the bounding geometry model (same objects, same order, kernel shapes).
+        inner: (the inner geometry model, which bodies have one), same objects and order;
+            None: no inner bodies (Coal decides every contact).
         exact_below: bounding clearance (m) under which a pair is measured by Coal.
 
     Raises:
@@ -307,9 +312,17 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         pairs: PairSet,
         margin: float,
         bounds: pin.GeometryModel,
+        inner: tuple[pin.GeometryModel, np.ndarray] | None = None,
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
         self._tables(model, bounds, pairs)  # first: raises KernelUnsupported
+        if inner is None:
+            self.inner = np.zeros_like(self.bd)
+            self.inner[:, 2] = -math.inf  # bodies of no extent at distance +inf
+        else:
+            self.inner = kernel.body_rows(inner[0])
+            self.inner[~np.asarray(inner[1], dtype=bool), 2] = -math.inf
+        self._placed = np.empty((self.bd.shape[0], 6))
         super().__init__(model, geometry_model, pairs, margin)
         self.exact_below = float(exact_below)
         self._index = pairs.indices.astype(np.int64)
@@ -340,6 +353,24 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         """Every pair's bounding clearance at ``q``, m (a lower bound on its clearance
         where the bodies are apart; a buffer, overwritten by the next call)."""
         return self.pair_clearances(q)
+
+    def inner_clearances(self, q: np.ndarray) -> np.ndarray:
+        """Every pair's clearance at ``q`` on the inner bodies, m: at least its real
+        clearance where the bodies are apart, and at most 0 only where they touch (+inf
+        for a body without one; a buffer, overwritten by the next call)."""
+        kernel.pair_clearances(
+            self.jt,
+            self.inner,
+            self.pr,
+            self.margin,
+            writable(q),
+            self._mask,
+            self._out,
+            self._rot,
+            self._pos,
+            self._placed,
+        )
+        return self._out
 
     def exact_distances(
         self, q: np.ndarray, rows: np.ndarray, stop: float = -math.inf
@@ -375,8 +406,22 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
     def is_collision_free(self, q: np.ndarray) -> bool:
         if not self.pairs.size:
             return True
-        near = np.flatnonzero(self.bounding_clearances(q) <= 0.0)
-        return not near.size or not self.exact_collides(q, near)
+        q = writable(q)
+        hit, near = kernel_bounded.state_rows(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.margin,
+            q,
+            self._rot,
+            self._pos,
+            self._world,
+            self._mask,
+            self._out,
+            self.inner,
+            self._placed,
+        )
+        return not hit and (not near.size or not self.exact_collides(q, near))
 
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
@@ -385,7 +430,13 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         if not self.pairs.size:
             return True, 0
         return kernel_bounded.certify_bounded(
-            *self._segment(a, b), least, max_queries, probe_count, self.token, self.exact_below
+            *self._segment(a, b),
+            least,
+            max_queries,
+            probe_count,
+            self.token,
+            self.exact_below,
+            self.inner,
         )
 
     def advance(
@@ -410,6 +461,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             min_radius,
             self.token,
             self.exact_below,
+            self.inner,
         )
 
 

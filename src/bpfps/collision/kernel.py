@@ -190,6 +190,20 @@ def place_bodies(bd, rot, pos, world):  # pragma: no cover - compiled
                 )
 
 
+@nb.njit(cache=True, inline="always")
+def place_body(bd, rot, pos, world, i):  # pragma: no cover - compiled
+    """``world[i]`` of body ``i`` alone (see :func:`place_bodies`)."""
+    j = int(bd[i, 0])
+    if j < 0 or bd[i, 1] != 0.0:
+        for k in range(6):
+            world[i, k] = bd[i, 3 + k]
+        return
+    for e in range(2):
+        x, y, z = bd[i, 3 + 3 * e], bd[i, 4 + 3 * e], bd[i, 5 + 3 * e]
+        for r in range(3):
+            world[i, 3 * e + r] = pos[j, r] + rot[j, r, 0] * x + rot[j, r, 1] * y + rot[j, r, 2] * z
+
+
 # --------------------------------------------------------------------------- distances
 
 
@@ -328,11 +342,13 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def pair_distances(bd, world, pr, margin, mask, out, stop):  # pragma: no cover - compiled
-    """Distance − margin of every pair p with ``mask[p]`` (every pair for an empty mask)
-    into ``out[p]`` (not stored for an empty ``out``), bodies as placed in ``world``.
+def pair_distances(bd, world, pr, margin, mask, out, stop, first):  # pragma: no cover
+    """Distance − margin of every pair p >= ``first`` with ``mask[p]`` (every pair for an
+    empty mask) into ``out[p]`` (not stored for an empty ``out``), bodies as placed in
+    ``world``.
 
-    With ``stop``, returns at the first pair within the margin: its row (else −1).
+    Returns at the first pair whose clearance is at most ``stop``: its row (else −1; with
+    ``stop`` = −inf every pair is measured).
 
     :func:`pair_distance` written out over the pairs: numba's calls with array arguments
     cost more than a pair's arithmetic (reference counts on every array), so the hot loops
@@ -340,7 +356,7 @@ def pair_distances(bd, world, pr, margin, mask, out, stop):  # pragma: no cover 
     """
     every = mask.shape[0] == 0
     keep = out.shape[0] > 0
-    for p in range(pr.shape[0]):
+    for p in range(first, pr.shape[0]):
         if not every and not mask[p]:
             continue
         a, b = pr[p, 0], pr[p, 1]
@@ -370,7 +386,7 @@ def pair_distances(bd, world, pr, margin, mask, out, stop):  # pragma: no cover 
         dist -= margin
         if keep:
             out[p] = dist
-        if stop and dist <= 0.0:
+        if dist <= stop:
             return p
     return -1
 
@@ -380,7 +396,7 @@ def pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world):  # pragm
     """``out[p]`` = distance − margin of every pair ``p`` with ``mask[p]``, at ``q``."""
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    pair_distances(bd, world, pr, margin, mask, out, False)
+    pair_distances(bd, world, pr, margin, mask, out, -math.inf, 0)
 
 
 @nb.njit(cache=True)
@@ -389,7 +405,7 @@ def is_free(jt, bd, pr, margin, q, rot, pos, world):  # pragma: no cover - compi
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
     every, unstored = np.empty(0, dtype=np.bool_), np.empty(0)
-    return pair_distances(bd, world, pr, margin, every, unstored, True) < 0
+    return pair_distances(bd, world, pr, margin, every, unstored, 0.0, 0) < 0
 
 
 @nb.njit(cache=True)
@@ -582,11 +598,25 @@ def _radii(
 
     The hottest loop of every certified check: the lever sums are written out here rather
     than called per pair (see :func:`pair_distances`).
+
+    A pair within the margin (clearance <= 0) ends the query: the march refuses on it
+    whatever the others measure, so their entries are left as they were. Returns its row
+    (−1 when every masked pair was measured).
     """
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
+    hit = pair_distances(bd, world, pr, margin, mask, d, 0.0, 0)
+    if hit >= 0:
+        return hit
     levers(jt, bd, reach, rot, pos, world, lever)
-    pair_distances(bd, world, pr, margin, mask, d, False)
+    pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
+    return -1
+
+
+@nb.njit(cache=True, inline="always")
+def pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r):  # pragma: no cover
+    """The proven radius ``r[p]`` of every masked pair at clearance ``d[p]`` (see
+    :func:`_radii`), from the levers of the last :func:`levers` call."""
     for p in range(pr.shape[0]):
         if not mask[p]:
             continue

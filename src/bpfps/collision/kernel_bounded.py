@@ -41,7 +41,7 @@ _BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 _TOKENS = itertools.count(1)
 
 #: Number of entries of a bounded segment context (see :func:`_bounded_context`).
-_BOUNDED_CTX = 22
+_BOUNDED_CTX = 24
 
 
 def register(backend) -> int:
@@ -81,10 +81,38 @@ def _rows_at_most(values, mask, limit):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     # the kernel's query on the bounding bodies, then Coal for the pairs near contact
-    kernel._segment_query(ctx[:17], s, mask, d, r)
+    jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
+    delta, rates, owner, reach, growth, lever, terms = ctx[10:17]
+    for k in range(q.shape[0]):
+        q[k] = a[k] + s * (b[k] - a[k])
+    kernel.forward(jt, q, rot, pos)
+    kernel.place_bodies(bd, rot, pos, world)
+    first = 0
+    while True:  # bounding bodies within the margin: do the inner ones prove contact?
+        p = kernel.pair_distances(bd, world, pr, margin, mask, d, 0.0, first)
+        if p < 0:
+            break
+        inner = _inner_clearance(pr, margin, rot, pos, ctx[22], ctx[23], p)
+        if inner <= 0.0:
+            d[p] = inner  # the march refuses here, whatever the other pairs measure
+            return
+        first = p + 1
+    kernel.levers(jt, bd, reach, rot, pos, world, lever)
+    kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
     rows = _rows_at_most(d, mask, ctx[18])
     if rows.shape[0] > 0:
         _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
+
+
+@nb.njit(cache=True, inline="always")
+def _inner_clearance(pr, margin, rot, pos, inner, placed, p):  # pragma: no cover - compiled
+    """Clearance of pair ``p`` on the ``inner`` bodies (inside the real ones: an upper
+    bound on the real clearance; +inf where a body has none) at the joint placements
+    ``rot``, ``pos``; ``placed`` is their scratch table."""
+    i, k = pr[p, 0], pr[p, 1]
+    kernel.place_body(inner, rot, pos, placed, i)
+    kernel.place_body(inner, rot, pos, placed, k)
+    return kernel.pair_distance(inner, placed, i, k) - margin
 
 
 @nb.njit(cache=True)
@@ -106,13 +134,40 @@ def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _bounded_probe(ctx, s):  # pragma: no cover - compiled
-    jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
-    everything, out = ctx[19], ctx[20]
+    q, a, b = ctx[6], ctx[4], ctx[5]
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    kernel.pair_clearances(jt, bd, pr, margin, q, everything, out, rot, pos, world)
-    rows = _rows_at_most(out, everything, 0.0)  # bounding bodies within the margin
-    return rows.shape[0] > 0 and _collides(ctx[17], q, rows)
+    jt, bd, pr, margin, rot, pos, world = ctx[0], ctx[1], ctx[2], ctx[3], ctx[7], ctx[8], ctx[9]
+    hit, rows = _state(jt, bd, pr, margin, q, rot, pos, world, ctx[19], ctx[20], ctx[22], ctx[23])
+    return hit or (rows.shape[0] > 0 and _collides(ctx[17], q, rows))
+
+
+@nb.njit(cache=True, inline="always")
+def _state(
+    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed
+):  # pragma: no cover
+    """At ``q``: (True, -) when inner bodies are within the margin (in collision), else
+    (False, the pair rows whose bounding bodies are: Coal's collision call decides those)."""
+    kernel.forward(jt, q, rot, pos)
+    kernel.place_bodies(bd, rot, pos, world)
+    first = 0
+    while True:
+        p = kernel.pair_distances(bd, world, pr, margin, everything, out, 0.0, first)
+        if p < 0:
+            break
+        if _inner_clearance(pr, margin, rot, pos, inner, placed, p) <= 0.0:
+            return True, np.empty(0, dtype=np.int64)
+        first = p + 1
+    return False, _rows_at_most(out, everything, 0.0)
+
+
+@nb.njit(cache=True)
+def state_rows(
+    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed
+):  # pragma: no cover
+    """The bounded back-end's state check, compiled: (in collision by the inner bodies,
+    the pair rows left for Coal's collision call)."""
+    return _state(jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed)
 
 
 @nb.njit(cache=True)
@@ -139,20 +194,35 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _bounded_context(
-    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least
+    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least, inner
 ):  # pragma: no cover
     base = kernel._segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
     everything = np.ones(pr.shape[0], dtype=np.bool_)
     out = np.empty(pr.shape[0])
-    return (*base, token, exact_below, everything, out, least)
+    placed = np.empty((inner.shape[0], 6))
+    return (*base, token, exact_below, everything, out, least, inner, placed)
 
 
 @nb.njit(cache=True)
 def certify_bounded(
-    jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probe_count, token, below
+    jt,
+    bd,
+    pr,
+    coef,
+    owner,
+    reach,
+    margin,
+    a,
+    b,
+    least,
+    max_queries,
+    probe_count,
+    token,
+    below,
+    inner,
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least)
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner)
     free, used, _ = kernel._certify(ctx, pr.shape[0], least, max_queries, probe_count)
     return free, used
 
@@ -175,8 +245,9 @@ def advance_bounded(
     min_radius,
     token,
     below,
+    inner,
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.advance` along a → b on bounding bodies, Coal near
     contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least)
+    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner)
     return kernel._advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
