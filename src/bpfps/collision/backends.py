@@ -50,7 +50,7 @@ class _KernelTables:
         self.jt, self.bd = km.jt, km.bd
         self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
         self.coef = np.ascontiguousarray(pairs.coef)
-        self.owner = np.ascontiguousarray(pairs.owner, dtype=np.int64)
+        self.owner = kernel.owner_rows(pairs.bodies, pairs.owner, pairs.body_reach)
         self.reach = np.ascontiguousarray(pairs.body_reach)
         self._rot = np.empty((km.joints, 3, 3))
         self._pos = np.empty((km.joints, 3))

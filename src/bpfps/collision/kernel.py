@@ -116,6 +116,19 @@ def body_rows(geometry_model: pin.GeometryModel) -> np.ndarray:
     return bd
 
 
+def owner_rows(pairs: np.ndarray, owner: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """The kernel's ``owner`` table (P, nq + 1) int64: :class:`PairSet`'s ``owner`` (which
+    body of pair p joint column c moves alone: 1 the first, 2 the second, 0 neither or
+    both) and a last column, 1 where no column moving either body (``reach > 0``) moves
+    both. Those pairs' lever sums and rates are the sums of their two bodies'."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    owner = np.asarray(owner, dtype=np.int64)
+    moves = np.asarray(reach) > 0.0
+    first, second = moves[pairs[:, 0]], moves[pairs[:, 1]]
+    alone = np.all((first == (owner == 1)) & (second == (owner == 2)), axis=1)
+    return np.ascontiguousarray(np.c_[owner, alone.astype(np.int64)])
+
+
 def kernel_model(model: pin.Model, geometry_model: pin.GeometryModel) -> KernelModel:
     """The kernel's arrays for a model and its geometry (raises :class:`KernelUnsupported`)."""
     return KernelModel(joint_rows(model), body_rows(geometry_model), int(model.nq))
@@ -536,10 +549,14 @@ _SEGMENT_CTX = 17
 
 
 @nb.njit(cache=True, inline="always")
-def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compiled
+def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - compiled
     """``lever[b, c]``: the largest distance (m) of body b from the axis of the joint with
     configuration column c, at the configuration of the last :func:`forward` (1 for a
-    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint)."""
+    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint).
+    The last column, ``lever[b, nq]``, is the body's sum ``Σ_c delta[c]·lever[b, c]``."""
+    nq = delta.shape[0]
+    for b in range(bd.shape[0]):
+        lever[b, nq] = 0.0
     for j in range(jt.shape[0]):
         c = int(jt[j, 2])
         prismatic = jt[j, 0] == 1.0
@@ -552,6 +569,7 @@ def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compile
                 continue
             if prismatic:
                 lever[b, c] = 1.0
+                lever[b, nq] += delta[c]
                 continue
             far = 0.0
             for e in range(2):
@@ -562,6 +580,7 @@ def levers(jt, bd, reach, rot, pos, world, lever):  # pragma: no cover - compile
                 perp2 = vx * vx + vy * vy + vz * vz - along * along
                 far = max(far, math.sqrt(max(perp2, 0.0)))
             lever[b, c] = far + bd[b, 2]
+            lever[b, nq] += delta[c] * lever[b, c]
 
 
 @nb.njit(cache=True, inline="always")
@@ -608,7 +627,7 @@ def _radii(
     hit = pair_distances(bd, world, pr, margin, mask, d, 0.0, 0)
     if hit >= 0:
         return hit
-    levers(jt, bd, reach, rot, pos, world, lever)
+    levers(jt, bd, reach, rot, pos, world, delta, lever)
     pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
     return -1
 
@@ -616,21 +635,30 @@ def _radii(
 @nb.njit(cache=True, inline="always")
 def pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r):  # pragma: no cover
     """The proven radius ``r[p]`` of every masked pair at clearance ``d[p]`` (see
-    :func:`_radii`), from the levers of the last :func:`levers` call."""
+    :func:`_radii`), from the levers of the last :func:`levers` call.
+
+    A pair whose bodies share no joint that moves either (``owner[p, nq]``, see
+    :func:`owner_rows`: a body and an obstacle, or bodies on different arms) takes the
+    bodies' sums; the others sum over the joints that move one body alone."""
+    nq = delta.shape[0]
     for p in range(pr.shape[0]):
         if not mask[p]:
             continue
         i, k = pr[p, 0], pr[p, 1]
         dist = d[p]
-        lin = 0.0
-        quad = 0.0
-        for c in range(delta.shape[0]):
-            side = owner[p, c]
-            if side == 0 or delta[c] == 0.0:
-                continue
-            body = i if side == 1 else k
-            lin += delta[c] * lever[body, c]
-            quad += delta[c] * growth[body, c]
+        if owner[p, nq] != 0:
+            lin = lever[i, nq] + lever[k, nq]
+            quad = growth[i, nq] + growth[k, nq]
+        else:
+            lin = 0.0
+            quad = 0.0
+            for c in range(nq):
+                side = owner[p, c]
+                if side == 0 or delta[c] == 0.0:
+                    continue
+                body = i if side == 1 else k
+                lin += delta[c] * lever[body, c]
+                quad += delta[c] * growth[body, c]
         terms[p, 0] = lin
         terms[p, 1] = quad
         r[p] = radius_of(dist, rates[p], lin, quad)
@@ -712,24 +740,31 @@ _advance = nb.njit(cache=True)(march.advance)
 
 
 @nb.njit(cache=True)
-def _bounds(jt, bd, pr, coef, reach, delta):  # pragma: no cover - compiled
-    """Per-pair static rates and per-body lever growth for parameter speeds ``delta``."""
+def _bounds(jt, bd, pr, coef, owner, reach, delta):  # pragma: no cover - compiled
+    """Per-pair static rates and per-body lever growth for parameter speeds ``delta``
+    (``growth[b, nq]``: the body's sum ``Σ_c delta[c]·growth[b, c]``)."""
     nq = delta.shape[0]
-    rates = np.empty(pr.shape[0])
-    for p in range(pr.shape[0]):
-        acc = 0.0
-        for c in range(nq):
-            acc += coef[p, c] * delta[c]
-        rates[p] = acc * (1.0 + RATE_INFLATION)
     # growth[b, col(j)] = Σ over joints k below j (later rows of b's chain) of delta_k·reach
-    growth = np.zeros((bd.shape[0], nq))
+    growth = np.zeros((bd.shape[0], nq + 1))
+    moves = np.zeros(bd.shape[0])  # Σ_c delta[c]·reach[b, c]
     for body in range(bd.shape[0]):
         below = 0.0
         for j in range(jt.shape[0] - 1, -1, -1):
             c = int(jt[j, 2])
             if reach[body, c] > 0.0:
                 growth[body, c] = below
+                growth[body, nq] += delta[c] * below
                 below += delta[c] * reach[body, c]
+        moves[body] = below
+    rates = np.empty(pr.shape[0])
+    for p in range(pr.shape[0]):
+        if owner[p, nq] != 0:  # coef[p] is the two bodies' reach
+            acc = moves[pr[p, 0]] + moves[pr[p, 1]]
+        else:
+            acc = 0.0
+            for c in range(nq):
+                acc += coef[p, c] * delta[c]
+        rates[p] = acc * (1.0 + RATE_INFLATION)
     return rates, growth
 
 
@@ -739,12 +774,12 @@ def _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b):  # pragma: n
     delta = np.empty(nq)
     for c in range(nq):
         delta[c] = abs(b[c] - a[c])
-    rates, growth = _bounds(jt, bd, pr, coef, reach, delta)
+    rates, growth = _bounds(jt, bd, pr, coef, owner, reach, delta)
     q = np.empty(nq)
     rot = np.empty((jt.shape[0], 3, 3))
     pos = np.empty((jt.shape[0], 3))
     world = np.empty((bd.shape[0], 6))
-    lever = np.zeros((bd.shape[0], nq))
+    lever = np.zeros((bd.shape[0], nq + 1))
     terms = np.empty((pr.shape[0], 2))
     ctx = (
         jt,
@@ -978,12 +1013,12 @@ def _spacetime_context(
     trajectory_speed(ta, tb, t0, dt, line, v0, pa, deltas, speed)
     for k in range(theirs.shape[0]):
         delta[theirs[k]] = speed[k] * window
-    rates, growth = _bounds(jt, bd, pr, coef, reach, delta)
+    rates, growth = _bounds(jt, bd, pr, coef, owner, reach, delta)
     q = np.empty(nq)
     rot = np.empty((jt.shape[0], 3, 3))
     pos = np.empty((jt.shape[0], 3))
     world = np.empty((bd.shape[0], 6))
-    lever = np.zeros((bd.shape[0], nq))
+    lever = np.zeros((bd.shape[0], nq + 1))
     other = np.empty(theirs.shape[0])
     return (
         jt,

@@ -97,7 +97,7 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
             d[p] = inner  # the march refuses here, whatever the other pairs measure
             return
         first = p + 1
-    kernel.levers(jt, bd, reach, rot, pos, world, lever)
+    kernel.levers(jt, bd, reach, rot, pos, world, delta, lever)
     kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
     rows = _rows_at_most(d, mask, ctx[18])
     if rows.shape[0] > 0:

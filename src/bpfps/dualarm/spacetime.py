@@ -141,7 +141,7 @@ class SpaceTimeChecker:
                     km.bd,
                     np.ascontiguousarray(self.pairs.bodies, dtype=np.int64),
                     np.ascontiguousarray(self.pairs.coef),
-                    np.ascontiguousarray(self.pairs.owner, dtype=np.int64),
+                    kernel.owner_rows(self.pairs.bodies, self.pairs.owner, self.pairs.body_reach),
                     np.ascontiguousarray(self.pairs.body_reach),
                 )
                 self.backend_name = "kernel"
