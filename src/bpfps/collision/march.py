@@ -38,6 +38,11 @@ with warnings.catch_warnings():
     from numba.extending import register_jitable
 
 
+#: A class is measured again once the front is within this share of the radius it last
+#: proved of its own proof's end (see :func:`certify`).
+DUE = 0.5
+
+
 def query(ctx, s, mask, d, r):
     """Clearance and proven radius of every masked class at s (plain Python: ``ctx.query``)."""
     ctx.query(s, mask, d, r)
@@ -115,7 +120,13 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
                         return False, used, s_valid
             level *= 2
     # march from both ends in turn; when the proven radius shrinks fast, the segment is
-    # heading for contact: test the extrapolated contact point once
+    # heading for contact: test the extrapolated contact point once. A query measures only
+    # the classes that are *due* on its side: those whose proof ends within DUE of their
+    # last proven radius ahead of s (the front's own class always is). The others are
+    # proven at s already, and measuring them again would move their proof on by little.
+    r_last_lo = lo.copy()  # the radius each class last proved from below (lo[c] = s + r)
+    r_last_hi = 1.0 - hi  # ... and from above
+    due = np.zeros(n_cls, dtype=np.bool_)
     prev_s = np.array([0.0, 1.0])
     prev_r = np.array([r_lo, r_hi])
     low_side = True
@@ -124,21 +135,28 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
             return False, used, s_valid
         front_lo, front_hi = _fronts(lo, hi, mask)
         s = front_lo if low_side else front_hi
-        query(ctx, s, mask, d, r)
+        for c in range(n_cls):
+            if low_side:
+                due[c] = mask[c] and lo[c] - s <= DUE * r_last_lo[c]
+            else:
+                due[c] = mask[c] and s - hi[c] <= DUE * r_last_hi[c]
+        query(ctx, s, due, d, r)
         used += 1
         radius = math.inf
         open_classes = 0
         for c in range(n_cls):
-            if mask[c]:
+            if due[c]:
                 if d[c] <= least:
                     return False, used, s_valid
                 radius = min(radius, r[c])
                 if low_side:
                     lo[c] = max(lo[c], s + r[c])
+                    r_last_lo[c] = r[c]
                 else:
                     hi[c] = min(hi[c], s - r[c])
+                    r_last_hi[c] = r[c]
                 mask[c] = lo[c] <= hi[c]
-                open_classes += mask[c]
+            open_classes += mask[c]
         if open_classes == 0:
             return True, used, 1.0
         if low_side:
