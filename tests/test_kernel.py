@@ -79,6 +79,32 @@ def test_kernel_pair_distances_equal_coal_to_1e_9_for_capsules_spheres_and_boxes
     assert min(compared.values()) > 300, compared
 
 
+def test_coarse_pair_distances_are_lower_bounds_beyond_the_threshold_and_exact_below(dual_arm):
+    """Certified queries take the bounding balls' distance for pairs farther apart than
+    ``COARSE_M``: a lower bound on the distance, never below the threshold; nearer pairs
+    keep their exact distance, so the state check is the same."""
+    rng = np.random.default_rng(8)
+    scene = _cluttered(dual_arm, rng)
+    gm = scene.geometry_model
+    km = kernel.kernel_model(dual_arm.model, gm)
+    pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
+    world = np.empty((km.bd.shape[0], 6))
+    mask = np.ones(len(pairs), dtype=np.bool_)
+    exact, coarse = np.empty(len(pairs)), np.empty(len(pairs))
+    bounded = 0
+    for _ in range(200):
+        q = rng.uniform(dual_arm.model.lowerPositionLimit, dual_arm.model.upperPositionLimit)
+        kernel.pair_clearances(km.jt, km.bd, pairs, 0.0, q, mask, exact, rot, pos, world)
+        kernel.pair_distances(km.bd, world, pairs, 0.0, mask, coarse, -np.inf, 0, kernel.COARSE_M)
+        far = coarse >= kernel.COARSE_M
+        assert np.all(coarse <= exact + 1e-12)
+        assert np.array_equal(coarse[~far], exact[~far])
+        bounded += int(np.sum(coarse[far] < exact[far] - 1e-9))
+        assert kernel.is_free(km.jt, km.bd, pairs, 0.0, q, rot, pos, world) == (exact.min() > 0.0)
+    assert bounded > 1000  # the far pairs did take the cheaper bound
+
+
 def test_kernel_batch_min_clearance_matches_the_per_configuration_query(dual_arm):
     rng = np.random.default_rng(3)
     scene = _cluttered(dual_arm, rng)

@@ -16,8 +16,8 @@ Data layout (plain arrays, so that a call passes few arguments):
   placement in the parent frame (at zero joint value).
 * ``bd`` (B, 18) float64, one row per body: ``[joint, kind, radius, p0(3), p1(3), R(9)]``.
   ``kind`` 0: a segment swept by ``radius`` (capsule; a sphere has p0 = p1), with ``p0, p1``
-  in the frame of joint row ``joint`` (-1: world, fixed); ``kind`` 1: a fixed box with centre
-  ``p0``, half sides ``p1`` and rotation ``R`` (world).
+  in the frame of joint row ``joint`` (-1: world, fixed) and half its length in column 9;
+  ``kind`` 1: a fixed box with centre ``p0``, half sides ``p1`` and rotation ``R`` (world).
 * ``pr`` (P, 2) int64 body rows of each checked pair; ``margin`` is subtracted from every
   distance, so the kernel reports clearances.
 """
@@ -105,6 +105,7 @@ def body_rows(geometry_model: pin.GeometryModel) -> np.ndarray:
             bd[i, 2] = shape.radius
             bd[i, 3:6] = placement.translation - tip
             bd[i, 6:9] = placement.translation + tip
+            bd[i, 9] = half  # the ball about the segment's middle: radius half + radius
         elif isinstance(shape, coal.Box) and g.parentJoint == 0:
             bd[i, 1] = 1
             bd[i, 3:6] = placement.translation
@@ -276,6 +277,19 @@ def _slope(p0, d0, h0, p1, d1, h1, p2, d2, h2, t):  # pragma: no cover - compile
     return d0 * _excess(p0, d0, h0, t) + d1 * _excess(p1, d1, h1, t) + d2 * _excess(p2, d2, h2, t)
 
 
+@nb.njit(cache=True, inline="always")
+def point_box(x, y, z, bd, k):  # pragma: no cover - compiled
+    """Distance between the point (x, y, z) and box ``bd[k]`` (0 inside)."""
+    ex, ey, ez = x - bd[k, 3], y - bd[k, 4], z - bd[k, 5]
+    gap = 0.0
+    for c in range(3):
+        local = bd[k, 9 + c] * ex + bd[k, 12 + c] * ey + bd[k, 15 + c] * ez
+        out = abs(local) - bd[k, 6 + c]
+        if out > 0.0:
+            gap += out * out
+    return math.sqrt(gap)
+
+
 @nb.njit(cache=True)
 def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
     """Distance between segment [a, b] and box ``bd[k]`` (0 when they meet).
@@ -354,14 +368,23 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
     )
 
 
+#: Pairs whose bounding balls are farther apart than this (m) take that lower bound in
+#: certified queries and state checks (see :func:`pair_distances`).
+COARSE_M = 0.1
+
+
 @nb.njit(cache=True, inline="always")
-def pair_distances(bd, world, pr, margin, mask, out, stop, first):  # pragma: no cover
+def pair_distances(bd, world, pr, margin, mask, out, stop, first, coarse):  # pragma: no cover
     """Distance − margin of every pair p >= ``first`` with ``mask[p]`` (every pair for an
     empty mask) into ``out[p]`` (not stored for an empty ``out``), bodies as placed in
     ``world``.
 
     Returns at the first pair whose clearance is at most ``stop``: its row (else −1; with
     ``stop`` = −inf every pair is measured).
+
+    A pair whose bounding balls (about each segment's middle; a box's own) are at least
+    ``coarse`` apart gets that lower bound instead of its distance (+inf: every distance
+    exact): far pairs cost a third.
 
     :func:`pair_distance` written out over the pairs: numba's calls with array arguments
     cost more than a pair's arithmetic (reference counts on every array), so the hot loops
@@ -375,6 +398,22 @@ def pair_distances(bd, world, pr, margin, mask, out, stop, first):  # pragma: no
         a, b = pr[p, 0], pr[p, 1]
         if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
             a, b = b, a
+        if coarse < math.inf:
+            ball = bd[a, 9] + bd[a, 2]
+            ax = 0.5 * (world[a, 0] + world[a, 3])
+            ay = 0.5 * (world[a, 1] + world[a, 4])
+            az = 0.5 * (world[a, 2] + world[a, 5])
+            if bd[b, 1] == 1.0:
+                gap = point_box(ax, ay, az, bd, b) - ball
+            else:
+                bx = 0.5 * (world[b, 0] + world[b, 3]) - ax
+                by = 0.5 * (world[b, 1] + world[b, 4]) - ay
+                bz = 0.5 * (world[b, 2] + world[b, 5]) - az
+                gap = math.sqrt(bx * bx + by * by + bz * bz) - ball - bd[b, 9] - bd[b, 2]
+            if gap - margin >= coarse:
+                if keep:
+                    out[p] = gap - margin
+                continue
         if bd[b, 1] == 1.0:
             dist = segment_box(
                 world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
@@ -409,7 +448,7 @@ def pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world):  # pragm
     """``out[p]`` = distance − margin of every pair ``p`` with ``mask[p]``, at ``q``."""
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    pair_distances(bd, world, pr, margin, mask, out, -math.inf, 0)
+    pair_distances(bd, world, pr, margin, mask, out, -math.inf, 0, math.inf)
 
 
 @nb.njit(cache=True)
@@ -418,7 +457,7 @@ def is_free(jt, bd, pr, margin, q, rot, pos, world):  # pragma: no cover - compi
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
     every, unstored = np.empty(0, dtype=np.bool_), np.empty(0)
-    return pair_distances(bd, world, pr, margin, every, unstored, 0.0, 0) < 0
+    return pair_distances(bd, world, pr, margin, every, unstored, 0.0, 0, COARSE_M) < 0
 
 
 @nb.njit(cache=True)
@@ -624,7 +663,7 @@ def _radii(
     """
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    hit = pair_distances(bd, world, pr, margin, mask, d, 0.0, 0)
+    hit = pair_distances(bd, world, pr, margin, mask, d, 0.0, 0, COARSE_M)
     if hit >= 0:
         return hit
     levers(jt, bd, reach, rot, pos, world, delta, lever)

@@ -89,7 +89,7 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     kernel.place_bodies(bd, rot, pos, world)
     first = 0
     while True:  # bounding bodies within the margin: do the inner ones prove contact?
-        p = kernel.pair_distances(bd, world, pr, margin, mask, d, 0.0, first)
+        p = kernel.pair_distances(bd, world, pr, margin, mask, d, 0.0, first, kernel.COARSE_M)
         if p < 0:
             break
         inner = _inner_clearance(pr, margin, rot, pos, ctx[22], ctx[23], p)
@@ -152,7 +152,9 @@ def _state(
     kernel.place_bodies(bd, rot, pos, world)
     first = 0
     while True:
-        p = kernel.pair_distances(bd, world, pr, margin, everything, out, 0.0, first)
+        p = kernel.pair_distances(
+            bd, world, pr, margin, everything, out, 0.0, first, kernel.COARSE_M
+        )
         if p < 0:
             break
         if _inner_clearance(pr, margin, rot, pos, inner, placed, p) <= 0.0:
