@@ -242,7 +242,9 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
     states = [checker.full(rng.uniform(g.lower, g.upper)).copy() for _ in range(150)]
     states += [checker.full(start + t * (goal - start)).copy() for t in np.linspace(0, 1, 50)]
     rows = np.arange(bounded.pairs.size)
-    near = inner_contacts = 0
+    from bpfps.collision import kernel_bounded
+
+    near = inner_contacts = face_exact = 0
     for q in states:
         assert bounded.is_collision_free(q) == coal.is_collision_free(q)
         lower = bounded.bounding_clearances(q).copy()
@@ -260,6 +262,19 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         assert np.all(exact[inner <= 0.0] <= 1e-6)
         assert np.all(inner[apart] >= exact[apart] - 1e-6)
         inner_contacts += int((inner <= 0.0).sum())
+        # a hull against a box: the box-frame bound is a lower bound, exact where flagged
+        bounded.bounding_clearances(q)  # the joint placements at q
+        points, span, face = bounded.hulls
+        for p in np.flatnonzero(face):
+            gap, is_exact = kernel_bounded._face_gap(
+                bounded.bd, bounded.pr, bounded._rot, bounded._pos, points, span, face, p
+            )
+            if exact[p] > 0.0:
+                assert gap - bounded.margin <= exact[p] + 1e-9
+                if is_exact:
+                    # Coal stops within its GJK tolerance (relative for far pairs)
+                    assert gap - bounded.margin == pytest.approx(exact[p], rel=1e-5, abs=1e-6)
+                    face_exact += 1
         near += int((lower < bounded.exact_below).sum())
         # with a stop: the same distances, up to and including the first at or below it
         stop = 0.01
@@ -273,29 +288,29 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
     assert all(np.array_equal(x, y) for x, y in zip(first_pass, again, strict=True))
     assert 0 < near < 0.5 * len(states) * len(rows)  # most pairs need no Coal call
     assert inner_contacts > 0  # some contacts are proven without Coal
+    assert face_exact > 0  # and some distances are found without it
 
 
 @pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
 def test_inner_bodies_change_the_cost_of_bounded_checks_not_their_answers(name):
     """With and without inner bodies, the bounded back-end certifies and advances the
     same motions with the same number of queries (inner bodies only end a query early
-    where Coal would refuse), and its state checks agree."""
+    where Coal would refuse), and its state checks agree. Without the hull bounds too
+    (every near pair on Coal), it certifies the same motions."""
     from bpfps.collision.backends import BoundedCoalBackend
-    from bpfps.model import bounding_geometry
+    from bpfps.model import bounding_geometry, hull_points
 
     scenario = load_scenario(name)
     group = scenario.group
     start, goal, fixed = scenario.endpoints(group)
     checker = scenario.scene.checker(group, fixed=fixed)
     fast = checker.backend
-    plain = BoundedCoalBackend(
-        checker.model,
-        checker.geometry_model,
-        checker.pairs,
-        checker.margin,
-        bounding_geometry(checker.geometry_model),
-    )
+    bounds = bounding_geometry(checker.geometry_model)
+    args = (checker.model, checker.geometry_model, checker.pairs, checker.margin, bounds)
+    plain = BoundedCoalBackend(*args, hulls=hull_points(checker.geometry_model))
+    coal_only = BoundedCoalBackend(*args)
     assert np.all(np.isinf(plain.inner_clearances(checker.full(start))))
+    assert fast.hulls[2].any() and not coal_only.hulls[2].any()
     g = scenario.scene.robot.group(group)
     rng = np.random.default_rng(11)
     answers = {"free": 0, "refused": 0}
@@ -306,6 +321,8 @@ def test_inner_bodies_change_the_cost_of_bounded_checks_not_their_answers(name):
         certified = fast.certify(a, b, 1e-4, 500, 4)
         assert certified == plain.certify(a, b, 1e-4, 500, 4)
         answers["free" if certified[0] else "refused"] += 1
+        assert certified[0] == coal_only.certify(a, b, 1e-4, 500, 4)[0]
+        assert fast.is_collision_free(b) == coal_only.is_collision_free(b)
         assert fast.advance(a, b, 1e-4, 500, 4, 8, 0.02) == plain.advance(
             a, b, 1e-4, 500, 4, 8, 0.02
         )

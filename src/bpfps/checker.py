@@ -41,7 +41,7 @@ from bpfps.collision.validators import (
     range_check,
 )
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
-from bpfps.model import JointGroup, bounding_geometry, inner_geometry
+from bpfps.model import JointGroup, bounding_geometry, hull_points, inner_geometry
 
 if TYPE_CHECKING:
     from bpfps.scene import Scene
@@ -189,8 +189,9 @@ class GroupChecker:
         try:
             bounds = bounding_geometry(self.geometry_model)
             inner = inner_geometry(self.geometry_model)
+            hulls = hull_points(self.geometry_model)
             return BoundedCoalBackend(
-                self.model, self.geometry_model, self.pairs, self.margin, bounds, inner
+                self.model, self.geometry_model, self.pairs, self.margin, bounds, inner, hulls
             )
         except (KernelUnsupported, OptionError) as exc:
             if backend == "bounded":

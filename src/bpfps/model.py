@@ -582,6 +582,24 @@ def inner_geometry(collision: pin.GeometryModel) -> tuple[pin.GeometryModel, np.
     return out, inside
 
 
+def hull_points(collision: pin.GeometryModel) -> list[np.ndarray | None]:
+    """For each moving body that is not a capsule or sphere, points (n, 3) in its joint's
+    frame whose convex hull contains it (a convex hull's vertices, a mesh's vertices, a
+    box's corners, a cylinder's circumscribed polygons); None for the others."""
+    import coal
+
+    out: list[np.ndarray | None] = []
+    for gobj in collision.geometryObjects:
+        if gobj.parentJoint == 0 or isinstance(gobj.geometry, coal.Capsule | coal.Sphere):
+            out.append(None)
+            continue
+        points = _shape_points(gobj.geometry)
+        out.append(
+            np.ascontiguousarray(points @ gobj.placement.rotation.T + gobj.placement.translation)
+        )
+    return out
+
+
 def _solid_points(shape) -> np.ndarray | None:
     """Points whose convex hull lies inside the solid ``shape`` (its own frame), or None
     (a triangle mesh: Coal collides its surface only; an ellipsoid or anything else)."""

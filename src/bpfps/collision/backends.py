@@ -297,6 +297,10 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         bounds: the bounding geometry model (same objects, same order, kernel shapes).
         inner: (the inner geometry model, which bodies have one), same objects and order;
             None: no inner bodies (Coal decides every contact).
+        hulls: per body, points in its joint's frame whose hull contains it, or None
+            (:func:`bpfps.model.hull_points`): a pair of such a body and a fixed box first
+            gets the distance from the box to the points' bounds in the box frame, a lower
+            bound that is exact across a face; None: no such bounds.
         exact_below: bounding clearance (m) under which a pair is measured by Coal.
 
     Raises:
@@ -313,6 +317,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         margin: float,
         bounds: pin.GeometryModel,
         inner: tuple[pin.GeometryModel, np.ndarray] | None = None,
+        hulls: list[np.ndarray | None] | None = None,
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
         self._tables(model, bounds, pairs)  # first: raises KernelUnsupported
@@ -323,6 +328,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.inner = kernel.body_rows(inner[0])
             self.inner[~np.asarray(inner[1], dtype=bool), 2] = -math.inf
         self._placed = np.empty((self.bd.shape[0], 6))
+        self.hulls = _hull_tables(hulls, geometry_model, pairs.bodies)
         super().__init__(model, geometry_model, pairs, margin)
         self.exact_below = float(exact_below)
         self._index = pairs.indices.astype(np.int64)
@@ -420,6 +426,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self._out,
             self.inner,
             self._placed,
+            self.hulls,
         )
         return not hit and (not near.size or not self.exact_collides(q, near))
 
@@ -437,6 +444,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.token,
             self.exact_below,
             self.inner,
+            self.hulls,
         )
 
     def advance(
@@ -462,7 +470,42 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.token,
             self.exact_below,
             self.inner,
+            self.hulls,
         )
+
+
+def _hull_tables(
+    hulls: list[np.ndarray | None] | None, geometry_model: pin.GeometryModel, bodies: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The compiled tables of the hull bounds: (points (N, 3), each body's row span
+    ``[start, end, own]`` (``own`` 1 when the points are the body's own vertices: a convex
+    hull, a mesh, a box), each pair's ``face``: 1 when its first body has points and its
+    second is a fixed box, 2 the other way round, 0 otherwise)."""
+    import coal
+
+    objects = geometry_model.geometryObjects
+    n = len(objects)
+    hulls = hulls if hulls is not None else [None] * n
+    span = np.zeros((n, 3), dtype=np.int64)
+    chunks, start = [], 0
+    for i, points in enumerate(hulls):
+        if points is not None:
+            chunks.append(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+            own = isinstance(objects[i].geometry, coal.ConvexBase | coal.BVHModelBase | coal.Box)
+            span[i] = (start, start + len(chunks[-1]), int(own))
+            start += len(chunks[-1])
+    points = np.ascontiguousarray(np.concatenate(chunks)) if chunks else np.zeros((0, 3))
+
+    def box(k: int) -> bool:
+        return objects[k].parentJoint == 0 and isinstance(objects[k].geometry, coal.Box)
+
+    face = np.zeros(len(bodies), dtype=np.int64)
+    for p, (i, k) in enumerate(np.asarray(bodies).reshape(-1, 2).tolist()):
+        if hulls[i] is not None and box(k):
+            face[p] = 1
+        elif hulls[k] is not None and box(i):
+            face[p] = 2
+    return points, span, face
 
 
 def _history_free(data: pin.GeometryData, pairs: list[int]) -> None:

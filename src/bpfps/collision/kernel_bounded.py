@@ -24,6 +24,7 @@ carries an integer, the Python callbacks look the back-end up.
 from __future__ import annotations
 
 import itertools
+import math
 import warnings
 import weakref
 
@@ -41,7 +42,7 @@ _BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 _TOKENS = itertools.count(1)
 
 #: Number of entries of a bounded segment context (see :func:`_bounded_context`).
-_BOUNDED_CTX = 24
+_BOUNDED_CTX = 25
 
 
 def register(backend) -> int:
@@ -98,10 +99,83 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
             return
         first = p + 1
     kernel.levers(jt, bd, reach, rot, pos, world, delta, lever)
+    below = ctx[18]
+    rows = _rows_at_most(d, mask, below)
+    points, span, face = ctx[24]
+    keep = 0
+    for n in range(rows.shape[0]):  # a hull near a box: its box-frame bound first
+        p = rows[n]
+        if face[p] != 0:
+            gap, exact = _face_gap(bd, pr, rot, pos, points, span, face, p)
+            if exact:  # the distance itself: no Coal call
+                d[p] = gap - margin
+                continue
+            d[p] = max(d[p], gap - margin)
+            if d[p] > below:
+                continue
+        rows[keep] = p
+        keep += 1
+    rows = rows[:keep]
     kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
-    rows = _rows_at_most(d, mask, ctx[18])
     if rows.shape[0] > 0:
         _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
+
+
+@nb.njit(cache=True, inline="always")
+def _face_gap(bd, pr, rot, pos, points, span, face, p):  # pragma: no cover - compiled
+    """A lower bound on the distance of pair ``p``, a moving body given by points whose
+    hull contains it and a fixed box: the distance from the box to the points' bounding
+    box in the box's own frame; and whether it is the distance itself.
+
+    It is when the points clear the box along one axis only and the point nearest that
+    face lies over the face (within the box's extent along the other two axes): that
+    point, a point of the body (``span[i, 2]``: the points are the body's own vertices),
+    is then that far from the box. So a hull resting on a board or the table gets its
+    exact distance. ``face[p]`` is 1 when the pair's first body has the points, 2 when
+    its second does."""
+    i, k = (pr[p, 0], pr[p, 1]) if face[p] == 1 else (pr[p, 1], pr[p, 0])
+    j = int(bd[i, 0])
+    gap = 0.0
+    clear_axis = -1
+    clear_count = 0
+    nearest = -1
+    for axis in range(3):  # box axis in the world: column ``axis`` of its rotation
+        ux, uy, uz = bd[k, 9 + axis], bd[k, 12 + axis], bd[k, 15 + axis]
+        # the axis in the joint frame, and the joint origin's coordinate along it
+        mx = rot[j, 0, 0] * ux + rot[j, 1, 0] * uy + rot[j, 2, 0] * uz
+        my = rot[j, 0, 1] * ux + rot[j, 1, 1] * uy + rot[j, 2, 1] * uz
+        mz = rot[j, 0, 2] * ux + rot[j, 1, 2] * uy + rot[j, 2, 2] * uz
+        t = (pos[j, 0] - bd[k, 3]) * ux + (pos[j, 1] - bd[k, 4]) * uy + (pos[j, 2] - bd[k, 5]) * uz
+        low, high = math.inf, -math.inf
+        v_low = v_high = -1
+        for v in range(span[i, 0], span[i, 1]):
+            x = mx * points[v, 0] + my * points[v, 1] + mz * points[v, 2]
+            if x < low:
+                low, v_low = x, v
+            if x > high:
+                high, v_high = x, v
+        half = bd[k, 6 + axis]
+        above, below = low + t - half, -half - (high + t)
+        if above > 0.0 or below > 0.0:
+            clear_count += 1
+            clear_axis = axis
+            nearest = v_low if above > 0.0 else v_high
+            out = max(above, below)
+            gap += out * out
+    gap = math.sqrt(gap)
+    if clear_count != 1 or span[i, 2] == 0:
+        return gap, False
+    # is the nearest point over the face: within the box along the other two axes?
+    x, y, z = points[nearest, 0], points[nearest, 1], points[nearest, 2]
+    wx = pos[j, 0] + rot[j, 0, 0] * x + rot[j, 0, 1] * y + rot[j, 0, 2] * z - bd[k, 3]
+    wy = pos[j, 1] + rot[j, 1, 0] * x + rot[j, 1, 1] * y + rot[j, 1, 2] * z - bd[k, 4]
+    wz = pos[j, 2] + rot[j, 2, 0] * x + rot[j, 2, 1] * y + rot[j, 2, 2] * z - bd[k, 5]
+    for axis in range(3):
+        if axis != clear_axis:
+            local = bd[k, 9 + axis] * wx + bd[k, 12 + axis] * wy + bd[k, 15 + axis] * wz
+            if abs(local) > bd[k, 6 + axis]:
+                return gap, False
+    return gap, True
 
 
 @nb.njit(cache=True, inline="always")
@@ -138,16 +212,19 @@ def _bounded_probe(ctx, s):  # pragma: no cover - compiled
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     jt, bd, pr, margin, rot, pos, world = ctx[0], ctx[1], ctx[2], ctx[3], ctx[7], ctx[8], ctx[9]
-    hit, rows = _state(jt, bd, pr, margin, q, rot, pos, world, ctx[19], ctx[20], ctx[22], ctx[23])
+    hit, rows = _state(
+        jt, bd, pr, margin, q, rot, pos, world, ctx[19], ctx[20], ctx[22], ctx[23], ctx[24]
+    )
     return hit or (rows.shape[0] > 0 and _collides(ctx[17], q, rows))
 
 
 @nb.njit(cache=True, inline="always")
 def _state(
-    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed
+    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed, hulls
 ):  # pragma: no cover
     """At ``q``: (True, -) when inner bodies are within the margin (in collision), else
-    (False, the pair rows whose bounding bodies are: Coal's collision call decides those)."""
+    (False, the pair rows whose bounding bodies are and whose hull bound, where there is
+    one, does not clear them: Coal's collision call decides those)."""
     kernel.forward(jt, q, rot, pos)
     kernel.place_bodies(bd, rot, pos, world)
     first = 0
@@ -159,17 +236,23 @@ def _state(
             break
         if _inner_clearance(pr, margin, rot, pos, inner, placed, p) <= 0.0:
             return True, np.empty(0, dtype=np.int64)
+        points, span, face = hulls
+        if face[p] != 0:
+            gap, exact = _face_gap(bd, pr, rot, pos, points, span, face, p)
+            if exact and gap <= margin:  # the body's own point within the margin
+                return True, np.empty(0, dtype=np.int64)
+            out[p] = max(out[p], gap - margin)
         first = p + 1
     return False, _rows_at_most(out, everything, 0.0)
 
 
 @nb.njit(cache=True)
 def state_rows(
-    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed
+    jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed, hulls
 ):  # pragma: no cover
     """The bounded back-end's state check, compiled: (in collision by the inner bodies,
     the pair rows left for Coal's collision call)."""
-    return _state(jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed)
+    return _state(jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed, hulls)
 
 
 @nb.njit(cache=True)
@@ -196,13 +279,13 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _bounded_context(
-    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least, inner
+    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least, inner, hulls
 ):  # pragma: no cover
     base = kernel._segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
     everything = np.ones(pr.shape[0], dtype=np.bool_)
     out = np.empty(pr.shape[0])
     placed = np.empty((inner.shape[0], 6))
-    return (*base, token, exact_below, everything, out, least, inner, placed)
+    return (*base, token, exact_below, everything, out, least, inner, placed, hulls)
 
 
 @nb.njit(cache=True)
@@ -222,9 +305,12 @@ def certify_bounded(
     token,
     below,
     inner,
+    hulls,
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner)
+    ctx = _bounded_context(
+        jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner, hulls
+    )
     free, used, _ = kernel._certify(ctx, pr.shape[0], least, max_queries, probe_count)
     return free, used
 
@@ -248,8 +334,11 @@ def advance_bounded(
     token,
     below,
     inner,
+    hulls,
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.advance` along a → b on bounding bodies, Coal near
     contact."""
-    ctx = _bounded_context(jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner)
+    ctx = _bounded_context(
+        jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner, hulls
+    )
     return kernel._advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
