@@ -37,8 +37,9 @@ from bpfps.collision.pairs import PairSet
 RATE_INFLATION = kernel.RATE_INFLATION
 
 #: :class:`BoundedCoalBackend`: pairs whose bounding clearance is below this (m) are
-#: measured by Coal; the others keep the bounding clearance (a lower bound).
-EXACT_BELOW_M = 0.02
+#: measured by Coal; the others keep the bounding clearance (a lower bound). Swept on
+#: replayed certified checks (docs/profile.md): 0.25-1 cm flat, 2 cm 5-6 % slower.
+EXACT_BELOW_M = 0.01
 
 
 class _KernelTables:
