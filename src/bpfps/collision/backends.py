@@ -59,12 +59,13 @@ class _KernelTables:
         self._mask = np.ones(pairs.size, dtype=np.bool_)
         self._out = np.empty(pairs.size)
 
-    def pair_clearances(self, q: np.ndarray) -> np.ndarray:
-        """Every pair's clearance at ``q`` on the kernel's bodies (a buffer, overwritten by
-        the next call)."""
+    def pair_clearances(self, q: np.ndarray, bodies=None, world=None) -> np.ndarray:
+        """Every pair's clearance at ``q`` on the kernel's bodies (or on the rows
+        ``bodies``, placed in the scratch ``world``; a buffer, overwritten by the next
+        call)."""
         kernel.pair_clearances(
             self.jt,
-            self.bd,
+            self.bd if bodies is None else bodies,
             self.pr,
             self.margin,
             writable(q),
@@ -72,7 +73,7 @@ class _KernelTables:
             self._out,
             self._rot,
             self._pos,
-            self._world,
+            self._world if world is None else world,
         )
         return self._out
 
@@ -365,19 +366,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         """Every pair's clearance at ``q`` on the inner bodies, m: at least its real
         clearance where the bodies are apart, and at most 0 only where they touch (+inf
         for a body without one; a buffer, overwritten by the next call)."""
-        kernel.pair_clearances(
-            self.jt,
-            self.inner,
-            self.pr,
-            self.margin,
-            writable(q),
-            self._mask,
-            self._out,
-            self._rot,
-            self._pos,
-            self._placed,
-        )
-        return self._out
+        return self.pair_clearances(q, self.inner, self._placed)
 
     def exact_distances(
         self, q: np.ndarray, rows: np.ndarray, stop: float = -math.inf

@@ -189,7 +189,10 @@ def forward(jt, q, rot, pos):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def place_bodies(bd, rot, pos, world):  # pragma: no cover - compiled
-    """World segment ends ``world[i] = (p0, p1)`` of every moving segment body."""
+    """World segment ends ``world[i] = (p0, p1)`` of every moving segment body.
+
+    :func:`place_body` written out over the bodies: called in this loop it made the PUMA's
+    whole plan ≈ 40 % slower (numba's call cost, see :func:`pair_distances`)."""
     for i in range(bd.shape[0]):
         j = int(bd[i, 0])
         if j < 0 or bd[i, 1] != 0.0:
