@@ -605,13 +605,8 @@ def _solid_points(shape) -> np.ndarray | None:
     (a triangle mesh: Coal collides its surface only; an ellipsoid or anything else)."""
     import coal
 
-    if isinstance(shape, coal.ConvexBase):
-        return np.asarray(shape.points(), dtype=np.float64)
-    if isinstance(shape, coal.Box):
-        h = np.asarray(shape.halfSide)
-        return np.array(
-            [[x, y, z] for x in (-h[0], h[0]) for y in (-h[1], h[1]) for z in (-h[2], h[2])]
-        )
+    if isinstance(shape, coal.ConvexBase | coal.Box):  # its own vertices, as for bounding
+        return _shape_points(shape)
     if isinstance(shape, coal.Cylinder | coal.Cone):  # a 64-gon inscribed in each circle
         angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
         ring = np.stack([np.cos(angles), np.sin(angles)], axis=1) * shape.radius

@@ -88,37 +88,58 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         q[k] = a[k] + s * (b[k] - a[k])
     kernel.forward(jt, q, rot, pos)
     kernel.place_bodies(bd, rot, pos, world)
-    first = 0
-    while True:  # bounding bodies within the margin: do the inner ones prove contact?
-        p = kernel.pair_distances(bd, world, pr, margin, mask, d, 0.0, first, kernel.COARSE_M)
-        if p < 0:
-            break
-        inner = _inner_clearance(pr, margin, rot, pos, ctx[22], ctx[23], p)
-        if inner <= 0.0:
-            d[p] = inner  # the march refuses here, whatever the other pairs measure
-            return
-        first = p + 1
+    if _inner_contact(bd, world, pr, margin, mask, d, rot, pos, ctx[22], ctx[23]) >= 0:
+        return  # d holds the contact's inner clearance: the march refuses here
     kernel.levers(jt, bd, reach, rot, pos, world, delta, lever)
     below = ctx[18]
-    rows = _rows_at_most(d, mask, below)
-    points, span, face = ctx[24]
+    _, rows = _face_rows(_rows_at_most(d, mask, below), bd, pr, rot, pos, ctx[24], margin, d, below)
+    kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
+    if rows.shape[0] > 0:
+        _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
+
+
+@nb.njit(cache=True, inline="always")
+def _inner_contact(bd, world, pr, margin, mask, out, rot, pos, inner, placed):  # pragma: no cover
+    """Every masked pair's bounding clearance into ``out`` (bodies placed in ``world``), up
+    to the first pair whose bounding bodies are within the margin and whose inner bodies
+    are too: its row, with its inner clearance (<= 0) in ``out`` and the pairs after it
+    left unmeasured; −1 when there is none."""
+    first = 0
+    while True:
+        p = kernel.pair_distances(bd, world, pr, margin, mask, out, 0.0, first, kernel.COARSE_M)
+        if p < 0:
+            return -1
+        inner_clearance = _inner_clearance(pr, margin, rot, pos, inner, placed, p)
+        if inner_clearance <= 0.0:
+            out[p] = inner_clearance
+            return p
+        first = p + 1
+
+
+@nb.njit(cache=True, inline="always")
+def _face_rows(rows, bd, pr, rot, pos, hulls, margin, out, limit):  # pragma: no cover
+    """``rows`` (clearances in ``out``) after the hull bounds of those that are a hull near
+    a box (:func:`_face_gap`): an exact one replaces the row's clearance and leaves the
+    rows, a lower bound raises it and the row leaves once it is above ``limit``. Returns
+    (whether an exact one is within the margin, the rows left for Coal; ``rows`` is
+    reused)."""
+    points, span, face = hulls
+    contact = False
     keep = 0
-    for n in range(rows.shape[0]):  # a hull near a box: its box-frame bound first
+    for n in range(rows.shape[0]):
         p = rows[n]
         if face[p] != 0:
             gap, exact = _face_gap(bd, pr, rot, pos, points, span, face, p)
             if exact:  # the distance itself: no Coal call
-                d[p] = gap - margin
+                out[p] = gap - margin
+                contact = contact or out[p] <= 0.0
                 continue
-            d[p] = max(d[p], gap - margin)
-            if d[p] > below:
+            out[p] = max(out[p], gap - margin)
+            if out[p] > limit:
                 continue
         rows[keep] = p
         keep += 1
-    rows = rows[:keep]
-    kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
-    if rows.shape[0] > 0:
-        _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
+    return contact, rows[:keep]
 
 
 @nb.njit(cache=True, inline="always")
@@ -222,28 +243,16 @@ def _bounded_probe(ctx, s):  # pragma: no cover - compiled
 def _state(
     jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed, hulls
 ):  # pragma: no cover
-    """At ``q``: (True, -) when inner bodies are within the margin (in collision), else
-    (False, the pair rows whose bounding bodies are and whose hull bound, where there is
-    one, does not clear them: Coal's collision call decides those)."""
+    """At ``q``: (True, -) when inner bodies, or a hull's own vertex over a box face, are
+    within the margin (in collision), else (False, the pair rows whose bounding bodies are
+    and whose hull bound, where there is one, does not clear them: Coal's collision call
+    decides those)."""
     kernel.forward(jt, q, rot, pos)
     kernel.place_bodies(bd, rot, pos, world)
-    first = 0
-    while True:
-        p = kernel.pair_distances(
-            bd, world, pr, margin, everything, out, 0.0, first, kernel.COARSE_M
-        )
-        if p < 0:
-            break
-        if _inner_clearance(pr, margin, rot, pos, inner, placed, p) <= 0.0:
-            return True, np.empty(0, dtype=np.int64)
-        points, span, face = hulls
-        if face[p] != 0:
-            gap, exact = _face_gap(bd, pr, rot, pos, points, span, face, p)
-            if exact and gap <= margin:  # the body's own point within the margin
-                return True, np.empty(0, dtype=np.int64)
-            out[p] = max(out[p], gap - margin)
-        first = p + 1
-    return False, _rows_at_most(out, everything, 0.0)
+    if _inner_contact(bd, world, pr, margin, everything, out, rot, pos, inner, placed) >= 0:
+        return True, np.empty(0, dtype=np.int64)
+    rows = _rows_at_most(out, everything, 0.0)
+    return _face_rows(rows, bd, pr, rot, pos, hulls, margin, out, 0.0)
 
 
 @nb.njit(cache=True)
