@@ -86,6 +86,11 @@ class SegmentCheck:
         return self.free
 
 
+#: Spacing of the sampled states of a lazy planner's motions on mesh robots (rad), chosen
+#: by the sweep in docs/planners.md (0.2 and 0.4 rad on the Panda, UR5 and Baxter).
+LAZY_RESOLUTION_RAD = 0.4
+
+
 class GroupChecker:
     """Validity, clearance and segment queries for one joint group (see the module doc).
 
@@ -226,6 +231,14 @@ class GroupChecker:
     def backend_name(self) -> str:
         """``"kernel"`` or ``"coal"``: the back-end of the hot path."""
         return self.backend.name
+
+    @property
+    def lazy_resolution(self) -> float | None:
+        """The lazy resolution (rad) planners take with ``lazy_resolution="auto"``:
+        :data:`LAZY_RESOLUTION_RAD` on Coal and bounded Coal, where a certified motion costs
+        many state checks (meshes, hulls); None on the kernel, whose certified extension is
+        one compiled call that costs about what the sampled states would."""
+        return None if self.backend.name == "kernel" else LAZY_RESOLUTION_RAD
 
     @property
     def queries(self) -> int:

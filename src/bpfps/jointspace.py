@@ -133,6 +133,7 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
         node_failures=3,
         shortcut_attempts=40,
         corner_rounds=2,
+        lazy_resolution="auto",
         max_time_s=max_time_s,
         max_iterations=max_iterations,
     )
@@ -152,7 +153,7 @@ def joint_space_planners(
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
         "BPFPS-RRT": default_options(max_time_s),
-        "RRT-Connect": RRTConnectOptions(step_size=step_rad, **d, **caps),
+        "RRT-Connect": RRTConnectOptions(step_size=step_rad, lazy_resolution="auto", **d, **caps),
         "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "VT-RRT": VTRRTOptions(connect_distance=step_rad, **vt, **d, **caps),

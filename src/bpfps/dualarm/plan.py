@@ -76,8 +76,14 @@ def _main_defaults() -> PlannerOptions:
 def _slave_defaults() -> PlannerOptions:
     # no potential field: it steers along straight (q, τ) lines, which a rest-to-rest edge
     # with acceleration limits cannot follow (measured: it failed most tight horizons);
-    # 2 s per horizon
-    return replace(default_options(max_time_s=2.0), potential_field=False, corner_rounds=0)
+    # 2 s per horizon; never lazy: space-time motions are the checker's own (its extend
+    # gives each new state a time), not straight lines between sampled states
+    return replace(
+        default_options(max_time_s=2.0),
+        potential_field=False,
+        corner_rounds=0,
+        lazy_resolution=None,
+    )
 
 
 @dataclass(frozen=True)

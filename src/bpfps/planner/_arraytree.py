@@ -47,35 +47,76 @@ class ArrayTree:
     distances, each abandoned as soon as it exceeds the best so far), which beats a k-d tree
     for the few hundred nodes these planners grow.
 
+    Lazy planners add nodes whose edge (from the parent) is not proven yet (``proven``
+    False) and cut off a node whose edge then fails, with its subtree (:meth:`prune`): a cut
+    node's row becomes NaN, which no nearest-neighbour query ever picks.
+
     Args:
         root: the root state, shape (dim,).
         capacity: initial number of node slots (>= 1).
     """
 
-    __slots__ = ("n", "nodes", "parents")
+    __slots__ = ("careful", "n", "nodes", "parents", "proven", "pruned")
 
     def __init__(self, root: np.ndarray, capacity: int = 256) -> None:
         capacity = max(1, int(capacity))
         self.nodes = np.empty((capacity, root.shape[0]), dtype=np.float64)
         self.parents = np.empty(capacity, dtype=np.int64)
+        self.proven = np.ones(capacity, dtype=np.bool_)
+        # nodes whose extensions a lazy planner certifies (a lazy edge from them failed)
+        self.careful = np.zeros(capacity, dtype=np.bool_)
         self.nodes[0] = root
         self.parents[0] = -1
         self.n = 1
+        self.pruned = 0
 
     @property
     def root(self) -> np.ndarray:
         return self.nodes[0]
 
-    def add(self, q: np.ndarray, parent: int) -> int:
-        """Append ``q`` with parent index ``parent``; return its index."""
+    def add(self, q: np.ndarray, parent: int, proven: bool = True) -> int:
+        """Append ``q`` with parent index ``parent`` (``proven``: the edge between them is
+        proven free); return its index. A node is ``careful`` when its parent is."""
         n = self.n
         if n == self.nodes.shape[0]:
             self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes)])
             self.parents = np.concatenate([self.parents, np.empty_like(self.parents)])
+            self.proven = np.concatenate([self.proven, np.ones_like(self.proven)])
+            self.careful = np.concatenate([self.careful, np.zeros_like(self.careful)])
         self.nodes[n] = q
         self.parents[n] = parent
+        self.proven[n] = proven
+        self.careful[n] = self.careful[parent]
         self.n = n + 1
         return n
+
+    def prune(self, i: int) -> int:
+        """Cut node ``i`` (not the root) and every node below it out of the tree; return
+        how many. Their rows become NaN (parents come before children, so one pass finds
+        them); their indices stay, so per-node data of the planners stay aligned."""
+        if i <= 0:
+            raise ValueError(f"node {i}: only a node other than the root can be pruned")
+        n = self.n
+        cut = np.zeros(n, dtype=np.bool_)
+        cut[i] = True
+        parents = self.parents
+        for k in range(i + 1, n):
+            cut[k] = cut[parents[k]]
+        self.nodes[:n][cut] = np.nan
+        count = int(cut.sum())
+        self.pruned += count
+        return count
+
+    def unproven(self, i: int) -> list[int]:
+        """The nodes on the branch root → ``i`` whose edge from their parent is not proven,
+        root side first."""
+        out = []
+        parents, proven = self.parents, self.proven
+        while i > 0:
+            if not proven[i]:
+                out.append(i)
+            i = int(parents[i])
+        return out[::-1]
 
     def nearest(self, q: np.ndarray) -> tuple[int, float]:
         """Index of the node nearest to ``q`` and its squared distance."""
@@ -94,4 +135,11 @@ class ArrayTree:
 
     def freeze(self) -> Tree:
         """A copy as a :class:`~bpfps.planner.core.Tree` (for results and plots)."""
-        return Tree(self.nodes[: self.n].copy(), self.parents[: self.n].copy())
+        n = self.n
+        if not self.pruned:
+            return Tree(self.nodes[:n].copy(), self.parents[:n].copy())
+        alive = ~np.isnan(self.nodes[:n, 0])
+        index = np.cumsum(alive) - 1  # new index of each kept node
+        parents = self.parents[:n][alive]
+        parents = np.where(parents >= 0, index[np.maximum(parents, 0)], -1)
+        return Tree(self.nodes[:n][alive].copy(), parents)

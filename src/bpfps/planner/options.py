@@ -28,6 +28,17 @@ nearest node when within ``connect_distance`` and the segment is free (the paper
 or is blocked (Kuffner's CONNECT): a failed join still grows the tree."""
 
 
+def _check_lazy(resolution: object, step_rule: str) -> None:
+    if resolution is None or (resolution == "auto" and step_rule == "fixed"):
+        return
+    if isinstance(resolution, bool) or not isinstance(resolution, int | float):
+        raise OptionError("lazy_resolution", resolution, "None, 'auto' or a resolution > 0")
+    if not (0.0 < resolution < math.inf):
+        raise OptionError("lazy_resolution", resolution, "None, 'auto' or a finite value > 0")
+    if step_rule != "fixed":
+        raise OptionError("lazy_resolution", resolution, "None with step_rule='certified'")
+
+
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
         raise OptionError(name, value, "a finite number > 0")
@@ -246,6 +257,15 @@ class RRTConnectOptions:
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
         shortcut_patience: stop the shortcuts after this many attempts in a row that
             shortened nothing, >= 1 (None: make every attempt). Default None.
+        lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
+            grow on sampled motions (the end state and states at most this far apart must
+            be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
+            accepted only once each of its edges is certified by ``check_motion``; an edge
+            that fails is cut off with its subtree and the search goes on. Only with
+            ``step_rule="fixed"``. ``"auto"``: the checker's own ``lazy_resolution`` (the
+            group checkers give one where certifying a motion costs many state checks:
+            meshes on bounded Coal; None elsewhere). None (default): every motion certified
+            as it is added.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -259,6 +279,7 @@ class RRTConnectOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
@@ -269,6 +290,7 @@ class RRTConnectOptions:
         _check_caps(self.max_iterations, self.max_time_s)
         _check_bool("optimize", self.optimize)
         _check_choice("step_rule", self.step_rule, ("fixed", "certified"))
+        _check_lazy(self.lazy_resolution, self.step_rule)
 
 
 @dataclass(frozen=True)
@@ -340,6 +362,15 @@ class BPFPSOptions:
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
         shortcut_patience: stop the shortcuts after this many attempts in a row that
             shortened nothing, >= 1 (None: make every attempt). Default None.
+        lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
+            grow on sampled motions (the end state and states at most this far apart must
+            be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
+            accepted only once each of its edges is certified by ``check_motion``; an edge
+            that fails is cut off with its subtree and the search goes on. Only with
+            ``step_rule="fixed"``. ``"auto"``: the checker's own ``lazy_resolution`` (the
+            group checkers give one where certifying a motion costs many state checks:
+            meshes on bounded Coal; None elsewhere). None (default): every motion certified
+            as it is added.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -370,6 +401,7 @@ class BPFPSOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
@@ -404,6 +436,7 @@ class BPFPSOptions:
             raise OptionError("completeness", self.completeness, "'fallback', 'uniform', 'none'")
         _check_connect(self.connect_distance)
         _check_caps(self.max_iterations, self.max_time_s)
+        _check_lazy(self.lazy_resolution, self.step_rule)
 
 
 PlannerOptions = GRRTOptions | VTRRTOptions | GBIRRTOptions | RRTConnectOptions | BPFPSOptions

@@ -30,6 +30,7 @@ greedy CONNECT) and :func:`_joined` (the path through two trees).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -117,42 +118,65 @@ class _Extend:
     A checker with an ``extend`` method (the group checkers: steer and certify in one
     compiled call) does the work itself; otherwise the extension is steered here and
     checked with ``check_motion`` / ``advance``.
+
+    With ``lazy`` (a resolution) the motion is not certified: its end state and states at
+    most ``lazy`` apart along it must be valid (:func:`sampled_motion`), and the planner
+    certifies the edges of a solution before it accepts it (:func:`_proven`).
     """
 
-    __slots__ = ("advance", "certified", "check", "fast")
+    __slots__ = ("advance", "certified", "check", "compiled", "fast", "lazy", "valid")
 
-    def __init__(self, checker, rule: StepRule) -> None:
+    def __init__(self, checker, rule: StepRule, lazy: float | None = None) -> None:
         self.check = checker.check_motion
         self.advance = getattr(checker, "advance", None)
-        self.fast = getattr(checker, "extend", None)
+        self.compiled = getattr(checker, "extend", None)
+        self.fast = self.compiled if lazy is None else None
         self.certified = rule == "certified"
+        self.lazy = lazy
+        self.valid = checker.is_valid
         if self.certified and self.advance is None:
             raise OptionError("step_rule", rule, "a checker with advance() for 'certified'")
+        if self.certified and lazy is not None:
+            raise OptionError("lazy_resolution", lazy, "None with step_rule='certified'")
 
-    def to(self, near: np.ndarray, target: np.ndarray, forward: bool) -> np.ndarray | None:
+    def to(
+        self, near: np.ndarray, target: np.ndarray, forward: bool, careful: bool = False
+    ) -> np.ndarray | None:
         """The extension all the way to ``target`` (which differs from ``near``): the state
         reached (``target`` itself when the rule checks the whole step), or None."""
+        if careful and self.compiled is not None:
+            return self.compiled(near, target, math.inf, forward, False)[0]
         if self.fast is not None:
             return self.fast(near, target, math.inf, forward, self.certified)[0]
         if not self.certified:
-            return target if self._whole(near, target, forward) else None
+            return target if self._whole(near, target, forward, careful) else None
         return self._advance(near, target, target, forward)[0]
 
     def __call__(
-        self, near: np.ndarray, toward: np.ndarray, length: float, forward: bool
+        self,
+        near: np.ndarray,
+        toward: np.ndarray,
+        length: float,
+        forward: bool,
+        careful: bool = False,
     ) -> tuple[np.ndarray | None, bool]:
+        """``careful``: certify the motion even when lazy (from a careful node)."""
+        if careful and self.compiled is not None:
+            return self.compiled(near, toward, length, forward, False)
         if self.fast is not None:
             return self.fast(near, toward, length, forward, self.certified)
         target, dist = steer(near, toward, length)
         if dist == 0.0:
             return None, True  # already there: nothing to add
         if not self.certified:
-            ok = self._whole(near, target, forward)
+            ok = self._whole(near, target, forward, careful)
             return (target, target is toward) if ok else (None, False)
         return self._advance(near, target, toward, forward)
 
-    def _whole(self, near, target, forward) -> bool:
+    def _whole(self, near, target, forward, careful: bool = False) -> bool:
         """The fixed rule: the whole motion, checked in the direction of the path."""
+        if self.lazy is not None and not careful:
+            return sampled_motion(self.valid, near, target, self.lazy)
         return self.check(near, target) if forward else self.check(target, near)
 
     def _advance(self, near, target, toward, forward) -> tuple[np.ndarray | None, bool]:
@@ -162,6 +186,64 @@ class _Extend:
         if s < MIN_PROGRESS:
             return None, False
         return near + (target - near) * s, False
+
+
+@functools.lru_cache(maxsize=256)
+def _bisection_order(n: int) -> tuple[float, ...]:
+    """The interior points k/n (0 < k < n) of a motion cut into n pieces, coarse first:
+    the middle, then the quarters, and so on (OMPL's discrete motion validator's order)."""
+    order: list[int] = []
+    seen = {0, n}
+    queue = [(0, n)]
+    while queue:
+        nxt = []
+        for lo, hi in queue:
+            mid = (lo + hi) // 2
+            if mid not in seen:
+                seen.add(mid)
+                order.append(mid)
+            if mid - lo > 1:
+                nxt.append((lo, mid))
+            if hi - mid > 1:
+                nxt.append((mid, hi))
+        queue = nxt
+    return tuple(k / n for k in order)
+
+
+def _lazy(option, checker) -> float | None:
+    """The lazy resolution an option asks for: ``"auto"`` takes the checker's own (None for
+    a checker without one: every motion certified)."""
+    return getattr(checker, "lazy_resolution", None) if option == "auto" else option
+
+
+def sampled_motion(is_valid, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
+    """The lazy planners' motion check: ``b`` and states at most ``resolution`` apart along
+    a → b (coarse first) are valid. Not a proof: states between them are not checked."""
+    if not is_valid(b):
+        return False
+    d = b - a
+    n = math.ceil(math.sqrt(float(d @ d)) / resolution)
+    return all(is_valid(a + d * t) for t in _bisection_order(n)) if n > 1 else True
+
+
+def _proven(checker, trees: list[ArrayTree], leaves: tuple[int, int]) -> bool:
+    """Certify the unproven edges of the path root(start tree) → leaves → root(goal tree),
+    each tree's root side first, checked in the direction of the path. An edge that fails
+    is cut off with its subtree (the rest of that branch goes with it), and its parent
+    becomes careful: sampled motions missed an obstacle there, so the motions from it (and
+    from the nodes it grows) are certified from then on. False then."""
+    ok = True
+    for t, (tree, leaf) in enumerate(zip(trees, leaves, strict=True)):
+        for i in tree.unproven(leaf):
+            a, b = tree.nodes[int(tree.parents[i])], tree.nodes[i]
+            if checker.check_motion(a, b) if t == 0 else checker.check_motion(b, a):
+                tree.proven[i] = True
+            else:
+                tree.prune(i)
+                tree.careful[int(tree.parents[i])] = True
+                ok = False
+                break
+    return ok
 
 
 def _connect(
@@ -174,24 +256,26 @@ def _connect(
     deadline: float,
     steps: _NodeSteps | None = None,
     scaled: bool = True,
+    proven: bool = True,
 ) -> tuple[bool, int]:
     """Kuffner's CONNECT: grow ``tree`` from node ``start`` toward ``target`` until it gets
     there (True) or an extension is refused or the deadline passes (False); the last node.
 
     With ``steps`` the per-node step factors are kept up to date (a refusal halves the
     node's, a new node gets its own) and, when ``scaled``, each extension takes its node's
-    share of ``step``.
+    share of ``step``. ``proven`` is False for a lazy planner's unproven edges.
     """
     i = start
     while True:
         length = step * steps.factor[i] if steps is not None and scaled else step
-        new, reached = extend(tree.nodes[i], target, length, forward)
+        careful = bool(tree.careful[i])
+        new, reached = extend(tree.nodes[i], target, length, forward, careful)
         if new is None:
             if steps is not None and not reached:
                 steps.refused(i)
             return reached, i  # reached: the node already is the target
         parent = i
-        i = tree.add(new, i)
+        i = tree.add(new, i, proven or careful)
         if steps is not None:
             steps.added(parent)
         if reached:
@@ -217,6 +301,11 @@ class _NodeSteps:
 
     def added(self, parent: int) -> None:
         self.factor.append(1.0)
+
+
+def _leaves(j: int, i_b: int, forward: bool) -> tuple[int, int]:
+    """The joined nodes as (start tree's, goal tree's): ``j`` is on the tree that grew."""
+    return (j, i_b) if forward else (i_b, j)
 
 
 def _joined(a: ArrayTree, i_a: int, b: ArrayTree, i_b: int, a_is_start: bool) -> np.ndarray:
@@ -581,7 +670,8 @@ def _plan_bidirectional(
     space = problem.space
     draws = _Draws(run.gen, space.lower, space.upper)
     checker = problem.checker
-    extend = _Extend(checker, o.step_rule)
+    lazy = _lazy(o.lazy_resolution, checker)
+    extend = _Extend(checker, o.step_rule, lazy)
     cap = _capacity(o.max_iterations)
     trees = [ArrayTree(problem.start, cap), ArrayTree(problem.goal, cap)]
     delta = o.step_size
@@ -674,17 +764,18 @@ def _plan_bidirectional(
             space.upper,
         )
         took_fallback = False
+        careful = bool(a.careful[i_near])
         if field_step:
             q_new = None
             if usable:
-                q_new = extend.to(q_near, proposed, forward)
+                q_new = extend.to(q_near, proposed, forward, careful)
             if q_new is None and fallback:
                 took_fallback = True
                 proposed = None
-                q_new, _ = extend(q_near, q_rand, delta_a, forward)
+                q_new, _ = extend(q_near, q_rand, delta_a, forward, careful)
         else:
             proposed = None
-            q_new, _ = extend(q_near, q_rand, step, forward)
+            q_new, _ = extend(q_near, q_rand, step, forward, careful)
         ok = q_new is not None
         if recorder is not None:
             recorder(
@@ -710,7 +801,7 @@ def _plan_bidirectional(
             elif not goal_sample:  # a blocked goal direction says nothing of the room here
                 steps[side].refused(i_near)
         if ok:
-            j = a.add(q_new, i_near)
+            j = a.add(q_new, i_near, lazy is None or careful)
             q_new = a.nodes[j]
             i_b, d2b = b.nearest(q_new)
             if greedy:
@@ -724,26 +815,25 @@ def _plan_bidirectional(
                     run.deadline,
                     None if steps is None else steps[1 - side],
                     a.n + b.n > CONNECT_ADAPT_NODES,
+                    lazy is None,
                 )
-                if reached:
-                    return run.finish(
-                        PlanStatus.SOLVED, _joined(a, j, b, i_b, forward), trees, it, o.optimize
-                    )
-                dgap = b.nodes[i_b] - q_new
-                gap = math.sqrt(float(dgap @ dgap))
             else:
-                if d2b <= conn2 and (
+                # the joining segment itself is certified, lazy or not
+                reached = d2b <= conn2 and (
                     d2b == 0.0
                     or (
                         checker.check_motion(q_new, b.nodes[i_b])
                         if forward
                         else checker.check_motion(b.nodes[i_b], q_new)
                     )
-                ):
-                    return run.finish(
-                        PlanStatus.SOLVED, _joined(a, j, b, i_b, forward), trees, it, o.optimize
-                    )
-                gap = math.sqrt(d2b)
+                )
+            if reached and (lazy is None or _proven(checker, trees, _leaves(j, i_b, forward))):
+                return run.finish(
+                    PlanStatus.SOLVED, _joined(a, j, b, i_b, forward), trees, it, o.optimize
+                )
+            if not reached:
+                dgap = b.nodes[i_b] - q_new
+                gap = math.sqrt(float(dgap @ dgap))
         elif failures and (goal_sample or field_step):
             failures[side][i_near] += 1
         stall.update(gap, it, recorder)
@@ -898,7 +988,8 @@ def plan_rrt_connect(
     if early is not None:
         return early
     gen = run.gen
-    extend = _Extend(problem.checker, o.step_rule)
+    lazy = _lazy(o.lazy_resolution, problem.checker)
+    extend = _Extend(problem.checker, o.step_rule, lazy)
     space = problem.space
     lower, extent, dim = space.lower, space.upper - space.lower, space.dim
     cap = _capacity(o.max_iterations)
@@ -918,14 +1009,24 @@ def plan_rrt_connect(
         q_rand = lower + gen.random(dim) * extent
         i_near, d2 = a.nearest(q_rand)
         if d2 > 0.0:
-            q_new, _ = extend(a.nodes[i_near], q_rand, delta, forward)
+            careful = bool(a.careful[i_near])
+            q_new, _ = extend(a.nodes[i_near], q_rand, delta, forward, careful)
             if q_new is not None:
-                j = a.add(q_new, i_near)
+                j = a.add(q_new, i_near, lazy is None or careful)
                 i_b, _ = b.nearest(a.nodes[j])
                 reached, i_b = _connect(
-                    b, i_b, a.nodes[j], extend, delta, not forward, run.deadline
+                    b,
+                    i_b,
+                    a.nodes[j],
+                    extend,
+                    delta,
+                    not forward,
+                    run.deadline,
+                    proven=lazy is None,
                 )
-                if reached:
+                if reached and (
+                    lazy is None or _proven(problem.checker, trees, _leaves(j, i_b, forward))
+                ):
                     return run.finish(
                         PlanStatus.SOLVED, _joined(a, j, b, i_b, forward), trees, it, o.optimize
                     )
