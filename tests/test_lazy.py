@@ -10,7 +10,7 @@ from test_planner_scenes import path_collides_sampled
 from bpfps.errors import OptionError
 from bpfps.planner import BPFPSOptions, RRTConnectOptions, plan, sphere_problem
 from bpfps.planner._arraytree import ArrayTree
-from bpfps.planner.rrt import _bisection_order, sampled_motion
+from bpfps.planner.sampled import bisection_order, sampled_motion
 
 
 def _wall_problem():
@@ -46,7 +46,7 @@ def test_tree_prune_cuts_the_subtree_and_nearest_never_returns_it() -> None:
 
 @pytest.mark.parametrize("n", [2, 3, 7, 8, 33])
 def test_bisection_order_visits_each_interior_point_once_middle_first(n: int) -> None:
-    order = _bisection_order(n)
+    order = bisection_order(n)
     assert sorted(order) == [k / n for k in range(1, n)]
     assert order[0] == (n // 2) / n
 

@@ -294,6 +294,20 @@ class GroupChecker:
         """Certified check of the straight motion ``a → b``."""
         return self.motion.check_motion(self.full(a).copy(), self.full(b))
 
+    def check_states(self, a: np.ndarray, b: np.ndarray, ts: np.ndarray) -> bool:
+        """True when every state ``a + t(b − a)`` for t in ``ts`` is valid, checked in that
+        order up to the first that is not (a lazy planner's sampled motion; not a proof of
+        the motion). One compiled call on bounded Coal; ``a`` and ``b`` in range make every
+        state between them in range."""
+        if not (self.state.in_range(a) and self.state.in_range(b)):
+            return False
+        states = getattr(self.backend, "sampled_motion", None)
+        if states is None or not self.state.fixed_valid:
+            return all(self.is_valid(a + (b - a) * t) for t in ts)
+        free, used = states(self.full(a).copy(), self.full(b).copy(), ts)
+        self.counter.queries += used
+        return free
+
     def advance(self, a: np.ndarray, b: np.ndarray, forward: bool = True) -> float:
         """How far along ``a → b`` (fraction) the motion is proven free; see the validator."""
         return self.motion.advance(self.full(a).copy(), self.full(b), forward)

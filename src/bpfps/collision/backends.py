@@ -355,6 +355,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         self.is_collision_free(q)
         self.certify(q, q + 0.5, 1e-4, 4, 2)
         self.advance(q, q + 0.5, 1e-4, 4, 2, 2, 0.02)
+        self.sampled_motion(q, q + 0.5, np.array([1.0, 0.5]))
         _WARM["bounded"] = True
 
     def bounding_clearances(self, q: np.ndarray) -> np.ndarray:
@@ -419,6 +420,32 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.hulls,
         )
         return not hit and (not near.size or not self.exact_collides(q, near))
+
+    def sampled_motion(self, a: np.ndarray, b: np.ndarray, ts: np.ndarray) -> tuple[bool, int]:
+        """The state check at ``a + t(b − a)`` for each t of ``ts`` in order, up to the
+        first in collision, in one compiled call: (all free, states checked)."""
+        if not self.pairs.size:
+            return True, 0
+        free, used = kernel_bounded.sampled_rows(
+            self.jt,
+            self.bd,
+            self.pr,
+            self.margin,
+            writable(a),
+            writable(b),
+            ts,
+            np.empty_like(a),
+            self._rot,
+            self._pos,
+            self._world,
+            self._mask,
+            self._out,
+            self.inner,
+            self._placed,
+            self.hulls,
+            self.token,
+        )
+        return bool(free), int(used)
 
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int

@@ -265,6 +265,26 @@ def state_rows(
 
 
 @nb.njit(cache=True)
+def sampled_rows(
+    jt, bd, pr, margin, a, b, ts, q, rot, pos, world, everything, out, inner, placed, hulls, token
+):  # pragma: no cover
+    """The bounded back-end's state check at ``a + t(b − a)`` for each t of ``ts`` in
+    order, up to the first state in collision: (all free, states checked). A lazy
+    planner's sampled motion in one call (Coal through object mode where bounding bodies
+    touch, as in :func:`state_rows`)."""
+    for n in range(ts.shape[0]):
+        t = ts[n]
+        for k in range(q.shape[0]):
+            q[k] = a[k] + t * (b[k] - a[k])
+        hit, rows = _state(
+            jt, bd, pr, margin, q, rot, pos, world, everything, out, inner, placed, hulls
+        )
+        if hit or (rows.shape[0] > 0 and _collides(token, q, rows)):
+            return False, n + 1
+    return True, ts.shape[0]
+
+
+@nb.njit(cache=True)
 def _collides(token, q, rows):  # pragma: no cover - compiled
     """Coal's collision call on pair ``rows`` (object mode, out of the inlined probe)."""
     with nb.objmode(hit="boolean"):

@@ -8,7 +8,9 @@ between points *on* segments), followed by the greedy pass; :func:`cut_corners` 
 replaces each corner by a chord between its two segments where that chord is free.
 
 Every input path is assumed valid segment by segment (it comes from a planner that checked
-its edges); every segment a stage adds is checked with ``checker.check_motion``. A part of a
+its edges); every segment a stage adds is checked with ``checker.check_motion`` (on a lazy
+checker first screened by sampled states, :func:`bpfps.planner.sampled.screened`: the same
+decisions, cheaper refusals). A part of a
 free segment is free in a static space; a checker for which that does not hold (space-time:
 a shorter edge is a different motion in time) says so with ``subsegments_inherit = False``,
 and the stages then check the parts they keep too.
@@ -24,6 +26,7 @@ import numpy as np
 
 from bpfps.errors import OptionError
 from bpfps.planner.core import RngLike, ValidityChecker, make_rng
+from bpfps.planner.sampled import screened
 
 GreedyRule = Literal["farthest", "forward"]
 
@@ -60,6 +63,7 @@ def shorten_greedy(
         return pts.copy()
     if rule not in ("farthest", "forward"):
         raise OptionError("rule", rule, "'farthest' or 'forward'")
+    check = screened(checker)
     keep = [0]
     i = 0
     while i < n - 1:
@@ -68,11 +72,11 @@ def shorten_greedy(
             break
         if rule == "farthest":
             j = n - 1
-            while j > i + 1 and not checker.check_motion(pts[i], pts[j]):
+            while j > i + 1 and not check(pts[i], pts[j]):
                 j -= 1
         else:
             j = i + 1
-            while j + 1 < n and checker.check_motion(pts[i], pts[j + 1]):
+            while j + 1 < n and check(pts[i], pts[j + 1]):
                 j += 1
         keep.append(j)
         i = j
@@ -113,6 +117,7 @@ def shorten_shortcut(
     gen = make_rng(rng)
     inherit = getattr(checker, "subsegments_inherit", True)
     pts = shorten_greedy(path, checker, deadline=deadline)
+    check = screened(checker)
     draws = gen.random((attempts, 4)).tolist()
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1).tolist()
     idle = 0
@@ -135,7 +140,7 @@ def shorten_shortcut(
         new = math.sqrt(float(ab @ ab))
         if new >= old - 1e-12:
             continue
-        if checker.check_motion(a, b) and (
+        if check(a, b) and (
             inherit or (checker.check_motion(pts[i], a) and checker.check_motion(b, pts[j + 1]))
         ):
             pts = np.concatenate([pts[: i + 1], a[None], b[None], pts[j + 1 :]])
@@ -168,6 +173,7 @@ def cut_corners(
         raise OptionError("rounds", rounds, "an int >= 0")
     pts = [p for p in np.asarray(path, dtype=np.float64)]
     inherit = getattr(checker, "subsegments_inherit", True)
+    check = screened(checker)
     for _ in range(rounds):
         i = 1
         while i < len(pts) - 1:
@@ -176,7 +182,7 @@ def cut_corners(
             for f in fractions:
                 a = pts[i] + f * (pts[i - 1] - pts[i])
                 b = pts[i] + f * (pts[i + 1] - pts[i])
-                if checker.check_motion(a, b) and (
+                if check(a, b) and (
                     inherit
                     or (checker.check_motion(pts[i - 1], a) and checker.check_motion(b, pts[i + 1]))
                 ):

@@ -30,7 +30,6 @@ greedy CONNECT) and :func:`_joined` (the path through two trees).
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -52,6 +51,7 @@ from bpfps.planner.options import (
     StepRule,
     VTRRTOptions,
 )
+from bpfps.planner.sampled import sampled_motion
 
 _INITIAL_CAPACITY = 256
 _DRAW_BATCH = 64
@@ -62,6 +62,7 @@ ADAPT_SHARE = 0.5
 #: steps fill the trees with nodes by the obstacles (docs/planners.md, the sweep).
 CONNECT_ADAPT_NODES = 30
 STUCK_MIN = 100
+RECOVER = 0.0
 STUCK_RATIO = 20
 
 #: A certified extension shorter than this share of its segment is not worth a node.
@@ -124,7 +125,7 @@ class _Extend:
     certifies the edges of a solution before it accepts it (:func:`_proven`).
     """
 
-    __slots__ = ("advance", "certified", "check", "compiled", "fast", "lazy", "valid")
+    __slots__ = ("advance", "certified", "check", "compiled", "fast", "lazy", "states", "valid")
 
     def __init__(self, checker, rule: StepRule, lazy: float | None = None) -> None:
         self.check = checker.check_motion
@@ -134,6 +135,7 @@ class _Extend:
         self.certified = rule == "certified"
         self.lazy = lazy
         self.valid = checker.is_valid
+        self.states = getattr(checker, "check_states", None)
         if self.certified and self.advance is None:
             raise OptionError("step_rule", rule, "a checker with advance() for 'certified'")
         if self.certified and lazy is not None:
@@ -176,7 +178,7 @@ class _Extend:
     def _whole(self, near, target, forward, careful: bool = False) -> bool:
         """The fixed rule: the whole motion, checked in the direction of the path."""
         if self.lazy is not None and not careful:
-            return sampled_motion(self.valid, near, target, self.lazy)
+            return sampled_motion(self.valid, near, target, self.lazy, self.states)
         return self.check(near, target) if forward else self.check(target, near)
 
     def _advance(self, near, target, toward, forward) -> tuple[np.ndarray | None, bool]:
@@ -188,42 +190,10 @@ class _Extend:
         return near + (target - near) * s, False
 
 
-@functools.lru_cache(maxsize=256)
-def _bisection_order(n: int) -> tuple[float, ...]:
-    """The interior points k/n (0 < k < n) of a motion cut into n pieces, coarse first:
-    the middle, then the quarters, and so on (OMPL's discrete motion validator's order)."""
-    order: list[int] = []
-    seen = {0, n}
-    queue = [(0, n)]
-    while queue:
-        nxt = []
-        for lo, hi in queue:
-            mid = (lo + hi) // 2
-            if mid not in seen:
-                seen.add(mid)
-                order.append(mid)
-            if mid - lo > 1:
-                nxt.append((lo, mid))
-            if hi - mid > 1:
-                nxt.append((mid, hi))
-        queue = nxt
-    return tuple(k / n for k in order)
-
-
 def _lazy(option, checker) -> float | None:
     """The lazy resolution an option asks for: ``"auto"`` takes the checker's own (None for
     a checker without one: every motion certified)."""
     return getattr(checker, "lazy_resolution", None) if option == "auto" else option
-
-
-def sampled_motion(is_valid, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
-    """The lazy planners' motion check: ``b`` and states at most ``resolution`` apart along
-    a → b (coarse first) are valid. Not a proof: states between them are not checked."""
-    if not is_valid(b):
-        return False
-    d = b - a
-    n = math.ceil(math.sqrt(float(d @ d)) / resolution)
-    return all(is_valid(a + d * t) for t in _bisection_order(n)) if n > 1 else True
 
 
 def _proven(checker, trees: list[ArrayTree], leaves: tuple[int, int]) -> bool:
@@ -300,6 +270,8 @@ class _NodeSteps:
         self.factor[i] = max(self.least, self.factor[i] * 0.5)
 
     def added(self, parent: int) -> None:
+        if RECOVER:
+            self.factor[parent] = min(1.0, self.factor[parent] * RECOVER)
         self.factor.append(1.0)
 
 
