@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 from test_planner_scenes import path_collides_sampled
 
+from bpfps.checker import LAZY_RESOLUTION_RAD
 from bpfps.errors import OptionError
 from bpfps.planner import BPFPSOptions, RRTConnectOptions, plan, sphere_problem
 from bpfps.planner._arraytree import ArrayTree
-from bpfps.planner.sampled import bisection_order, sampled_motion
+from bpfps.planner.sampled import bisection_order, sample_parameters, sampled_motion, screened
+from bpfps.scenario import load_scenario
 
 
 def _wall_problem():
@@ -105,3 +107,50 @@ def test_lazy_resolution_must_be_a_positive_number(bad) -> None:
 def test_lazy_needs_the_fixed_step_rule() -> None:
     with pytest.raises(OptionError, match="certified"):
         BPFPSOptions(lazy_resolution=0.4, step_rule="certified")
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    """The UR5 among crates: meshes as hulls, bounded Coal (a lazy checker)."""
+    scenario = load_scenario("ur5-crates")
+    _, _, fixed = scenario.endpoints(scenario.group)
+    return scenario.scene.checker(scenario.group, fixed=fixed)
+
+
+def _valid_states(checker, rng, count):
+    lo, hi = checker.group.lower, checker.group.upper
+    out = []
+    while len(out) < count:
+        q = rng.uniform(lo, hi)
+        if checker.is_valid(q):
+            out.append(q)
+    return out
+
+
+def test_bounded_checker_is_lazy_and_the_kernel_is_not(ur5, table5) -> None:
+    assert ur5.backend_name == "coal-bounded" and ur5.lazy_resolution == LAZY_RESOLUTION_RAD
+    _start, _, fixed = table5.endpoints("main")
+    assert table5.scene.checker("main", fixed=fixed).lazy_resolution is None
+
+
+def test_check_states_in_one_call_agrees_with_is_valid(ur5) -> None:
+    rng = np.random.default_rng(0)
+    lo, hi = ur5.group.lower, ur5.group.upper
+    ts = sample_parameters(8)
+    verdicts = []
+    for a in _valid_states(ur5, rng, 60):
+        b = rng.uniform(lo, hi)
+        expect = all(ur5.is_valid(a + (b - a) * t) for t in ts)
+        assert ur5.check_states(a, b, ts) == expect
+        verdicts.append(expect)
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_screened_motion_check_decides_as_the_certificate(ur5) -> None:
+    check = screened(ur5)
+    assert check is not ur5.check_motion
+    states = _valid_states(ur5, np.random.default_rng(1), 80)
+    verdicts = [ur5.check_motion(a, b) for a, b in zip(states[::2], states[1::2], strict=True)]
+    for (a, b), expect in zip(zip(states[::2], states[1::2], strict=True), verdicts, strict=True):
+        assert check(a, b) == expect
+    assert any(verdicts) and not all(verdicts)
