@@ -62,7 +62,10 @@ ADAPT_SHARE = 0.5
 #: steps fill the trees with nodes by the obstacles (docs/planners.md, the sweep).
 CONNECT_ADAPT_NODES = 30
 STUCK_MIN = 100
-RECOVER = 0.0
+#: A lazy tree is stuck only past this many nodes in the other tree: lazy trees grow several
+#: times more nodes in the same time, and short steps in a pocket cost them more than they
+#: give (Baxter's shelf: 467 → 289 ms at 1500, the Panda's 50 → 45 ms; docs/planners.md).
+LAZY_STUCK_MIN = 1000
 STUCK_RATIO = 20
 
 #: A certified extension shorter than this share of its segment is not worth a node.
@@ -270,8 +273,6 @@ class _NodeSteps:
         self.factor[i] = max(self.least, self.factor[i] * 0.5)
 
     def added(self, parent: int) -> None:
-        if RECOVER:
-            self.factor[parent] = min(1.0, self.factor[parent] * RECOVER)
         self.factor.append(1.0)
 
 
@@ -670,6 +671,9 @@ def _plan_bidirectional(
     stall = _Stall(o.stall_iterations, o.fallback_iterations)
     # adaptive step: each node's share of δ (see _NodeSteps)
     steps = [_NodeSteps(o.min_step_fraction) for _ in trees] if o.adaptive_step else None
+    # lazy trees: stuck later, and CONNECT at full steps (a refused lazy step costs a few
+    # state checks, a short one a node and more CONNECT targets)
+    stuck_min = STUCK_MIN if lazy is None else LAZY_STUCK_MIN
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
@@ -706,7 +710,7 @@ def _plan_bidirectional(
         delta_a = delta
         if (
             steps is not None
-            and b.n > STUCK_MIN
+            and b.n > stuck_min
             and a.n * STUCK_RATIO < b.n
             and (gamma * 1024.0) % 1.0 < ADAPT_SHARE
         ):
@@ -786,7 +790,7 @@ def _plan_bidirectional(
                     not forward,
                     run.deadline,
                     None if steps is None else steps[1 - side],
-                    a.n + b.n > CONNECT_ADAPT_NODES,
+                    lazy is None and a.n + b.n > CONNECT_ADAPT_NODES,
                     lazy is None,
                 )
             else:
