@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 from bpfps.errors import JointLimitError, ModelFileError, UnknownNameError
+from bpfps.jointspace import flange_path_length
 from bpfps.model import example_robot_files, load_example_robot, load_robot
 from bpfps.scenario import load_scenario
 from bpfps.scene import Scene
@@ -451,3 +452,19 @@ def test_plan_group_counts_building_the_checkers_as_setup_not_planning():
     again = plan_group(scenario.scene, group, start, goal, fixed, rng=0)
     assert again.timings_s["setup"] < 0.1 * t["setup"]  # the scene keeps its checkers
     assert np.array_equal(again.arms[group].path, first.arms[group].path)
+
+
+@pytest.mark.parametrize("name", ["ur5-crates", "baxter-shelf"])
+def test_flange_length_on_bounded_coal_is_compiled_and_agrees_with_pinocchio(name):
+    """Bounded Coal carries the kernel's joint tables: one compiled pass gives the flange
+    length that Pinocchio's frames give on the densified path (Coal alone)."""
+    scenario = load_scenario(name)
+    _, _, fixed = scenario.endpoints(scenario.group)
+    bounded = scenario.scene.checker(scenario.group, fixed=fixed)
+    coal = scenario.scene.checker(scenario.group, fixed=fixed, backend="coal")
+    assert bounded.backend_name == "coal-bounded" and not hasattr(coal.backend, "jt")
+    g = bounded.group
+    path = np.random.default_rng(3).uniform(g.lower, g.upper, size=(4, g.size))
+    compiled = flange_path_length(bounded, path)
+    assert compiled == pytest.approx(flange_path_length(coal, path), abs=1e-9)
+    assert compiled > 0.5

@@ -258,17 +258,22 @@ def flange_frames(checker: GroupChecker) -> list[str]:
     return [f for f in frames if checker.model.existFrame(f)]
 
 
+def _compiled_kinematics(checker: GroupChecker) -> bool:
+    """Whether the checker's back-end carries the kernel's joint tables (``jt``)."""
+    return getattr(checker.backend, "jt", None) is not None
+
+
 def flange_positions(checker: GroupChecker, states: np.ndarray) -> np.ndarray:
     """World positions (m) of the group's flange(s) at each state: shape (n, flanges, 3).
 
-    One compiled forward-kinematics pass over all states when the checker runs the kernel,
-    Pinocchio otherwise.
+    One compiled forward-kinematics pass over all states when the checker's back-end has
+    the kernel's joint tables (the kernel and bounded Coal), Pinocchio otherwise.
     """
     model = checker.model
     ids = [model.getFrameId(name) for name in flange_frames(checker)]
     states = np.asarray(states, dtype=np.float64)
     out = np.empty((len(states), len(ids), 3))
-    if checker.backend_name == "kernel":
+    if _compiled_kinematics(checker):
         full = checker.full_batch(states)
         for k, fid in enumerate(ids):
             frame = model.frames[fid]
@@ -294,12 +299,12 @@ def flange_path_length(
     """Cartesian length swept by the group's flange(s) along ``path``, in metres.
 
     Each segment is sampled every ``resolution`` rad; with two arms, their lengths add.
-    With the kernel, one compiled pass over the path for every flange at once (no sample
-    array is built).
+    With the kernel's joint tables (the kernel, bounded Coal), one compiled pass over the
+    path for every flange at once (no sample array is built).
     """
     check_resolution(resolution)
     path = np.asarray(path, dtype=np.float64)
-    if checker.backend_name == "kernel" and len(path) >= 2:
+    if _compiled_kinematics(checker) and len(path) >= 2:
         model = checker.model
         frames = [model.frames[model.getFrameId(name)] for name in flange_frames(checker)]
         return float(
