@@ -122,6 +122,9 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
     the step (narrow passages); the stall fallback to uniform RRT-Connect after 20
     iterations without the trees closing in; and, after the greedy pass, 40 random shortcuts
     and two rounds of corner cutting. No obstacle repulsion (it held trees out of shelves).
+    Lazy checking where the checker asks for it (``lazy_resolution="auto"``: meshes on
+    bounded Coal grow their trees on sampled motions and certify a joined path edge by
+    edge; the kernel certifies every motion as it is added).
     """
     return BPFPSOptions(
         step_size=3.0,
