@@ -121,7 +121,7 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
     whole; Kuffner's greedy CONNECT to join the trees; per-node adaptive steps down to 5 % of
     the step (narrow passages); the stall fallback to uniform RRT-Connect after 20
     iterations without the trees closing in; and, after the greedy pass, 40 random shortcuts
-    and two rounds of corner cutting. No obstacle repulsion (it held trees out of shelves).
+    and one round of corner cutting. No obstacle repulsion (it held trees out of shelves).
     Lazy checking where the checker asks for it (``lazy_resolution="auto"``: meshes on
     bounded Coal grow their trees on sampled motions and certify a joined path edge by
     edge; the kernel certifies every motion as it is added).
@@ -135,7 +135,7 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
         stall_iterations=20,
         node_failures=3,
         shortcut_attempts=40,
-        corner_rounds=2,
+        corner_rounds=1,
         lazy_resolution="auto",
         max_time_s=max_time_s,
         max_iterations=max_iterations,
@@ -148,11 +148,11 @@ def joint_space_planners(
     """Every planner in the toolkit's joint-space configuration, by name.
 
     All get the same long step ``step_rad`` (each motion certified whole), the same caps
-    and the same optimisation as :func:`default_options` (greedy pass, 40 shortcuts, two
-    rounds of corner cutting). "BPFPS-RRT" is :func:`default_options`.
+    and the same optimisation as :func:`default_options` (greedy pass, 40 shortcuts, one
+    round of corner cutting). "BPFPS-RRT" is :func:`default_options`.
     """
     caps = {"max_time_s": max_time_s, "max_iterations": 200_000}
-    d = {"optimize": True, "shortcut_attempts": 40, "corner_rounds": 2}
+    d = {"optimize": True, "shortcut_attempts": 40, "corner_rounds": 1}
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
         "BPFPS-RRT": default_options(max_time_s),
