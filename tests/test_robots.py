@@ -140,7 +140,7 @@ def test_certified_segments_are_free_on_other_robots(robot_name, group, request)
 
 
 @pytest.mark.parametrize(
-    "name", ["panda-shelf", "ur5-crates", "ur5-crates-capsules", "baxter-shelf"]
+    "name", ["panda-shelf", "panda-window", "ur5-crates", "ur5-crates-capsules", "baxter-shelf"]
 )
 def test_scenarios_of_other_robots_load_with_valid_ends(name):
     scenario = load_scenario(name)
@@ -171,6 +171,30 @@ def test_other_robots_plan_with_the_defaults_and_pass_the_recheck(name):
     assert arm.result.success and arm.recheck.free
     assert np.allclose(arm.result.path[0], start) and np.allclose(arm.result.path[-1], goal)
     assert arm.flange_length_m > 0
+
+
+@pytest.mark.parametrize("seed", [4, 5, 7])
+def test_lazy_bpfps_threads_the_panda_through_a_window(seed):
+    """A narrow passage for a mesh robot (lazy checking): the defaults solve it and the path
+    passes the independent re-check. All of seeds 0-7 solve within 10 s (median 2 s, 14-56
+    thousand iterations); these three take about 15 thousand, so a slow machine stays far
+    from the 30 s cap and the outcome depends on the seed alone."""
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, default_options, plan_arm
+
+    scenario = load_scenario("panda-window")
+    start, goal, fixed = scenario.endpoints(scenario.group)
+    arm = plan_arm(
+        scenario.scene,
+        scenario.group,
+        start,
+        goal,
+        default_options(max_time_s=30.0),
+        rng=seed,
+        fixed=fixed,
+        recheck_resolution=RECHECK_RESOLUTION_RAD,
+    )
+    assert arm.result.success and arm.recheck.free
+    assert arm.result.iterations < 25_000
 
 
 def test_a_scenario_robot_section_is_validated(tmp_path):
