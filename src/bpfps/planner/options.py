@@ -350,7 +350,7 @@ class BPFPSOptions:
             fade. Default 0.0.
         adaptive_step: beyond the paper: each node keeps a step factor that halves (down
             to ``min_step_fraction``) when an extension from it is refused; a new node
-            starts at 1. A stuck tree (the other one holds over 100 nodes and 20× as many)
+            starts at 1. A stuck tree (the other one holds over 100 nodes and 5× as many)
             takes its node's factor on half of its extensions, and CONNECT takes it once
             the trees hold over 30 nodes together, so a tree at the mouth of a narrow
             passage also tries short steps. Default False.

@@ -61,12 +61,16 @@ ADAPT_SHARE = 0.5
 #: this: early on a refused CONNECT says little about the room there, and short CONNECT
 #: steps fill the trees with nodes by the obstacles (docs/planners.md, the sweep).
 CONNECT_ADAPT_NODES = 30
+#: A tree is stuck (its extensions take their node's step factor, half of them) when the other
+#: tree holds more than this many nodes ...
 STUCK_MIN = 100
 #: A lazy tree is stuck only past this many nodes in the other tree: lazy trees grow several
 #: times more nodes in the same time, and short steps in a pocket cost them more than they
 #: give (Baxter's shelf: 467 → 289 ms at 1500, the Panda's 50 → 45 ms; docs/planners.md).
 LAZY_STUCK_MIN = 1000
-STUCK_RATIO = 20
+#: ... and this many times the stuck tree's nodes (20 until 2026-12-20; 5 halved the
+#: Panda's window, 1832 -> 979 ms, and left the other problems as they were: docs/planners.md).
+STUCK_RATIO = 5
 
 #: A certified extension shorter than this share of its segment is not worth a node.
 MIN_PROGRESS = 1e-3
