@@ -140,7 +140,8 @@ def test_plan_exits_3_when_no_plan_is_found_within_the_caps(tmp_path, capsys, mo
         tiny = replace(
             command.joint_space_planners()["BPFPS-RRT"], max_iterations=1, max_time_s=0.01
         )
-        return replace(o, main=tiny, slave=tiny)
+        # the slave gets no time at all: one iteration can be enough for a lucky draw
+        return replace(o, main=tiny, slave=replace(tiny, max_time_s=1e-9))
 
     monkeypatch.setattr(command, "options_for", hopeless)
     assert main(["plan", "arms-swap-sides", "--out", str(tmp_path / "x")]) == 3

@@ -16,6 +16,7 @@ from bpfps.planner import (
     path_length,
     plan,
     shorten_greedy,
+    shorten_partial,
     shorten_shortcut,
     table4_problem,
 )
@@ -67,6 +68,64 @@ def test_shorten_greedy_raises_option_error_if_rule_unknown(raw_paths) -> None:
 def test_shorten_shortcut_raises_option_error_if_attempts_negative(raw_paths) -> None:
     with pytest.raises(OptionError, match="attempts = -1"):
         shorten_shortcut(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)
+
+
+def test_shorten_partial_never_longer_than_its_input_and_valid(raw_paths) -> None:
+    centres, radii = TABLE4_SPHERES
+    checker = PointSphereChecker(centres, radii)
+    shorter = 0
+    for seed, raw in enumerate(raw_paths):
+        short = shorten_shortcut(raw, checker, seed)
+        partial = shorten_partial(short, checker, seed)
+        assert path_length(partial) <= path_length(short) + 1e-9
+        np.testing.assert_array_equal(partial[[0, -1]], raw[[0, -1]])
+        assert not path_collides_sampled(partial, centres, radii, 0.1)
+        np.testing.assert_array_equal(partial, shorten_partial(short, checker, seed))
+        shorter += path_length(partial) < path_length(short) - 1e-6
+    assert shorter >= len(raw_paths) // 2
+
+
+def test_shorten_partial_straightens_one_joint_where_full_shortcuts_are_blocked() -> None:
+    """Around a sphere on the straight line, straightening z alone is free (the path then
+    stays 0.89 from the centre) while most full shortcuts cut through the sphere: with the
+    same number of attempts the partial ones find the shorter path, on every seed."""
+    checker = PointSphereChecker(np.array([[2.0, 0.0, 0.0]]), np.array([0.8]))
+    bend = np.array([[0.0, 0, 0], [2, 1, 1], [4, 0, 0]])
+    for seed in range(5):
+        partial = shorten_partial(bend, checker, seed, attempts=20)
+        full = shorten_shortcut(bend, checker, seed, attempts=20)
+        assert path_length(partial) < path_length(full) < path_length(bend)
+        assert not path_collides_sampled(partial, checker.centres, checker.radii, 0.01)
+
+
+def test_shorten_partial_raises_option_error_if_attempts_negative(raw_paths) -> None:
+    with pytest.raises(OptionError, match="attempts = -1"):
+        shorten_partial(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)
+    with pytest.raises(OptionError, match="partial_attempts = -2"):
+        RRTConnectOptions(partial_attempts=-2)
+
+
+def test_the_partial_shortcuts_only_ever_shorten_a_default_plan() -> None:
+    """The partial stage runs last, on draws taken after every other stage's: with it, the
+    default plan's path is never longer than without it (same seed), and shorter on most."""
+    from dataclasses import replace
+
+    from bpfps.jointspace import default_options, plan_arm
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("shelf")
+    start, goal, fixed = scenario.endpoints("main")
+    options = default_options()
+    assert options.partial_attempts > 0
+    without = replace(options, partial_attempts=0)
+    shorter = 0
+    for seed in range(6):
+        a = plan_arm(scenario.scene, "main", start, goal, options, rng=seed, fixed=fixed)
+        b = plan_arm(scenario.scene, "main", start, goal, without, rng=seed, fixed=fixed)
+        np.testing.assert_array_equal(a.result.raw_path, b.result.raw_path)
+        assert a.result.path_length <= b.result.path_length + 1e-9
+        shorter += a.result.path_length < b.result.path_length - 1e-6
+    assert shorter >= 4
 
 
 def test_shorten_greedy_keeps_two_point_paths() -> None:

@@ -136,6 +136,7 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
         node_failures=3,
         shortcut_attempts=40,
         corner_rounds=1,
+        partial_attempts=5,
         lazy_resolution="auto",
         max_time_s=max_time_s,
         max_iterations=max_iterations,
@@ -152,7 +153,7 @@ def joint_space_planners(
     round of corner cutting). "BPFPS-RRT" is :func:`default_options`.
     """
     caps = {"max_time_s": max_time_s, "max_iterations": 200_000}
-    d = {"optimize": True, "shortcut_attempts": 40, "corner_rounds": 1}
+    d = {"optimize": True, "shortcut_attempts": 40, "corner_rounds": 1, "partial_attempts": 5}
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
         "BPFPS-RRT": default_options(max_time_s),

@@ -616,7 +616,9 @@ class KernelBackend(_KernelTables):
             self.jt, path, np.zeros(1, dtype=np.int64), np.eye(3)[None], np.zeros((1, 3)), 0.5
         )
         zigzag = np.stack([q, b, q, b])
-        self.shorten(zigzag, np.full((2, 4), 0.5), 1, 1, 1e-4, 4, 0.2, math.inf)
+        self.shorten(
+            zigzag, np.full((2, 4), 0.5), 1, 1, np.full((2, 6), 0.5), 1e-4, 4, 0.2, math.inf
+        )
         _WARM["kernel"] = True
 
     def is_collision_free(self, q: np.ndarray) -> bool:
@@ -685,6 +687,7 @@ class KernelBackend(_KernelTables):
         draws: np.ndarray,
         patience: int,
         corner_rounds: int,
+        partial: np.ndarray,
         least: float,
         max_queries: int,
         probe_resolution: float,
@@ -703,6 +706,7 @@ class KernelBackend(_KernelTables):
             writable(draws),
             int(patience),
             int(corner_rounds),
+            writable(partial),
             float(least),
             int(max_queries),
             float(probe_resolution),

@@ -11,7 +11,10 @@ check (:func:`bpfps.collision.kernel.certify_segment`) called directly:
    same way), stopping after ``patience`` idle attempts when ``patience`` >= 1;
 3. the duplicate points dropped and the greedy pass again;
 4. ``corner_rounds`` rounds of corner cutting (fractions 0.5, then 0.25), and the greedy
-   pass.
+   pass;
+5. partial shortcuts from the caller's ``(attempts, 3 c)`` draws (c candidates an attempt,
+   each one joint straightened between two points of the path, checked best first), and
+   the greedy pass.
 
 Each stage is the Python one step for step (:mod:`bpfps.planner.optimize` documents the
 rules; the tests compare the two). The deadline is a ``time.perf_counter`` value read from
@@ -109,6 +112,98 @@ def _dedupe(pts):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _segment_at(cum, s):  # pragma: no cover - compiled
+    """The segment holding arc length ``s`` (``bisect_right`` − 1, clipped to the path)."""
+    lo, hi = 0, cum.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if s < cum[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return min(max(lo - 1, 0), cum.shape[0] - 2)
+
+
+@nb.njit(cache=True)
+def _candidate(pts, seg, cum, u_a, u_b, u_k):  # pragma: no cover - compiled
+    """:func:`bpfps.planner.optimize._partial_candidate`: (gain, i, j, stretch); gain −1
+    when both points lie on one segment."""
+    n, dim = pts.shape
+    s_a, s_b = u_a * cum[n - 1], u_b * cum[n - 1]
+    if s_a > s_b:
+        s_a, s_b = s_b, s_a
+    i, j = _segment_at(cum, s_a), _segment_at(cum, s_b)
+    if i == j:
+        return -1.0, i, j, np.empty((0, dim))
+    k = min(int(u_k * dim), dim - 1)
+    a = pts[i] + ((s_a - cum[i]) / seg[i]) * (pts[i + 1] - pts[i])
+    b = pts[j] + ((s_b - cum[j]) / seg[j]) * (pts[j + 1] - pts[j])
+    stretch = np.empty((j - i + 2, dim))
+    stretch[0] = a
+    stretch[1 : j - i + 1] = pts[i + 1 : j + 1]
+    stretch[j - i + 1] = b
+    for m in range(1, stretch.shape[0] - 1):
+        stretch[m, k] = a[k] + ((cum[i + m] - s_a) / (s_b - s_a)) * (b[k] - a[k])
+    new = 0.0
+    for m in range(stretch.shape[0] - 1):
+        s2 = 0.0
+        for c in range(dim):
+            s2 += (stretch[m + 1, c] - stretch[m, c]) ** 2
+        new += math.sqrt(s2)
+    return (s_b - s_a) - new, i, j, stretch
+
+
+@nb.njit(cache=True)
+def _partial(
+    geo, pts, draws, patience, least, max_queries, probe_resolution, deadline, used
+):  # pragma: no cover - compiled
+    """:func:`bpfps.planner.optimize.partial_shortcuts`, step for step."""
+    pts = _dedupe(pts)
+    idle = 0
+    for row in range(draws.shape[0]):
+        n = pts.shape[0]
+        if n < 3 or _now() > deadline or (patience >= 1 and idle >= patience):
+            break
+        idle += 1
+        seg = _norms(pts)
+        cum = np.zeros(n)
+        for m in range(n - 1):
+            cum[m + 1] = cum[m] + seg[m]
+        count = (draws.shape[1]) // 3
+        gains = np.full(count, -1.0)
+        spans = np.zeros((count, 2), dtype=np.int64)
+        stretches = []
+        for c in range(count):
+            g, i, j, stretch = _candidate(
+                pts, seg, cum, draws[row, 3 * c], draws[row, 3 * c + 1], draws[row, 3 * c + 2]
+            )
+            gains[c] = g
+            spans[c, 0], spans[c, 1] = i, j
+            stretches.append(stretch)
+        for _ in range(count):
+            c = -1  # the best candidate left (ties: the first drawn)
+            for d in range(count):
+                if gains[d] > 1e-12 and (c < 0 or gains[d] > gains[c]):
+                    c = d
+            if c < 0:
+                break
+            gains[c] = -1.0
+            best = stretches[c]
+            free = True
+            for m in range(best.shape[0] - 1):
+                if not _free(geo, best[m], best[m + 1], least, max_queries, probe_resolution, used):
+                    free = False
+                    break
+            if free:
+                pts = _dedupe(
+                    np.concatenate((pts[: spans[c, 0] + 1], best, pts[spans[c, 1] + 1 :]))
+                )
+                idle = 0
+                break
+    return pts
+
+
+@nb.njit(cache=True)
 def shorten(
     jt,
     bd,
@@ -121,12 +216,14 @@ def shorten(
     draws,
     patience,
     corner_rounds,
+    partial,
     least,
     max_queries,
     probe_resolution,
     deadline,
 ):  # pragma: no cover - compiled
-    """Greedy pass, shortcuts from ``draws`` (none: the greedy pass only), corner rounds.
+    """Greedy pass, shortcuts from ``draws`` (none: the greedy pass only), corner rounds,
+    partial shortcuts from ``partial`` (none: no such stage).
 
     Returns:
         (path, queries used).
@@ -188,5 +285,10 @@ def shorten(
                         i += 1
                         break
                 i += 1
+        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
+    if partial.shape[0] > 0:
+        pts = _partial(
+            geo, pts, partial, patience, least, max_queries, probe_resolution, deadline, used
+        )
         pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
     return pts, used[0]

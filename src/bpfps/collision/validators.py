@@ -206,18 +206,24 @@ class CertifiedMotionValidator:
         patience: int | None,
         corner_rounds: int,
         deadline: float,
+        partial: np.ndarray | None = None,
     ) -> np.ndarray:
         """The shortening stages of :mod:`bpfps.planner.optimize` in one compiled call
         (back-ends with a ``shorten``: the kernel): the greedy pass, the shortcuts drawn in
         ``draws`` ((attempts, 4) uniforms; None: the greedy pass only), ``corner_rounds``
-        of corner cutting. Every new segment is certified as :meth:`check_motion` would."""
+        of corner cutting, the partial shortcuts drawn in ``partial`` ((attempts, 3 c)
+        uniforms, c candidates an attempt, checked best first; None: none). Every new
+        segment is certified as :meth:`check_motion` would."""
         if draws is None:
             draws = np.empty((0, 4))
+        if partial is None:
+            partial = np.empty((0, 3))
         path, used = self.backend.shorten(
             path,
             draws,
             0 if patience is None else patience,
             corner_rounds,
+            partial,
             self.min_clearance_m,
             self.max_queries,
             self.probe_resolution,

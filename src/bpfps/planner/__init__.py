@@ -16,7 +16,7 @@ from bpfps.planner.core import (
     make_rng,
     path_length,
 )
-from bpfps.planner.optimize import cut_corners, shorten_greedy, shorten_shortcut
+from bpfps.planner.optimize import cut_corners, shorten_greedy, shorten_partial, shorten_shortcut
 from bpfps.planner.options import (
     BPFPSOptions,
     GBIRRTOptions,
@@ -83,6 +83,7 @@ __all__ = [
     "plan_vtrrt",
     "point_space",
     "shorten_greedy",
+    "shorten_partial",
     "shorten_shortcut",
     "sphere_problem",
     "table3_problem",

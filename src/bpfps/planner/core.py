@@ -109,7 +109,8 @@ class ValidityChecker(Protocol):
     Two optional methods let a checker do a planner's inner loops in compiled code; the
     planners use them when present: ``extend(near, toward, length, forward, certified)``
     (steer and check one extension) and ``shorten_path(path, draws, patience, corner_rounds,
-    deadline)`` (the stages of :mod:`bpfps.planner.optimize` with the shortcut draws given).
+    deadline, partial)`` (the stages of :mod:`bpfps.planner.optimize` with the shortcut and
+    partial-shortcut draws given).
     """
 
     queries: int

@@ -100,8 +100,12 @@ class GRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
-        shortcut_patience: stop the shortcuts after this many attempts in a row that
-            shortened nothing, >= 1 (None: make every attempt). Default None.
+        shortcut_patience: stop the shortcuts (and the partial ones) after this many
+            attempts in a row that shortened nothing, >= 1 (None: make every attempt).
+            Default None.
+        partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
+            between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
+            tried last, >= 0. Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -117,10 +121,12 @@ class GRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    partial_attempts: int = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        _check_count("partial_attempts", self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -153,8 +159,12 @@ class VTRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
-        shortcut_patience: stop the shortcuts after this many attempts in a row that
-            shortened nothing, >= 1 (None: make every attempt). Default None.
+        shortcut_patience: stop the shortcuts (and the partial ones) after this many
+            attempts in a row that shortened nothing, >= 1 (None: make every attempt).
+            Default None.
+        partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
+            between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
+            tried last, >= 0. Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -171,10 +181,12 @@ class VTRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    partial_attempts: int = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        _check_count("partial_attempts", self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_min", self.step_min)
@@ -206,8 +218,12 @@ class GBIRRTOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
-        shortcut_patience: stop the shortcuts after this many attempts in a row that
-            shortened nothing, >= 1 (None: make every attempt). Default None.
+        shortcut_patience: stop the shortcuts (and the partial ones) after this many
+            attempts in a row that shortened nothing, >= 1 (None: make every attempt).
+            Default None.
+        partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
+            between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
+            tried last, >= 0. Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -223,10 +239,12 @@ class GBIRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    partial_attempts: int = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        _check_count("partial_attempts", self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -255,8 +273,12 @@ class RRTConnectOptions:
             (:func:`~bpfps.planner.optimize.shorten_shortcut`), >= 0. Default 0.
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
-        shortcut_patience: stop the shortcuts after this many attempts in a row that
-            shortened nothing, >= 1 (None: make every attempt). Default None.
+        shortcut_patience: stop the shortcuts (and the partial ones) after this many
+            attempts in a row that shortened nothing, >= 1 (None: make every attempt).
+            Default None.
+        partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
+            between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
+            tried last, >= 0. Default 0.
         lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
             grow on sampled motions (the end state and states at most this far apart must
             be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
@@ -279,11 +301,13 @@ class RRTConnectOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    partial_attempts: int = 0
     lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        _check_count("partial_attempts", self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -360,8 +384,12 @@ class BPFPSOptions:
             Default 0 (the paper's D).
         corner_rounds: with ``optimize``, rounds of corner cutting after that
             (:func:`~bpfps.planner.optimize.cut_corners`), >= 0. Default 0.
-        shortcut_patience: stop the shortcuts after this many attempts in a row that
-            shortened nothing, >= 1 (None: make every attempt). Default None.
+        shortcut_patience: stop the shortcuts (and the partial ones) after this many
+            attempts in a row that shortened nothing, >= 1 (None: make every attempt).
+            Default None.
+        partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
+            between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
+            tried last, >= 0. Default 0.
         lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
             grow on sampled motions (the end state and states at most this far apart must
             be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
@@ -401,11 +429,13 @@ class BPFPSOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
+    partial_attempts: int = 0
     lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
+        _check_count("partial_attempts", self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)

@@ -34,6 +34,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,7 +42,13 @@ from bpfps.errors import OptionError
 from bpfps.planner._arraytree import ArrayTree
 from bpfps.planner._compiled import bpfps_proposal
 from bpfps.planner.core import PlanResult, PlanStatus, Problem, RngLike, make_rng
-from bpfps.planner.optimize import cut_corners, shorten_greedy, shorten_shortcut
+from bpfps.planner.optimize import (
+    PARTIAL_CANDIDATES,
+    cut_corners,
+    shorten_greedy,
+    shorten_partial,
+    shorten_shortcut,
+)
 from bpfps.planner.options import (
     BPFPSOptions,
     GBIRRTOptions,
@@ -343,21 +350,31 @@ class ExtensionTrace:
         self.events.append((iteration, what))
 
 
+class _Shortening(NamedTuple):
+    """The optimisation settings of a planner's options (part D and the stages after it)."""
+
+    shortcuts: int = 0
+    corners: int = 0
+    patience: int | None = None
+    partial: int = 0
+
+    @classmethod
+    def of(cls, options: object) -> _Shortening:
+        return cls(
+            options.shortcut_attempts,  # type: ignore[attr-defined]
+            options.corner_rounds,  # type: ignore[attr-defined]
+            options.shortcut_patience,  # type: ignore[attr-defined]
+            options.partial_attempts,  # type: ignore[attr-defined]
+        )
+
+
+_NO_SHORTENING = _Shortening()
+
+
 class _Run:
     """Bookkeeping shared by all planners: clock, query counter, endpoint checks, result."""
 
-    __slots__ = (
-        "checker",
-        "corners",
-        "deadline",
-        "gen",
-        "name",
-        "patience",
-        "problem",
-        "q0",
-        "shortcuts",
-        "t0",
-    )
+    __slots__ = ("checker", "deadline", "gen", "name", "problem", "q0", "shortening", "t0")
 
     def __init__(
         self,
@@ -365,9 +382,7 @@ class _Run:
         name: str,
         max_time_s: float,
         rng: RngLike,
-        shortcut_attempts: int = 0,
-        corner_rounds: int = 0,
-        shortcut_patience: int | None = None,
+        shortening: _Shortening = _NO_SHORTENING,
     ) -> None:
         self.problem = problem
         self.checker = problem.checker
@@ -376,9 +391,7 @@ class _Run:
         self.deadline = self.t0 + max_time_s
         self.q0 = self.checker.queries
         self.gen = make_rng(rng)
-        self.shortcuts = shortcut_attempts
-        self.corners = corner_rounds
-        self.patience = shortcut_patience
+        self.shortening = shortening
 
     def endpoints(self) -> PlanResult | None:
         if not self.checker.is_valid(self.problem.start):
@@ -403,24 +416,37 @@ class _Run:
             raw = _dedupe(raw_path)
             path = raw
             fast = getattr(self.checker, "shorten_path", None)
+            o = self.shortening
             if optimize and fast is not None:  # the same stages in one compiled call
-                # the draws shorten_shortcut would make, so that the generator advances alike
-                draws = self.gen.random((self.shortcuts, 4)) if self.shortcuts else None
-                path = fast(raw, draws, self.patience, self.corners, self.deadline)
+                # the draws the Python stages would make, so that the generator advances alike
+                draws = self.gen.random((o.shortcuts, 4)) if o.shortcuts else None
+                partial = (
+                    self.gen.random((o.partial, 3 * PARTIAL_CANDIDATES)) if o.partial else None
+                )
+                path = fast(raw, draws, o.patience, o.corners, self.deadline, partial)
             elif optimize:
-                if self.shortcuts:
+                if o.shortcuts:
                     path = shorten_shortcut(
                         raw,
                         self.checker,
                         self.gen,
-                        self.shortcuts,
+                        o.shortcuts,
                         deadline=self.deadline,
-                        patience=self.patience,
+                        patience=o.patience,
                     )
                 else:
                     path = shorten_greedy(raw, self.checker, deadline=self.deadline)
-                if self.corners:
-                    path = cut_corners(path, self.checker, self.corners, deadline=self.deadline)
+                if o.corners:
+                    path = cut_corners(path, self.checker, o.corners, deadline=self.deadline)
+                if o.partial:
+                    path = shorten_partial(
+                        path,
+                        self.checker,
+                        self.gen,
+                        o.partial,
+                        deadline=self.deadline,
+                        patience=o.patience,
+                    )
         wall = time.perf_counter() - self.t0
         return PlanResult(
             status=status,
@@ -462,12 +488,10 @@ def _plan_single_tree(
     step_rule: StepRule,
     step_of: Callable[[np.ndarray], float] | None,
     step_size: float,
-    shortcut_attempts: int,
-    corner_rounds: int,
-    shortcut_patience: int | None,
+    shortening: _Shortening,
 ) -> PlanResult:
     """G-RRT (a constant step) or VT-RRT (``step_of``: the step from a node, by clearance)."""
-    run = _Run(problem, name, max_time_s, rng, shortcut_attempts, corner_rounds, shortcut_patience)
+    run = _Run(problem, name, max_time_s, rng, shortening)
     early = run.endpoints()
     if early is not None:
         return early
@@ -536,9 +560,7 @@ def plan_grrt(
         o.step_rule,
         None,
         o.step_size,
-        o.shortcut_attempts,
-        o.corner_rounds,
-        o.shortcut_patience,
+        _Shortening.of(o),
     )
 
 
@@ -576,9 +598,7 @@ def plan_vtrrt(
         "fixed",
         step_of,
         o.step_max,
-        o.shortcut_attempts,
-        o.corner_rounds,
-        o.shortcut_patience,
+        _Shortening.of(o),
     )
 
 
@@ -632,15 +652,7 @@ def _plan_bidirectional(
     recorder: ExtensionTrace | None,
 ) -> PlanResult:
     """The paper's bidirectional base with switchable parts A-D (see :class:`BPFPSOptions`)."""
-    run = _Run(
-        problem,
-        name,
-        o.max_time_s,
-        rng,
-        o.shortcut_attempts,
-        o.corner_rounds,
-        o.shortcut_patience,
-    )
+    run = _Run(problem, name, o.max_time_s, rng, _Shortening.of(o))
     early = run.endpoints()
     if early is not None:
         return early
@@ -883,6 +895,7 @@ def plan_gbirrt(
         shortcut_attempts=o.shortcut_attempts,
         corner_rounds=o.corner_rounds,
         shortcut_patience=o.shortcut_patience,
+        partial_attempts=o.partial_attempts,
     )
     return _plan_bidirectional(problem, inner, rng, "GBI-RRT", None)
 
@@ -955,15 +968,7 @@ def plan_rrt_connect(
         The :class:`~bpfps.planner.core.PlanResult` (two trees: start tree first).
     """
     o = options if options is not None else RRTConnectOptions()
-    run = _Run(
-        problem,
-        "RRT-Connect",
-        o.max_time_s,
-        rng,
-        o.shortcut_attempts,
-        o.corner_rounds,
-        o.shortcut_patience,
-    )
+    run = _Run(problem, "RRT-Connect", o.max_time_s, rng, _Shortening.of(o))
     early = run.endpoints()
     if early is not None:
         return early
