@@ -128,6 +128,27 @@ def test_the_partial_shortcuts_only_ever_shorten_a_default_plan() -> None:
     assert shorter >= 4
 
 
+@pytest.mark.parametrize("name", ["shelf", "ur5-crates"])
+def test_a_default_path_has_no_waypoint_that_a_free_motion_could_skip(name) -> None:
+    """A trajectory stops at every waypoint (rest to rest), so waypoints cost time: the
+    default's last stage is the greedy pass, after which no waypoint can be dropped (for
+    consecutive waypoints i, i + 1, the motion i -> i + 2 is not free). Kernel and bounded
+    Coal (the Python stages)."""
+    from bpfps.jointspace import plan_arm
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    group = scenario.group
+    start, goal, fixed = scenario.endpoints(group)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    for seed in range(4):
+        plan = plan_arm(scenario.scene, group, start, goal, rng=seed, fixed=fixed)
+        path = plan.result.path
+        assert plan.result.success and path.shape[0] >= 2
+        for i in range(path.shape[0] - 2):
+            assert not checker.check_motion(path[i], path[i + 2]), (seed, i)
+
+
 def test_shorten_greedy_keeps_two_point_paths() -> None:
     checker = PointSphereChecker(*TABLE4_SPHERES)
     path = np.array([[10.0, 10, 10], [20.0, 10, 10]])
@@ -152,8 +173,13 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
     compiled = checker.shorten_path  # the kernel's: present on a direct kernel checker
     for options in (
         joint_space_planners()["BPFPS-RRT"],
-        replace(joint_space_planners()["RRT-Connect"], shortcut_patience=3),
-        replace(joint_space_planners()["GBI-RRT"], shortcut_attempts=0),
+        replace(joint_space_planners()["RRT-Connect"], shortcut_attempts=40, shortcut_patience=3),
+        replace(
+            joint_space_planners()["GBI-RRT"],
+            shortcut_attempts=10,
+            corner_rounds=2,
+            partial_attempts=0,
+        ),
     ):
         for seed in range(4):
             fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)

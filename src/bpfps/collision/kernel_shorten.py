@@ -13,7 +13,8 @@ check (:func:`bpfps.collision.kernel.certify_segment`) called directly:
 4. ``corner_rounds`` rounds of corner cutting (fractions 0.5, then 0.25), and the greedy
    pass;
 5. partial shortcuts from the caller's ``(attempts, 3 c)`` draws (c candidates an attempt,
-   each one joint straightened between two points of the path, checked best first).
+   each one joint straightened between two points of the path, checked best first), and
+   the greedy pass.
 
 Each stage is the Python one step for step (:mod:`bpfps.planner.optimize` documents the
 rules; the tests compare the two). The deadline is a ``time.perf_counter`` value read from
@@ -289,4 +290,5 @@ def shorten(
         pts = _partial(
             geo, pts, partial, patience, least, max_queries, probe_resolution, deadline, used
         )
+        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
     return pts, used[0]

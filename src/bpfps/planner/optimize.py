@@ -172,7 +172,7 @@ def shorten_partial(
     deadline: float = math.inf,
     patience: int | None = None,
 ) -> np.ndarray:
-    """Partial shortcuts (Geraerts and Overmars, 2007).
+    """Partial shortcuts (Geraerts and Overmars, 2007), then the greedy pass.
 
     A candidate is two points a, b on the path (uniform in arc length) and one joint k.
     Between a and b every waypoint keeps its other joints, and joint k moves linearly in the
@@ -182,10 +182,6 @@ def shorten_partial(
     obstacles the best one is often blocked, and the next often is not). Deterministic
     under a seed: the draws are one ``(attempts, 3 * PARTIAL_CANDIDATES)`` block of uniforms
     (a, b, joint per candidate), taken whether used or not.
-
-    No greedy pass follows: after the stages before it, it cost a third of this stage's
-    checks for 3 % of the length (the sweep in ``docs/planners.md``), so an accepted stretch
-    keeps its waypoints.
 
     Args:
         path: waypoints, shape (n, dim), each segment free.
@@ -205,7 +201,9 @@ def shorten_partial(
     if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 0:
         raise OptionError("attempts", attempts, "an int >= 0")
     draws = make_rng(rng).random((attempts, 3 * PARTIAL_CANDIDATES))
-    return partial_shortcuts(path, checker, draws, deadline, patience)
+    return shorten_greedy(
+        partial_shortcuts(path, checker, draws, deadline, patience), checker, deadline=deadline
+    )
 
 
 def partial_shortcuts(
@@ -216,8 +214,8 @@ def partial_shortcuts(
     patience: int | None = None,
 ) -> np.ndarray:
     """The attempts of :func:`shorten_partial` from given ``draws`` ((attempts, 3 c)
-    uniforms: c candidates an attempt), duplicate points dropped (the compiled twin's
-    reference)."""
+    uniforms: c candidates an attempt), duplicate points dropped, without the final greedy
+    pass (the compiled twin's reference)."""
     pts = _dedupe(np.asarray(path, dtype=np.float64))
     inherit = getattr(checker, "subsegments_inherit", True)
     check = screened(checker)
