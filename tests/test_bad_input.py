@@ -184,8 +184,8 @@ def _file_cases() -> dict[str, Case]:
         ),
         "package_dirs",
     )
-    cases["urdf: continuous joint"] = robot(
-        MINIMAL_URDF.replace("type='revolute'", "type='continuous'"), "locked="
+    cases["urdf: planar joint"] = robot(
+        MINIMAL_URDF.replace("type='revolute'", "type='planar'"), "cannot be planned"
     )
     cases["srdf: malformed"] = robot(MINIMAL_URDF, "not well-formed", "<robot name='r'><group")
     cases["srdf: entity expansion"] = robot(MINIMAL_URDF, "DOCTYPE", BOMB)

@@ -177,16 +177,22 @@ def test_load_robot_locks_prismatic_joints_and_refuses_a_robot_with_nothing_to_p
     assert "no revolute joint" in info.value.reason and "'j'" in info.value.reason
 
 
-def test_load_robot_refuses_a_continuous_joint_it_cannot_plan_and_says_how(tmp_path):
+def test_load_robot_plans_a_continuous_joint_within_its_range_and_refuses_a_planar_one(
+    tmp_path,
+):
     path = tmp_path / "wheel.urdf"
     path.write_text(
         "<robot name='w'><link name='a'/><link name='b'/>"
         "<joint name='spin' type='continuous'><parent link='a'/><child link='b'/>"
         "<axis xyz='0 0 1'/></joint></robot>"
     )
+    wheel = load_robot(path)
+    assert wheel.continuous_joints == ("spin",)
+    assert wheel.group("all").lower[0] == -np.pi and wheel.group("all").upper[0] == np.pi
+    path.write_text(path.read_text().replace("continuous", "planar"))
     with pytest.raises(ModelFileError) as info:
         load_robot(path)
-    assert "'spin'" in info.value.reason and "locked=" in info.value.reason
+    assert "'spin'" in info.value.reason and "cannot be planned" in info.value.reason
 
 
 def test_load_scenario_raises_UnknownNameError_if_name_is_not_shipped():

@@ -197,6 +197,118 @@ def test_lazy_bpfps_threads_the_panda_through_a_window(seed):
     assert arm.result.iterations < 20_000
 
 
+def test_a_robot_without_an_srdf_disable_list_gets_moveits_rules_and_plans():
+    """so100 has no SRDF: its hulls overlap at every joint, so with every pair checked
+    (``self_collisions="srdf"``) almost no state is valid; the default ("auto") drops the
+    adjacent pairs (the base on the universe too) and those in collision at the reference,
+    keeps the others, and plans pass the independent re-check."""
+    from bpfps.errors import OptionError
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+    from bpfps.model import default_disabled_pairs
+
+    strict = load_example_robot("so100", convex=True, self_collisions="srdf")
+    robot = load_example_robot("so100", convex=True)
+    assert strict.disabled_pairs == {}
+    assert robot.disabled_pairs[("base_0", "shoulder_0")] == "adjacent"
+    assert set(robot.disabled_pairs.values()) <= {"adjacent", "default", "always"}
+    kept = len(robot.collision_model.collisionPairs)
+    assert kept + len(robot.disabled_pairs) == len(strict.collision_model.collisionPairs)
+    assert kept > 0  # non-adjacent pairs are still checked
+    rng = np.random.default_rng(0)
+
+    def valid_share(r):
+        checker = Scene(r, safety_margin_m=0.005).checker("all")
+        g = checker.group
+        return np.mean([checker.is_valid(rng.uniform(g.lower, g.upper)) for _ in range(200)])
+
+    assert valid_share(strict) < 0.05
+    assert valid_share(robot) > 0.5
+    scene = Scene(robot, safety_margin_m=0.005)
+    scene.add_box("box", [0.2, 0.0, 0.1], [0.05, 0.3, 0.05])
+    checker = scene.checker("all")
+    g = checker.group
+    states = [q for q in rng.uniform(g.lower, g.upper, (400, g.size)) if checker.is_valid(q)]
+    for k in range(3):
+        arm = plan_arm(
+            scene,
+            "all",
+            states[2 * k],
+            states[2 * k + 1],
+            rng=k,
+            recheck_resolution=RECHECK_RESOLUTION_RAD,
+        )
+        assert arm.result.success and arm.recheck.free
+    # seeded: the same pairs every time
+    model, collision = strict.model, strict.collision_model
+    reference = np.zeros(model.nq)
+    assert default_disabled_pairs(model, collision, reference) == default_disabled_pairs(
+        model, collision, reference
+    )
+    with pytest.raises(OptionError, match="self_collisions"):
+        load_example_robot("so100", self_collisions="none")
+
+
+def test_an_srdf_without_disable_entries_gets_the_rules_too():
+    """z1's SRDF has groups but no ``<disable_collisions>``: its gripper overlaps its wrist."""
+    robot = load_example_robot("z1", convex=True)
+    assert robot.disabled_pairs[("gripperStator_0", "gripperMover_0")] == "adjacent"
+    assert load_example_robot("panda", convex=True).disabled_pairs == {}  # its SRDF's list
+
+
+def test_continuous_joints_are_planned_within_their_range_and_can_be_locked(tmp_path):
+    """kinova's three continuous joints load as revolute ones within ±π (its SRDF, which
+    names joint 5 twice, gives a 6-joint group); plans pass the re-check; a continuous
+    joint locks by value; a relative mesh path still resolves from the edited text."""
+    from bpfps.errors import OptionError
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+
+    robot = load_example_robot("kinova", convex=True)
+    assert len(robot.continuous_joints) == 3
+    group = robot.group("end_effector")
+    assert group.size == 6
+    lower = dict(zip(group.joints, group.lower, strict=True))
+    upper = dict(zip(group.joints, group.upper, strict=True))
+    for joint in robot.continuous_joints:
+        assert lower[joint] == -np.pi and upper[joint] == np.pi
+    assert len(robot.visual_model.geometryObjects) > 0
+    scene = Scene(robot, safety_margin_m=0.005)
+    checker = scene.checker("end_effector")
+    rng = np.random.default_rng(1)
+    states = [q for q in rng.uniform(group.lower, group.upper, (300, 6)) if checker.is_valid(q)]
+    arm = plan_arm(
+        scene,
+        "end_effector",
+        states[0],
+        states[1],
+        rng=0,
+        recheck_resolution=RECHECK_RESOLUTION_RAD,
+    )
+    assert arm.result.success and arm.recheck.free
+    locked = load_example_robot("kinova", locked={robot.continuous_joints[0]: 1.0})
+    assert locked.model.nq == 5
+    narrow = load_example_robot("kinova", continuous_range=(-1.0, 2.0))
+    g = narrow.group("all")
+    bounds = {j: (lo, hi) for j, lo, hi in zip(g.joints, g.lower, g.upper, strict=True)}
+    assert {bounds[j] for j in narrow.continuous_joints} == {(-1.0, 2.0)}
+    for bad in ((1.0, -1.0), (0.0, float("inf")), "wide"):
+        with pytest.raises(OptionError, match="continuous_range"):
+            load_example_robot("kinova", continuous_range=bad)
+    # a URDF of our own: a continuous joint and a mesh given by a relative path
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "box.stl").write_text(
+        "solid b\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\n"
+        "vertex 0 0.1 0\nendloop\nendfacet\nendsolid b\n"
+    )
+    (tmp_path / "r.urdf").write_text(
+        "<robot name='r'><link name='a'/><link name='b'><collision><geometry>"
+        "<mesh filename='meshes/box.stl'/></geometry></collision></link>"
+        "<joint name='j' type='continuous'><parent link='a'/><child link='b'/>"
+        "<axis xyz='0 0 1'/></joint></robot>"
+    )
+    own = load_robot(tmp_path / "r.urdf")
+    assert own.continuous_joints == ("j",) and len(own.collision_model.geometryObjects) == 1
+
+
 def test_a_scenario_robot_section_is_validated(tmp_path):
 
     bad = {
@@ -206,6 +318,7 @@ def test_a_scenario_robot_section_is_validated(tmp_path):
         'generated = "dual_puma560"\nconvex = true': "apply to",
         'example = "panda"\nlocked = { panda_joint1 = "a" }': "locked",
         'example = "panda"\ncolour = "red"': "unknown keys",
+        'example = "panda"\nself_collisions = "none"': "self_collisions",
     }
     for k, (section, fragment) in enumerate(bad.items()):
         path = tmp_path / f"s{k}.toml"

@@ -8,6 +8,7 @@ XML input is screened before any parser sees it: size cap, no DTD or entity decl
 
 from __future__ import annotations
 
+import math
 import re
 import weakref
 import xml.etree.ElementTree as ET
@@ -118,6 +119,12 @@ AUTO_LOCKED_TYPES = (
 )
 
 
+#: The values of ``RobotModel(self_collisions=...)``.
+SELF_COLLISION_RULES = ("auto", "srdf")
+#: The range (rad) continuous joints are planned in: revolute joints, no wrap-around.
+CONTINUOUS_RANGE = (-math.pi, math.pi)
+
+
 class RobotModel:
     """A Pinocchio model with its collision model and named joint groups.
 
@@ -148,6 +155,15 @@ class RobotModel:
             concave side of a link), which can close narrow passages. Not with ``convex``.
         groups: extra joint groups, name → joint names (added to the SRDF's).
         name: the robot's name (default: the URDF's).
+        self_collisions: which robot pairs are checked. ``"auto"`` (default): the SRDF's
+            disable list where it has one; where it has none (no SRDF, or one without
+            ``<disable_collisions>``), MoveIt Setup Assistant's rules instead
+            (:func:`default_disabled_pairs`: adjacent bodies, bodies in contact at the
+            reference configuration, bodies in contact in 95 % of seeded random
+            configurations), listed in :attr:`disabled_pairs`. ``"srdf"``: the SRDF's list
+            only (every pair is checked without one).
+        continuous_range: (lower, upper) rad of every continuous joint (default ±π),
+            listed in :attr:`continuous_joints`.
 
     Attributes:
         name: robot name.
@@ -156,7 +172,11 @@ class RobotModel:
             self/arm-arm collision pairs left after the SRDF disable list (pairs of bodies
             that locking made rigid to each other are dropped).
         groups: group name → :class:`JointGroup`.
+        disabled_pairs: (body, body) → the rule that left it unchecked ("adjacent",
+            "default", "always"), for ``self_collisions="auto"`` without an SRDF list.
         locked: joint name → the value it is locked at.
+        continuous_joints: the URDF's continuous joints (planned within
+            ``continuous_range``).
         named_configurations: the SRDF's group states as full configurations.
         urdf_path, srdf_path, package_dirs: where it was loaded from.
     """
@@ -172,19 +192,23 @@ class RobotModel:
         capsules: bool = False,
         groups: dict[str, list[str]] | None = None,
         name: str | None = None,
+        self_collisions: str = "auto",
+        continuous_range: tuple[float, float] = CONTINUOUS_RANGE,
     ) -> None:
+        if self_collisions not in SELF_COLLISION_RULES:
+            raise OptionError("self_collisions", self_collisions, f"one of {SELF_COLLISION_RULES}")
         if convex and capsules:
             raise OptionError("capsules", capsules, "False when convex is True (one of them)")
         urdf_path = Path(urdf_path)
         _, urdf_root = read_xml(urdf_path, "robot")
         srdf_root = read_xml(srdf_path, "robot")[1] if srdf_path is not None else None
         dirs = [str(Path(d)) for d in package_dirs] + _default_package_dirs()
-        try:
-            full, collision = pin.buildModelsFromUrdf(
-                str(urdf_path), package_dirs=dirs, geometry_types=pin.GeometryType.COLLISION
-            )
-        except (RuntimeError, ValueError) as exc:
-            raise ModelFileError(str(urdf_path), _load_message(exc, dirs)) from None
+        self.continuous_joints = _bound_continuous(urdf_root, urdf_path, continuous_range)
+        self._urdf_text = (
+            ET.tostring(urdf_root, encoding="unicode") if self.continuous_joints else None
+        )
+        self.package_dirs = tuple(dirs)
+        full, collision = self._build(pin.GeometryType.COLLISION, urdf_path)
         lock = _locked_values(full, urdf_path, dict(locked or {}))
         if srdf_path is not None:
             try:
@@ -222,13 +246,21 @@ class RobotModel:
         _drop_rigid_pairs(collision)
         if capsules:
             _drop_adjacent_pairs(model, collision)
+        #: Pairs left unchecked by :func:`default_disabled_pairs` (name pair → rule).
+        self.disabled_pairs: dict[tuple[str, str], str] = {}
+        if self_collisions == "auto" and not _srdf_disables_pairs(srdf_root):
+            self.disabled_pairs = default_disabled_pairs(
+                model, collision, _reduce(full, model, reference)
+            )
+            names = {g.name: k for k, g in enumerate(collision.geometryObjects)}
+            for a, b in self.disabled_pairs:
+                collision.removeCollisionPair(pin.CollisionPair(names[a], names[b]))
         self.name = name or urdf_root.get("name", urdf_path.stem)
         self.model = model
         self.collision_model = collision
         self.locked = lock
         self.urdf_path = urdf_path
         self.srdf_path = Path(srdf_path) if srdf_path is not None else None
-        self.package_dirs = tuple(dirs)
         self.convex = bool(convex)
         self.capsules = bool(capsules)
         self._visual_model: pin.GeometryModel | None = None
@@ -246,18 +278,25 @@ class RobotModel:
             all_joints = [model.names[j] for j in range(1, model.njoints)]
             self.groups["all"] = self._make_group("all", all_joints)
 
+    def _build(self, kind: pin.GeometryType, urdf_path: Path):
+        """The full Pinocchio model and its ``kind`` bodies, from the file or, where
+        continuous joints were bounded, from the edited text."""
+        dirs = list(self.package_dirs)
+        try:
+            if self._urdf_text is None:
+                return pin.buildModelsFromUrdf(
+                    str(urdf_path), package_dirs=dirs, geometry_types=kind
+                )
+            full = pin.buildModelFromXML(self._urdf_text)
+            return full, pin.buildGeomFromUrdfString(full, self._urdf_text, kind, package_dirs=dirs)
+        except (RuntimeError, ValueError) as exc:
+            raise ModelFileError(str(urdf_path), _load_message(exc, dirs)) from None
+
     @property
     def visual_model(self) -> pin.GeometryModel:
         """The visual bodies (loaded on first use; empty for robots without any)."""
         if self._visual_model is None:
-            try:
-                full, visual = pin.buildModelsFromUrdf(
-                    str(self.urdf_path),
-                    package_dirs=list(self.package_dirs),
-                    geometry_types=pin.GeometryType.VISUAL,
-                )
-            except (RuntimeError, ValueError) as exc:
-                raise ModelFileError(str(self.urdf_path), _load_message(exc, [])) from None
+            full, visual = self._build(pin.GeometryType.VISUAL, self.urdf_path)
             if self.locked:
                 q = pin.neutral(full)
                 q = np.clip(q, full.lowerPositionLimit, full.upperPositionLimit)
@@ -413,7 +452,7 @@ def _srdf_groups(root: ET.Element | None, model: pin.Model) -> dict[str, list[st
         joints = resolve(name, ())
         # groups naming joints this model lacks (e.g. Baxter's "baxter/…" names) are skipped
         if joints and all(model.existJointName(j) for j in joints):
-            out[name] = joints
+            out[name] = list(dict.fromkeys(joints))  # a joint named twice (kinova) counts once
     return out
 
 
@@ -499,9 +538,9 @@ def _locked_values(model: pin.Model, urdf_path: Path, locked: dict[str, float]) 
             continue
         raise ModelFileError(
             str(urdf_path),
-            f"joint {name!r} is {kind}; planned joints must be revolute with limits "
-            f"(give a continuous joint limits as type revolute, or lock it: locked={{{name!r}: "
-            "value}})",
+            f"joint {name!r} is {kind}; planned joints must be revolute (continuous ones are "
+            "planned within continuous_range) or prismatic (locked); a floating or planar "
+            "joint cannot be planned here",
         )
     return out
 
@@ -780,6 +819,103 @@ def _drop_pairs(collision: pin.GeometryModel, between: Callable[[int, int], bool
     ]
     for a, b in dropped:
         collision.removeCollisionPair(pin.CollisionPair(a, b))
+
+
+def _bound_continuous(
+    root: ET.Element, urdf_path: Path, bounds: tuple[float, float]
+) -> tuple[str, ...]:
+    """Make every continuous joint of the parsed URDF a revolute one within ``bounds``
+    (in place; relative mesh paths made absolute, since the edited text has no folder);
+    return their names.
+
+    Raises:
+        OptionError: ``bounds`` is not two finite numbers, lower < upper.
+    """
+    try:
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise OptionError("continuous_range", bounds, "(lower, upper) in rad") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise OptionError("continuous_range", bounds, "finite (lower, upper), lower < upper")
+    joints = [j for j in root.iter("joint") if j.get("type") == "continuous"]
+    for joint in joints:
+        joint.set("type", "revolute")
+        limit = joint.find("limit")
+        if limit is None:
+            limit = ET.SubElement(joint, "limit", {"effort": "0", "velocity": "0"})
+        limit.set("lower", repr(lo))
+        limit.set("upper", repr(hi))
+    if joints:
+        for mesh in root.iter("mesh"):
+            name = mesh.get("filename", "")
+            if name and "://" not in name and not Path(name).is_absolute():
+                mesh.set("filename", str((urdf_path.parent / name).resolve()))
+    return tuple(j.get("name", "") for j in joints)
+
+
+#: Random configurations sampled by :func:`default_disabled_pairs` (seeded, fixed).
+SELF_COLLISION_SAMPLES = 1000
+#: A pair in contact in at least this share of the samples is "always" in contact.
+ALWAYS_IN_CONTACT_FRACTION = 0.95
+#: Bodies closer than this (m) count as in contact (above every shipped safety margin).
+CONTACT_DISTANCE_M = 0.01
+
+
+def _srdf_disables_pairs(root: ET.Element | None) -> bool:
+    return root is not None and root.find("disable_collisions") is not None
+
+
+def default_disabled_pairs(
+    model: pin.Model,
+    collision: pin.GeometryModel,
+    reference: np.ndarray,
+    samples: int = SELF_COLLISION_SAMPLES,
+    seed: int = 0,
+) -> dict[tuple[str, str], str]:
+    """The robot pairs MoveIt Setup Assistant would disable, for robots whose SRDF lists
+    none: ``"adjacent"`` (bodies on a joint and its child, the base on the universe
+    included), ``"default"`` (in collision at ``reference``: a folded rest pose) and
+    ``"always"`` (within :data:`CONTACT_DISTANCE_M` in at least
+    :data:`ALWAYS_IN_CONTACT_FRACTION` of ``samples`` configurations drawn uniformly within
+    the joint limits from ``numpy.random.default_rng(seed)``; with a safety margin such a
+    pair would refuse almost every state). Without them a hull robot whose neighbouring
+    links overlap at their joints has no valid configuration at all.
+
+    Returns:
+        (body, body) name pair → rule, for the pairs of ``collision`` to drop.
+    """
+    objects = collision.geometryObjects
+    pairs = [(cp.first, cp.second) for cp in list(collision.collisionPairs)]
+    parents = model.parents
+    out: dict[tuple[str, str], str] = {}
+    rest = []
+    for k, (a, b) in enumerate(pairs):
+        ja, jb = objects[a].parentJoint, objects[b].parentJoint
+        if parents[ja] == jb or parents[jb] == ja:
+            out[(objects[a].name, objects[b].name)] = "adjacent"
+        else:
+            rest.append(k)
+    if not rest:
+        return out
+    data, gdata = model.createData(), pin.GeometryData(collision)
+
+    def distances(q: np.ndarray) -> np.ndarray:
+        pin.computeDistances(model, data, collision, gdata, q)
+        return np.array([gdata.distanceResults[k].min_distance for k in rest])
+
+    at_reference = distances(reference) <= 0.0
+    rng = np.random.default_rng(seed)
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    hits = np.zeros(len(rest))
+    for _ in range(samples):
+        hits += distances(rng.uniform(lower, upper)) < CONTACT_DISTANCE_M
+    for m, k in enumerate(rest):
+        a, b = pairs[k]
+        if at_reference[m]:
+            out[(objects[a].name, objects[b].name)] = "default"
+        elif hits[m] >= ALWAYS_IN_CONTACT_FRACTION * samples:
+            out[(objects[a].name, objects[b].name)] = "always"
+    return out
 
 
 def _drop_adjacent_pairs(model: pin.Model, collision: pin.GeometryModel) -> None:

@@ -28,6 +28,7 @@ The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherw
     convex = true                # convex hulls for mesh bodies (faster, conservative)
     capsules = true              # or: a capsule around every body (kernel speed; not with convex)
     locked = { head_pan = 0.0 }  # joints held at fixed values (prismatic ones: at 0)
+    self_collisions = "auto"     # or "srdf": only the SRDF's disabled pairs (see RobotModel)
     group = "arm"                # the group to plan (default: main, or the only one)
     [robot.groups]               # extra joint groups
     left_arm = ["left_s0", "left_s1", ...]
@@ -65,6 +66,7 @@ _ROBOT_KEYS = {
     "convex",
     "capsules",
     "locked",
+    "self_collisions",
     "group",
     "groups",
 }
@@ -202,6 +204,14 @@ def _robot(section: object, path: Path) -> RobotModel:
             options[key] = section[key]
     if options.get("convex") and options.get("capsules"):
         raise ModelFileError(where, "[robot]: convex and capsules exclude each other")
+    if "self_collisions" in section:
+        from bpfps.model import SELF_COLLISION_RULES
+
+        if section["self_collisions"] not in SELF_COLLISION_RULES:
+            raise ModelFileError(
+                where, f"[robot] self_collisions must be one of {list(SELF_COLLISION_RULES)}"
+            )
+        options["self_collisions"] = section["self_collisions"]
     if "locked" in section:
         locked = section["locked"]
         if not isinstance(locked, dict) or not all(
