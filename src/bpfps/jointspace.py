@@ -30,6 +30,7 @@ Example::
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -111,6 +112,7 @@ class ArmPlan:
         return self.result.path
 
 
+@lru_cache(maxsize=16)  # frozen options: validating them costs ~40 µs of a ~1.3 ms plan
 def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> BPFPSOptions:
     """BPFPS-RRT in joint space as the toolkit ships it (see ``docs/planners.md``).
 
