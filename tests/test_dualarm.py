@@ -241,3 +241,34 @@ def test_plan_dual_reports_a_start_in_collision_without_planning():
 def test_dual_arm_options_raise_OptionError_for_bad_values(bad):
     with pytest.raises(OptionError):
         DualArmOptions(**bad)
+
+
+@pytest.mark.parametrize("seed", [100, 102, 105, 108])
+def test_both_arms_plan_in_scenes_nobody_tuned_for(seed):
+    """Seeded random boxes and spheres around the two arms, random valid starts and goals
+    (both arms at once), ``plan_dual`` at the defaults: solved, and the replay of every pair
+    every millisecond finds no contact."""
+    scenario = load_scenario("paper-table5")
+    scene = scenario.scene
+    for name in list(scene.obstacles):
+        scene.remove_obstacle(name)
+    rng = np.random.default_rng(seed)
+    for i in range(rng.integers(2, 7)):
+        centre = rng.uniform([-0.2, -0.7, -0.4], [0.9, 0.7, 0.5])
+        if rng.random() < 0.5:
+            scene.add_box(f"b{i}", centre, rng.uniform(0.05, 0.4, 3))
+        else:
+            scene.add_sphere(f"s{i}", centre, rng.uniform(0.03, 0.15))
+    both = scene.checker("both")
+    g = both.group
+    states = [q for q in rng.uniform(g.lower, g.upper, (3000, g.size)) if both.is_valid(q)]
+    assert len(states) >= 2
+    start, goal = states[0], states[1]
+    plan = plan_dual(
+        scene,
+        {"main": start[:6], "slave": start[6:]},
+        {"main": goal[:6], "slave": goal[6:]},
+        rng=seed,
+    )
+    assert plan.status is DualStatus.SOLVED, plan.message
+    assert plan.replay.free and plan.replay.min_clearance_m > 0.0
