@@ -103,6 +103,35 @@ def test_shorten_partial_raises_option_error_if_attempts_negative(raw_paths) -> 
         shorten_partial(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)
     with pytest.raises(OptionError, match="partial_attempts = -2"):
         RRTConnectOptions(partial_attempts=-2)
+    for bad in ("joints", 1.5, True):
+        with pytest.raises(OptionError, match="partial_attempts"):
+            RRTConnectOptions(partial_attempts=bad)
+
+
+def test_one_partial_attempt_per_joint_is_the_number_of_joints() -> None:
+    """``partial_attempts="dof"`` (the default) makes as many attempts as the space has
+    joints: 6 on one PUMA arm, 12 on both; the same plans as the explicit counts."""
+    from dataclasses import replace
+
+    from bpfps.jointspace import default_options, plan_arm
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    assert default_options().partial_attempts == "dof"
+    for group, dof in (("main", 6), ("both", 12)):
+        start, goal, fixed = scenario.endpoints(group)
+        for seed in range(2):
+            a = plan_arm(scenario.scene, group, start, goal, rng=seed, fixed=fixed)
+            b = plan_arm(
+                scenario.scene,
+                group,
+                start,
+                goal,
+                replace(default_options(), partial_attempts=dof),
+                rng=seed,
+                fixed=fixed,
+            )
+            np.testing.assert_array_equal(a.result.path, b.result.path)
 
 
 def test_the_partial_shortcuts_only_ever_shorten_a_default_plan() -> None:
@@ -116,7 +145,7 @@ def test_the_partial_shortcuts_only_ever_shorten_a_default_plan() -> None:
     scenario = load_scenario("shelf")
     start, goal, fixed = scenario.endpoints("main")
     options = default_options()
-    assert options.partial_attempts > 0
+    assert options.partial_attempts != 0
     without = replace(options, partial_attempts=0)
     shorter = 0
     for seed in range(6):

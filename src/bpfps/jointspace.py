@@ -123,9 +123,9 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
     whole; Kuffner's greedy CONNECT to join the trees; per-node adaptive steps down to 5 % of
     the step (narrow passages); the stall fallback to uniform RRT-Connect after 20
     iterations without the trees closing in; and, after the greedy pass, one round of corner
-    cutting and 5 attempts at partial shortcuts (one joint straightened at a time, then the
-    greedy pass again; they replace the random shortcuts, which cost more for longer
-    paths). No obstacle repulsion (it held trees out of shelves).
+    cutting and one attempt at a partial shortcut per joint (each straightens one joint),
+    then the greedy pass again; they replace the random shortcuts, which cost more for
+    longer paths. No obstacle repulsion (it held trees out of shelves).
     Lazy checking where the checker asks for it (``lazy_resolution="auto"``: meshes on
     bounded Coal grow their trees on sampled motions and certify a joined path edge by
     edge; the kernel certifies every motion as it is added).
@@ -140,7 +140,7 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
         node_failures=3,
         shortcut_attempts=0,
         corner_rounds=1,
-        partial_attempts=5,
+        partial_attempts="dof",
         lazy_resolution="auto",
         max_time_s=max_time_s,
         max_iterations=max_iterations,
@@ -154,11 +154,11 @@ def joint_space_planners(
 
     All get the same long step ``step_rad`` (each motion certified whole), the same caps
     and the same optimisation as :func:`default_options` (greedy pass, one round of corner
-    cutting, 5 partial-shortcut attempts and the greedy pass). "BPFPS-RRT" is
+    cutting, a partial-shortcut attempt per joint and the greedy pass). "BPFPS-RRT" is
     :func:`default_options`.
     """
     caps = {"max_time_s": max_time_s, "max_iterations": 200_000}
-    d = {"optimize": True, "shortcut_attempts": 0, "corner_rounds": 1, "partial_attempts": 5}
+    d = {"optimize": True, "shortcut_attempts": 0, "corner_rounds": 1, "partial_attempts": "dof"}
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
         "BPFPS-RRT": default_options(max_time_s),

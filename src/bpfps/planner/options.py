@@ -77,6 +77,13 @@ def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
         raise OptionError(name, value, "one of " + ", ".join(repr(a) for a in allowed))
 
 
+def _check_partial(value: object) -> None:
+    if isinstance(value, str) and value == "dof":
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise OptionError("partial_attempts", value, 'an int >= 0 or "dof"')
+
+
 def _check_count(name: str, value: object, least: int = 0) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise OptionError(name, value, f"an int >= {least}")
@@ -105,7 +112,8 @@ class GRRTOptions:
             Default None.
         partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
             between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
-            tried last, >= 0. Default 0.
+            tried last: an int >= 0, or ``"dof"`` (one attempt per joint of the space: each
+            attempt straightens one joint). Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -121,12 +129,12 @@ class GRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
-    partial_attempts: int = 0
+    partial_attempts: int | Literal["dof"] = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
-        _check_count("partial_attempts", self.partial_attempts)
+        _check_partial(self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -164,7 +172,8 @@ class VTRRTOptions:
             Default None.
         partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
             between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
-            tried last, >= 0. Default 0.
+            tried last: an int >= 0, or ``"dof"`` (one attempt per joint of the space: each
+            attempt straightens one joint). Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -181,12 +190,12 @@ class VTRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
-    partial_attempts: int = 0
+    partial_attempts: int | Literal["dof"] = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
-        _check_count("partial_attempts", self.partial_attempts)
+        _check_partial(self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_min", self.step_min)
@@ -223,7 +232,8 @@ class GBIRRTOptions:
             Default None.
         partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
             between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
-            tried last, >= 0. Default 0.
+            tried last: an int >= 0, or ``"dof"`` (one attempt per joint of the space: each
+            attempt straightens one joint). Default 0.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -239,12 +249,12 @@ class GBIRRTOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
-    partial_attempts: int = 0
+    partial_attempts: int | Literal["dof"] = 0
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
-        _check_count("partial_attempts", self.partial_attempts)
+        _check_partial(self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -278,7 +288,8 @@ class RRTConnectOptions:
             Default None.
         partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
             between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
-            tried last, >= 0. Default 0.
+            tried last: an int >= 0, or ``"dof"`` (one attempt per joint of the space: each
+            attempt straightens one joint). Default 0.
         lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
             grow on sampled motions (the end state and states at most this far apart must
             be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
@@ -301,13 +312,13 @@ class RRTConnectOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
-    partial_attempts: int = 0
+    partial_attempts: int | Literal["dof"] = 0
     lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
-        _check_count("partial_attempts", self.partial_attempts)
+        _check_partial(self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -389,7 +400,8 @@ class BPFPSOptions:
             Default None.
         partial_attempts: with ``optimize``, partial shortcuts (one joint straightened
             between two points of the path; :func:`~bpfps.planner.optimize.shorten_partial`)
-            tried last, >= 0. Default 0.
+            tried last: an int >= 0, or ``"dof"`` (one attempt per joint of the space: each
+            attempt straightens one joint). Default 0.
         lazy_resolution: lazy checking, a resolution in the space unit, > 0: the trees
             grow on sampled motions (the end state and states at most this far apart must
             be valid, :func:`~bpfps.planner.rrt.sampled_motion`), and a path joining them is
@@ -429,13 +441,13 @@ class BPFPSOptions:
     shortcut_attempts: int = 0
     corner_rounds: int = 0
     shortcut_patience: int | None = None
-    partial_attempts: int = 0
+    partial_attempts: int | Literal["dof"] = 0
     lazy_resolution: float | Literal["auto"] | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
-        _check_count("partial_attempts", self.partial_attempts)
+        _check_partial(self.partial_attempts)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)

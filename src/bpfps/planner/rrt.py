@@ -356,7 +356,7 @@ class _Shortening(NamedTuple):
     shortcuts: int = 0
     corners: int = 0
     patience: int | None = None
-    partial: int = 0
+    partial: int | str = 0  # "dof": one attempt per joint
 
     @classmethod
     def of(cls, options: object) -> _Shortening:
@@ -417,12 +417,11 @@ class _Run:
             path = raw
             fast = getattr(self.checker, "shorten_path", None)
             o = self.shortening
+            attempts = dim if o.partial == "dof" else int(o.partial)
             if optimize and fast is not None:  # the same stages in one compiled call
                 # the draws the Python stages would make, so that the generator advances alike
                 draws = self.gen.random((o.shortcuts, 4)) if o.shortcuts else None
-                partial = (
-                    self.gen.random((o.partial, 3 * PARTIAL_CANDIDATES)) if o.partial else None
-                )
+                partial = self.gen.random((attempts, 3 * PARTIAL_CANDIDATES)) if attempts else None
                 path = fast(raw, draws, o.patience, o.corners, self.deadline, partial)
             elif optimize:
                 if o.shortcuts:
@@ -438,12 +437,12 @@ class _Run:
                     path = shorten_greedy(raw, self.checker, deadline=self.deadline)
                 if o.corners:
                     path = cut_corners(path, self.checker, o.corners, deadline=self.deadline)
-                if o.partial:
+                if attempts:
                     path = shorten_partial(
                         path,
                         self.checker,
                         self.gen,
-                        o.partial,
+                        attempts,
                         deadline=self.deadline,
                         patience=o.patience,
                     )
