@@ -148,3 +148,36 @@ def test_plan_exits_3_when_no_plan_is_found_within_the_caps(tmp_path, capsys, mo
     err = capsys.readouterr().err
     assert "not planned" in err
     assert (tmp_path / "x" / "plan.json").exists()  # the failure is recorded
+
+
+def test_robot_reports_what_loaded_what_is_checked_and_plans(capsys, tmp_path):
+    """``bpfps robot``: so100 (no SRDF) gets MoveIt's rules, most of its box is free, and the
+    test plans solve and pass the re-check (exit 0); a robot whose every state is in
+    self-contact says so and exits 3; bad input exits 2 with one line."""
+    assert main(["robot", "so100", "--convex", "--plans", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "MoveIt's rules" in out and "adjacent 4" in out
+    assert "2 solved" in out and "0 failing" in out
+    free = float(out.split("free share of 1000 seeded random states: ")[1].split(" %")[0])
+    assert free > 50.0
+    urdf = tmp_path / "fold.urdf"  # two boxes that overlap whatever the joint does
+    urdf.write_text(
+        "<robot name='fold'><link name='a'><collision><geometry><box size='0.2 0.2 0.2'/>"
+        "</geometry></collision></link><link name='b'/><link name='c'><collision><geometry>"
+        "<box size='0.2 0.2 0.2'/></geometry></collision></link>"
+        "<joint name='j1' type='revolute'><parent link='a'/><child link='b'/>"
+        "<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint>"
+        "<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
+        "<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint>"
+        "</robot>"
+    )
+    srdf = tmp_path / "fold.srdf"  # a disable list that leaves the overlapping pair in
+    srdf.write_text("<robot name='fold'><disable_collisions link1='a' link2='b' /></robot>")
+    assert main(["robot", str(urdf), "--srdf", str(srdf)]) == 3
+    out = capsys.readouterr().out
+    assert "free share of 1000 seeded random states: 0.0 %" in out
+    assert "almost nothing is free" in out
+    assert main(["robot", "no-such-robot"]) == 2
+    assert "no-such-robot" in capsys.readouterr().err
+    assert main(["robot", "so100", "--srdf", "x.srdf"]) == 2
+    assert "srdf" in capsys.readouterr().err

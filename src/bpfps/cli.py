@@ -1,5 +1,5 @@
 """The ``bpfps`` command line: ``urdf``, ``demo``, ``plan``, ``replay``, ``scenarios``,
-``bench ...``."""
+``robot``, ``bench ...``."""
 
 from __future__ import annotations
 
@@ -65,6 +65,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     status, text = run(args.scenario, args.planner, args.mode, args.seed, args.out, args.time)
     print(text, file=sys.stdout if status == 0 else sys.stderr)
     return status
+
+
+def _cmd_robot(args: argparse.Namespace) -> int:
+    from bpfps.robotcheck import check_robot, load
+
+    options = {"convex": args.convex, "capsules": args.capsules}
+    if args.package_dir:
+        options["package_dirs"] = args.package_dir
+    robot = load(args.robot, args.srdf, **options)
+    report = check_robot(robot, args.group, args.plans, args.seed)
+    print(report.text)
+    return 0 if report.ok else 3
 
 
 def _cmd_bench_checks(args: argparse.Namespace) -> int:
@@ -244,6 +256,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/plan", help="folder for plan.json, joints.png")
     p.add_argument("--time", type=_positive, default=5.0, help="planning cap per arm, s (5)")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser("robot", help="what loads of a robot, what is checked, and test plans")
+    p.add_argument("robot", help="an example-robot-data name (panda, so100, ...) or a URDF path")
+    p.add_argument("--srdf", default=None, help="its SRDF (with a URDF path)")
+    p.add_argument("--package-dir", action="append", help="where package:// URIs resolve")
+    p.add_argument("--group", default=None, help="group to plan (default: the arm-sized one)")
+    p.add_argument("--convex", action="store_true", help="mesh bodies as convex hulls")
+    p.add_argument("--capsules", action="store_true", help="every body in a capsule (kernel)")
+    p.add_argument("--plans", type=int, default=3, help="test plans (3)")
+    p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the states and plans (0)")
+    p.set_defaults(func=_cmd_robot)
 
     bench = sub.add_parser("bench", help="benchmarks (print figures)")
     bsub = bench.add_subparsers(dest="bench", required=True)
