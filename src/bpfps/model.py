@@ -891,7 +891,7 @@ def default_disabled_pairs(
     rest = []
     for k, (a, b) in enumerate(pairs):
         ja, jb = objects[a].parentJoint, objects[b].parentJoint
-        if parents[ja] == jb or parents[jb] == ja:
+        if _adjacent(parents, ja, jb):
             out[(objects[a].name, objects[b].name)] = "adjacent"
         else:
             rest.append(k)
@@ -922,7 +922,12 @@ def _drop_adjacent_pairs(model: pin.Model, collision: pin.GeometryModel) -> None
     """Remove pairs whose bodies sit on a joint and its child (MoveIt's "adjacent" rule):
     their capsules overlap at the shared joint by construction."""
     parents = model.parents
-    _drop_pairs(collision, lambda a, b: bool(a and b and (parents[a] == b or parents[b] == a)))
+    _drop_pairs(collision, lambda a, b: bool(a and b and _adjacent(parents, a, b)))
+
+
+def _adjacent(parents, a: int, b: int) -> bool:
+    """Whether joints ``a`` and ``b`` are a joint and its child (MoveIt's "adjacent")."""
+    return parents[a] == b or parents[b] == a
 
 
 def _drop_rigid_pairs(collision: pin.GeometryModel) -> None:

@@ -30,6 +30,7 @@ import numpy as np
 
 from bpfps.errors import OptionError
 from bpfps.planner.core import RngLike, ValidityChecker, make_rng
+from bpfps.planner.options import _check_count
 from bpfps.planner.sampled import screened
 
 GreedyRule = Literal["farthest", "forward"]
@@ -120,8 +121,7 @@ def shorten_shortcut(
     Raises:
         OptionError: if ``attempts`` is negative.
     """
-    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 0:
-        raise OptionError("attempts", attempts, "an int >= 0")
+    _check_count("attempts", attempts)
     gen = make_rng(rng)
     inherit = getattr(checker, "subsegments_inherit", True)
     pts = shorten_greedy(path, checker, deadline=deadline)
@@ -198,8 +198,7 @@ def shorten_partial(
     Raises:
         OptionError: if ``attempts`` is negative.
     """
-    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 0:
-        raise OptionError("attempts", attempts, "an int >= 0")
+    _check_count("attempts", attempts)
     draws = make_rng(rng).random((attempts, 3 * PARTIAL_CANDIDATES))
     return shorten_greedy(
         partial_shortcuts(path, checker, draws, deadline, patience), checker, deadline=deadline
@@ -295,8 +294,7 @@ def cut_corners(
     Raises:
         OptionError: if ``rounds`` is negative.
     """
-    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
-        raise OptionError("rounds", rounds, "an int >= 0")
+    _check_count("rounds", rounds)
     pts = [p for p in np.asarray(path, dtype=np.float64)]
     inherit = getattr(checker, "subsegments_inherit", True)
     check = screened(checker)
