@@ -9,6 +9,7 @@ import pytest
 
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
+from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
 from bpfps.scene import Scene
 
@@ -88,8 +89,9 @@ def test_coarse_pair_distances_are_lower_bounds_beyond_the_threshold_and_exact_b
     gm = scene.geometry_model
     km = kernel.kernel_model(dual_arm.model, gm)
     pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    geo = scene_geometry(dual_arm.model, gm, 0.0).geo
     rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
-    world = np.empty((km.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], 6))
     mask = np.ones(len(pairs), dtype=np.bool_)
     exact, coarse = np.empty(len(pairs)), np.empty(len(pairs))
     bounded = 0
@@ -97,11 +99,11 @@ def test_coarse_pair_distances_are_lower_bounds_beyond_the_threshold_and_exact_b
         q = rng.uniform(dual_arm.model.lowerPositionLimit, dual_arm.model.upperPositionLimit)
         kernel.pair_clearances(km.jt, km.bd, pairs, 0.0, q, mask, exact, rot, pos, world)
         kernel.pair_distances(km.bd, world, pairs, 0.0, mask, coarse, -np.inf, 0, kernel.COARSE_M)
-        far = coarse >= kernel.COARSE_M
+        far = coarse > kernel.COARSE_M
         assert np.all(coarse <= exact + 1e-12)
         assert np.array_equal(coarse[~far], exact[~far])
         bounded += int(np.sum(coarse[far] < exact[far] - 1e-9))
-        assert kernel.is_free(km.jt, km.bd, pairs, 0.0, q, rot, pos, world) == (exact.min() > 0.0)
+        assert kernel.is_free(geo, q, rot, pos, world) == (exact.min() > 0.0)
     assert bounded > 1000  # the far pairs did take the cheaper bound
 
 
@@ -112,9 +114,12 @@ def test_kernel_batch_min_clearance_matches_the_per_configuration_query(dual_arm
     qs = rng.uniform(checker.group.lower, checker.group.upper, size=(300, 12))
     values, which = checker.backend.min_clearance_batch(qs)
     for q, value, pair in zip(qs, values, which, strict=True):
-        clearances = checker.backend.pair_clearances(q)
+        clearances = checker.backend.kernel_clearances(q)
         assert value == pytest.approx(float(clearances.min()), abs=1e-12)
-        assert clearances[pair] == pytest.approx(value, abs=1e-12)
+        exact = checker.coal.all_distances(q)[1].distanceResults  # by collision pair
+        k = int(checker.pairs.indices[pair])
+        if value > 1e-6:  # Coal reports penetration depth otherwise
+            assert exact[k].min_distance - checker.margin == pytest.approx(value, abs=1e-9)
 
 
 def test_kernel_raises_KernelUnsupported_for_a_mesh_and_the_checker_falls_back_to_coal():

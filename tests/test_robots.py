@@ -405,7 +405,7 @@ def test_bounded_coal_answers_states_as_coal_does_and_its_bounds_are_lower_bound
         points, span, face = bounded.hulls
         for p in np.flatnonzero(face):
             gap, is_exact = kernel_bounded._face_gap(
-                bounded.bd, bounded.pr, bounded._rot, bounded._pos, points, span, face, p
+                bounded.bd, bounded.geo.pr, bounded._rot, bounded._pos, points, span, face, p
             )
             if exact[p] > 0.0:
                 assert gap - bounded.margin <= exact[p] + 1e-9

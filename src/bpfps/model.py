@@ -1005,6 +1005,31 @@ def load_example_robot(name: str, **options) -> RobotModel:
     return RobotModel(urdf, srdf, **options)
 
 
+#: The spherized robots shipped with bpfps (VAMP's; see ``robots/NOTICE.md``): name →
+#: (URDF, SRDF) file names in the package's ``robots`` folder.
+SPHERIZED_ROBOTS = {
+    "panda": ("panda_spheres.urdf", "panda_spheres.srdf"),
+    "baxter": ("baxter_spheres.urdf", "baxter_spheres.srdf"),
+}
+
+
+def load_spherized_robot(name: str, **options) -> RobotModel:
+    """Load a shipped spherized robot: the Panda (59 collision spheres) or Baxter (75),
+    as VAMP and MotionBenchMaker plan them. Every body is a sphere, so the compiled kernel
+    covers it as it is; ``options`` as :class:`RobotModel`'s.
+
+    Raises:
+        UnknownNameError: not one of :data:`SPHERIZED_ROBOTS`.
+    """
+    if name not in SPHERIZED_ROBOTS:
+        raise UnknownNameError("spherized robot", name, sorted(SPHERIZED_ROBOTS))
+    from importlib import resources
+
+    folder = Path(str(resources.files("bpfps") / "robots"))
+    urdf, srdf = SPHERIZED_ROBOTS[name]
+    return RobotModel(folder / urdf, folder / srdf, **options)
+
+
 def load_dual_arm(model_dir: Path | str | None = None) -> RobotModel:
     """Load the generated dual-PUMA560 (groups ``main``, ``slave``, ``both``).
 

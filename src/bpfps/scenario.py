@@ -16,12 +16,16 @@ reproduces). Format::
     [groups.main]                # start and goal per joint group, degrees
     start_deg = [...]
     goal_deg = [...]
+    [[problems]]                 # optional: more start/goal pairs of the planned group,
+    start_deg = [...]            # degrees (a benchmark's problem set; the first is the
+    goal_deg = [...]             # group's start and goal when [groups] gives none)
 
 The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherwise::
 
     [robot]
     generated = "dual_puma560"   # or "puma560"; or:
     example = "panda"            # an example-robot-data robot (meshes resolved); or:
+    spherized = "panda"          # a shipped spherized robot (panda, baxter: VAMP's spheres); or:
     urdf = "my_robot.urdf"       # paths relative to the scenario file
     srdf = "my_robot.srdf"
     package_dirs = ["meshes"]    # where package:// URIs resolve
@@ -56,10 +60,12 @@ _TOP_KEYS = {
     "limits_deg",
     "obstacles",
     "groups",
+    "problems",
 }
 _ROBOT_KEYS = {
     "generated",
     "example",
+    "spherized",
     "urdf",
     "srdf",
     "package_dirs",
@@ -92,6 +98,7 @@ class Scenario:
         path: the file it came from.
         group: the group to plan (``[robot] group``; default ``main``, or the only group
             with a start and a goal).
+        problems: the ``[[problems]]``: (start, goal) pairs of ``group``, rad.
     """
 
     name: str
@@ -103,17 +110,21 @@ class Scenario:
     limits_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
     path: Path | None = None
     group: str = "main"
+    problems: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
 
     @property
     def robot(self) -> RobotModel:
         return self.scene.robot
 
-    def endpoints(self, group: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def endpoints(
+        self, group: str, problem: int | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(start, goal, fixed) of planning ``group`` in this scenario, rad.
 
         A group made of others (``both``) takes their starts and goals; a member group
         without a goal (an arm held still) keeps its start as its goal. ``fixed`` is the
-        full start configuration (it gives the joints outside the group).
+        full start configuration (it gives the joints outside the group). ``problem``:
+        the index of one of :attr:`problems` (its start and goal for :attr:`group`).
 
         Raises:
             UnknownNameError: no such group, or no start for it.
@@ -128,6 +139,13 @@ class Scenario:
             covered.update(self.robot.group(name).q_indices.tolist())
         if not set(indices.tolist()) <= covered:
             raise UnknownNameError(f"start of group {group!r} in {self.name}", group, self.starts)
+        if problem is not None:
+            if not 0 <= problem < len(self.problems):
+                raise UnknownNameError(
+                    f"problem of {self.name}", str(problem), [f"0..{len(self.problems) - 1}"]
+                )
+            own = self.robot.group(self.group).q_indices
+            start_full[own], goal_full[own] = self.problems[problem]
         return start_full[indices], goal_full[indices], start_full
 
     def full_configuration(self, which: str = "start") -> np.ndarray:
@@ -183,7 +201,7 @@ def load_scenario(name_or_path: str | Path, robot: RobotModel | None = None) -> 
 
 def _robot(section: object, path: Path) -> RobotModel:
     """The robot a scenario's ``[robot]`` section names (default: the dual PUMA560)."""
-    from bpfps.model import load_example_robot, load_robot, load_single_arm
+    from bpfps.model import load_example_robot, load_robot, load_single_arm, load_spherized_robot
 
     where = str(path)
     if not isinstance(section, dict):
@@ -193,9 +211,11 @@ def _robot(section: object, path: Path) -> RobotModel:
         raise ModelFileError(
             where, f"[robot]: unknown keys {sorted(unknown)}; allowed: {sorted(_ROBOT_KEYS)}"
         )
-    sources = [k for k in ("generated", "example", "urdf") if k in section]
+    sources = [k for k in ("generated", "example", "spherized", "urdf") if k in section]
     if len(sources) > 1:
-        raise ModelFileError(where, f"[robot]: give one of generated, example, urdf, not {sources}")
+        raise ModelFileError(
+            where, f"[robot]: give one of generated, example, spherized, urdf, not {sources}"
+        )
     options: dict[str, object] = {}
     for key in ("convex", "capsules"):
         if key in section:
@@ -242,6 +262,8 @@ def _robot(section: object, path: Path) -> RobotModel:
         return loaders[name]()
     if source == "example":
         return load_example_robot(str(section["example"]), **options)
+    if source == "spherized":
+        return load_spherized_robot(str(section["spherized"]), **options)
     urdf = path.parent / str(section["urdf"])
     srdf = path.parent / str(section["srdf"]) if "srdf" in section else None
     return load_robot(urdf, srdf, **options)
@@ -291,19 +313,40 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
             raise ModelFileError(where, f"groups.{group_name}: unknown keys {sorted(extra)}")
         for key, table in (("start_deg", scenario.starts), ("goal_deg", scenario.goals)):
             if key in entry:
-                try:
-                    q = np.radians(np.asarray(entry[key], dtype=np.float64))
-                except (TypeError, ValueError):
-                    raise ModelFileError(
-                        where, f"groups.{group_name}.{key} must be a list of numbers (degrees)"
-                    ) from None
+                q = _degrees(entry[key], where, f"groups.{group_name}.{key}")
                 table[group_name] = group.check(q, f"{scenario.name} {group_name} {key[:-4]}")
     planned = [g for g in scenario.starts if g in scenario.goals]
     if isinstance(section, dict) and "group" in section:
         scenario.group = robot.group(str(section["group"])).name
     elif "main" not in planned and len(planned) == 1:
         scenario.group = planned[0]
+    problems = data.get("problems", [])
+    if not isinstance(problems, list):
+        raise ModelFileError(where, "problems must be an array of tables ([[problems]])")
+    group = robot.group(scenario.group) if problems else None
+    for n, entry in enumerate(problems):
+        if not isinstance(entry, dict) or set(entry) != {"start_deg", "goal_deg"}:
+            raise ModelFileError(where, f"problems[{n}] needs exactly start_deg and goal_deg")
+        ends = [
+            group.check(
+                _degrees(entry[key], where, f"problems[{n}].{key}"),
+                f"{scenario.name} problem {n} {key[:-4]}",
+            )
+            for key in ("start_deg", "goal_deg")
+        ]
+        scenario.problems.append((ends[0], ends[1]))
+    if scenario.problems and scenario.group not in scenario.starts:
+        scenario.starts[scenario.group] = scenario.problems[0][0]
+        scenario.goals[scenario.group] = scenario.problems[0][1]
     return scenario
+
+
+def _degrees(values: object, where: str, what: str) -> np.ndarray:
+    """A list of numbers in degrees as radians (raises ModelFileError)."""
+    try:
+        return np.radians(np.asarray(values, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ModelFileError(where, f"{what} must be a list of numbers (degrees)") from None
 
 
 def _obstacle(entry: dict, where: str) -> tuple[str, Obstacle]:

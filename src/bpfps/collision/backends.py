@@ -32,6 +32,7 @@ import pinocchio as pin
 
 from bpfps.collision import kernel, kernel_bounded, kernel_shorten, march
 from bpfps.collision.pairs import PairSet
+from bpfps.collision.tables import kernel_geometry
 
 #: Relative inflation of the rates (covers rounding in the bound's arithmetic).
 RATE_INFLATION = kernel.RATE_INFLATION
@@ -43,53 +44,37 @@ EXACT_BELOW_M = 0.01
 
 
 class _KernelTables:
-    """The kernel's arrays for a (reduced) model, bodies the kernel covers and the checked
-    pairs, with scratch buffers: what the compiled entry points take."""
+    """The kernel's geometry for a (reduced) model, bodies the kernel covers and the
+    checked pairs (:func:`bpfps.collision.tables.kernel_geometry`), with scratch buffers:
+    what the compiled entry points take."""
 
-    def _tables(self, model: pin.Model, bodies: pin.GeometryModel, pairs: PairSet) -> None:
-        km = kernel.kernel_model(model, bodies)  # raises KernelUnsupported
-        self.jt, self.bd = km.jt, km.bd
-        self.pr = np.ascontiguousarray(pairs.bodies, dtype=np.int64)
-        self.coef = np.ascontiguousarray(pairs.coef)
-        self.owner = kernel.owner_rows(pairs.bodies, pairs.owner, pairs.body_reach)
-        self.reach = np.ascontiguousarray(pairs.body_reach)
-        self._rot = np.empty((km.joints, 3, 3))
-        self._pos = np.empty((km.joints, 3))
-        self._world = np.empty((km.bd.shape[0], 6))
-        self._mask = np.ones(pairs.size, dtype=np.bool_)
-        self._out = np.empty(pairs.size)
+    def _tables(
+        self,
+        model: pin.Model,
+        bodies: pin.GeometryModel,
+        pairs: PairSet,
+        margin: float,
+        hierarchy: bool,
+    ) -> None:
+        tables = kernel_geometry(model, bodies, pairs, margin, hierarchy)  # KernelUnsupported
+        self.geo = geo = tables.geo
+        self.jt, self.bd = geo.jt, geo.bd
+        #: The :class:`PairSet` row of each kernel pair row, and the internal classes.
+        self.pair_rows = tables.pair_rows
+        self.class_internal = tables.class_internal
+        self._rot = np.empty((geo.jt.shape[0], 3, 3))
+        self._pos = np.empty((geo.jt.shape[0], 3))
+        self._world = np.empty((geo.bd.shape[0], 6))
+        self._mask = np.ones(geo.cls.shape[0], dtype=np.bool_)
+        self._out = np.empty(geo.cls.shape[0])
 
-    def pair_clearances(self, q: np.ndarray, bodies=None, world=None) -> np.ndarray:
-        """Every pair's clearance at ``q`` on the kernel's bodies (or on the rows
-        ``bodies``, placed in the scratch ``world``; a buffer, overwritten by the next
-        call)."""
-        kernel.pair_clearances(
-            self.jt,
-            self.bd if bodies is None else bodies,
-            self.pr,
-            self.margin,
-            writable(q),
-            self._mask,
-            self._out,
-            self._rot,
-            self._pos,
-            self._world if world is None else world,
+    def kernel_clearances(self, q: np.ndarray) -> np.ndarray:
+        """Every class's exact clearance at ``q`` (a buffer, overwritten by the next
+        call; with one class per pair, every pair's)."""
+        kernel.class_clearances(
+            self.geo, writable(q), self._mask, self._out, self._rot, self._pos, self._world
         )
         return self._out
-
-    def _segment(self, a: np.ndarray, b: np.ndarray) -> tuple:
-        """The leading arguments of the compiled segment checks for a → b."""
-        return (
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
-            writable(a),
-            writable(b),
-        )
 
 
 class CoalBackend:
@@ -322,7 +307,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         hulls: list[np.ndarray | None] | None = None,
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
-        self._tables(model, bounds, pairs)  # first: raises KernelUnsupported
+        self._tables(model, bounds, pairs, margin, hierarchy=False)  # first: KernelUnsupported
         if inner is None:
             self.inner = np.zeros_like(self.bd)
             self.inner[:, 2] = -math.inf  # bodies of no extent at distance +inf
@@ -361,13 +346,25 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
     def bounding_clearances(self, q: np.ndarray) -> np.ndarray:
         """Every pair's bounding clearance at ``q``, m (a lower bound on its clearance
         where the bodies are apart; a buffer, overwritten by the next call)."""
-        return self.pair_clearances(q)
+        return self.kernel_clearances(q)
 
     def inner_clearances(self, q: np.ndarray) -> np.ndarray:
         """Every pair's clearance at ``q`` on the inner bodies, m: at least its real
         clearance where the bodies are apart, and at most 0 only where they touch (+inf
         for a body without one; a buffer, overwritten by the next call)."""
-        return self.pair_clearances(q, self.inner, self._placed)
+        kernel.pair_clearances(
+            self.jt,
+            self.inner,
+            self.geo.pr,
+            self.margin,
+            writable(q),
+            self._mask,
+            self._out,
+            self._rot,
+            self._pos,
+            self._placed,
+        )
+        return self._out
 
     def exact_distances(
         self, q: np.ndarray, rows: np.ndarray, stop: float = -math.inf
@@ -407,7 +404,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         hit, near = kernel_bounded.state_rows(
             self.jt,
             self.bd,
-            self.pr,
+            self.geo.pr,
             self.margin,
             q,
             self._rot,
@@ -429,7 +426,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         free, used = kernel_bounded.sampled_rows(
             self.jt,
             self.bd,
-            self.pr,
+            self.geo.pr,
             self.margin,
             writable(a),
             writable(b),
@@ -454,7 +451,9 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         if not self.pairs.size:
             return True, 0
         return kernel_bounded.certify_bounded(
-            *self._segment(a, b),
+            self.geo,
+            writable(a),
+            writable(b),
             least,
             max_queries,
             probe_count,
@@ -478,7 +477,9 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         if not self.pairs.size:
             return 1.0, 0
         return kernel_bounded.advance_bounded(
-            *self._segment(a, b),
+            self.geo,
+            writable(a),
+            writable(b),
             least,
             max_queries,
             probe_count,
@@ -585,15 +586,14 @@ class KernelBackend(_KernelTables):
     def __init__(
         self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
     ) -> None:
-        self._tables(model, geometry_model, pairs)
+        self._tables(model, geometry_model, pairs, margin, hierarchy=True)
         self.model = model
         self.geometry_model = geometry_model
         self.pairs = pairs
         self.margin = margin
-        self.internal = pairs.internal
+        self.internal = self.class_internal
         self.cap = pairs.culled_clearance_m
-        ext = np.flatnonzero(~pairs.internal)
-        self._external_rows = ext
+        self._external_rows = np.flatnonzero(~self.internal)
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -622,18 +622,16 @@ class KernelBackend(_KernelTables):
         _WARM["kernel"] = True
 
     def is_collision_free(self, q: np.ndarray) -> bool:
-        return kernel.is_free(
-            self.jt, self.bd, self.pr, self.margin, writable(q), self._rot, self._pos, self._world
-        )
+        return kernel.is_free(self.geo, writable(q), self._rot, self._pos, self._world)
 
     def external_clearance(self, q: np.ndarray) -> float:
-        out = self.pair_clearances(q)
+        out = self.kernel_clearances(q)
         if not self._external_rows.size:
             return self.cap
         return min(float(out[self._external_rows].min()), self.cap)
 
     def clearances(self, q: np.ndarray) -> tuple[float, float]:
-        out = self.pair_clearances(q)
+        out = self.kernel_clearances(q)
         external = float(out[~self.internal].min()) if self._external_rows.size else math.inf
         internal = float(out[self.internal].min()) if self.internal.any() else math.inf
         return min(external, self.cap), internal
@@ -641,7 +639,9 @@ class KernelBackend(_KernelTables):
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
     ) -> tuple[bool, int]:
-        return kernel.certify_segment(*self._segment(a, b), least, max_queries, probe_count)
+        return kernel.certify_segment(
+            self.geo, writable(a), writable(b), least, max_queries, probe_count
+        )
 
     def advance(
         self,
@@ -654,7 +654,14 @@ class KernelBackend(_KernelTables):
         min_radius: float,
     ) -> tuple[float, int]:
         return kernel.advance_segment(
-            *self._segment(a, b), least, max_queries, probe_count, max_steps, min_radius
+            self.geo,
+            writable(a),
+            writable(b),
+            least,
+            max_queries,
+            probe_count,
+            max_steps,
+            min_radius,
         )
 
     def extend(
@@ -671,7 +678,9 @@ class KernelBackend(_KernelTables):
     ) -> tuple[float, int, np.ndarray, bool]:
         """:func:`bpfps.collision.kernel.extend_segment`: steer and certify in one call."""
         return kernel.extend_segment(
-            *self._segment(near, toward),
+            self.geo,
+            writable(near),
+            writable(toward),
             float(length),
             certified,
             least,
@@ -695,13 +704,7 @@ class KernelBackend(_KernelTables):
     ) -> tuple[np.ndarray, int]:
         """:func:`bpfps.collision.kernel_shorten.shorten`: the shortening stages compiled."""
         return kernel_shorten.shorten(
-            self.jt,
-            self.bd,
-            self.pr,
-            self.coef,
-            self.owner,
-            self.reach,
-            self.margin,
+            self.geo,
             writable(path),
             writable(draws),
             int(patience),
@@ -714,6 +717,6 @@ class KernelBackend(_KernelTables):
         )
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return kernel.batch_min_clearance(
-            self.jt, self.bd, self.pr, self.margin, np.ascontiguousarray(qs)
-        )
+        """Smallest clearance at each configuration and the row (in ``pairs``) of its pair."""
+        values, which = kernel.batch_min_clearance(self.geo, np.ascontiguousarray(qs))
+        return values, np.where(which >= 0, self.pair_rows[np.maximum(which, 0)], -1)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -37,6 +38,7 @@ from bpfps.collision import march
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import numba as nb
+    from numba.core import types
     from numba.extending import overload
 
 _JOINT_KINDS = {
@@ -372,26 +374,167 @@ def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
 
 
 #: Pairs whose bounding balls are farther apart than this (m) take that lower bound in
-#: certified queries and state checks (see :func:`pair_distances`).
+#: certified queries (see :func:`pair_distances`).
 COARSE_M = 0.1
+
+
+# --------------------------------------------------------------------------- typed values
+
+
+class KernelGeometry(NamedTuple):
+    """Everything the compiled kernel knows of one group's scene: one value, passed whole.
+
+    Pairs are checked in *classes* (the march's unit, one proven radius each). A class is
+    the set of checked primitive pairs between two bodies -- a body being every primitive
+    on one link (a spherized link's dozens of spheres), or an obstacle -- with a *bound*
+    row for each side: a ball that contains the side's primitives (the primitive itself
+    when a side has one). The bound rows give the class's lower bound on its distance
+    (their own distance), its lever arms and its rates, so a class is refined to its
+    primitive pairs only when that bound is not already enough (:func:`class_distances`).
+    A robot of capsules has one pair per class and its bound rows are the pair's own.
+
+    Attributes:
+        jt: (J, 18) joint rows (module docstring).
+        bd: (B, 18) body rows: the primitives, then the bound balls of multi-primitive
+            bodies (ordinary sphere rows on the same joint).
+        pr: (P, 2) int64 body rows of every checked primitive pair, grouped by class.
+        cls: (C, 4) int64 per class: [bound row a, bound row b, first pair, end pair].
+        bound: (C, 2) int64 the bound rows alone (the pairs of the lever and rate code).
+        coef: (C, nq) the static rate coefficients of each class (on its bound rows).
+        owner: (C, nq + 1) which side joint column c moves alone, see :func:`owner_rows`.
+        reach: (B, nq) per body row the reach bound (0 for a primitive inside a bound
+            ball: its levers are never used).
+        margin: the safety margin, m (subtracted from every distance).
+    """
+
+    jt: np.ndarray
+    bd: np.ndarray
+    pr: np.ndarray
+    cls: np.ndarray
+    bound: np.ndarray
+    coef: np.ndarray
+    owner: np.ndarray
+    reach: np.ndarray
+    margin: float
+
+
+class Segment(NamedTuple):
+    """The march's context for the straight motion a → b (scratch and bounds)."""
+
+    geo: KernelGeometry
+    a: np.ndarray
+    b: np.ndarray
+    q: np.ndarray
+    rot: np.ndarray
+    pos: np.ndarray
+    world: np.ndarray
+    delta: np.ndarray
+    rates: np.ndarray
+    growth: np.ndarray
+    lever: np.ndarray
+    terms: np.ndarray
+
+
+class SpaceTime(NamedTuple):
+    """The march's context for a space-time edge: the slave (``mine``) on its stretched
+    trapezoid from ``qa`` by ``dq`` over [ta, ta + window], the other arm (``theirs``) on
+    its trajectory ``traj`` (see :func:`certify_spacetime`)."""
+
+    geo: KernelGeometry
+    q: np.ndarray
+    rot: np.ndarray
+    pos: np.ndarray
+    world: np.ndarray
+    delta: np.ndarray
+    rates: np.ndarray
+    growth: np.ndarray
+    lever: np.ndarray
+    terms: np.ndarray
+    qa: np.ndarray
+    dq: np.ndarray
+    ta: float
+    window: float
+    acc: float
+    cruise: float
+    ramp: float
+    mine: np.ndarray
+    theirs: np.ndarray
+    traj: tuple
+    other: np.ndarray
+
+
+def trivial_classes(pr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cls, bound) of one class per pair, each pair its own bound."""
+    pr = np.ascontiguousarray(pr, dtype=np.int64).reshape(-1, 2)
+    rows = np.arange(pr.shape[0], dtype=np.int64)
+    cls = np.ascontiguousarray(np.c_[pr, rows, rows + 1])
+    return cls, pr.copy()
+
+
+# --------------------------------------------------------------------------- classes
+
+
+@nb.njit(cache=True, inline="always")
+def ball_gap(bd, world, a, b):  # pragma: no cover - compiled
+    """A lower bound (m) on the distance of bodies a and b: the distance of a ball around
+    each (about a segment's middle; a box is taken as it is)."""
+    if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
+        a, b = b, a
+    ball = bd[a, 9] + bd[a, 2]
+    ax = 0.5 * (world[a, 0] + world[a, 3])
+    ay = 0.5 * (world[a, 1] + world[a, 4])
+    az = 0.5 * (world[a, 2] + world[a, 5])
+    if bd[b, 1] == 1.0:
+        return point_box(ax, ay, az, bd, b) - ball
+    bx = 0.5 * (world[b, 0] + world[b, 3]) - ax
+    by = 0.5 * (world[b, 1] + world[b, 4]) - ay
+    bz = 0.5 * (world[b, 2] + world[b, 5]) - az
+    return math.sqrt(bx * bx + by * by + bz * bz) - ball - bd[b, 9] - bd[b, 2]
+
+
+@nb.njit(cache=True, inline="always")
+def body_distance(bd, world, a, b):  # pragma: no cover - compiled
+    """The distance of bodies a and b as placed (negative radii sum when they overlap)."""
+    if bd[a, 1] == 1.0:
+        a, b = b, a
+    if bd[b, 1] == 1.0:
+        dist = segment_box(
+            world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
+        )
+        return dist - bd[a, 2]
+    if bd[a, 9] == 0.0 and bd[b, 9] == 0.0:  # two spheres
+        dx = world[a, 0] - world[b, 0]
+        dy = world[a, 1] - world[b, 1]
+        dz = world[a, 2] - world[b, 2]
+        return math.sqrt(dx * dx + dy * dy + dz * dz) - bd[a, 2] - bd[b, 2]
+    dist = segment_segment(
+        world[a, 0],
+        world[a, 1],
+        world[a, 2],
+        world[a, 3],
+        world[a, 4],
+        world[a, 5],
+        world[b, 0],
+        world[b, 1],
+        world[b, 2],
+        world[b, 3],
+        world[b, 4],
+        world[b, 5],
+    )
+    return dist - bd[a, 2] - bd[b, 2]
 
 
 @nb.njit(cache=True, inline="always")
 def pair_distances(bd, world, pr, margin, mask, out, stop, first, coarse):  # pragma: no cover
     """Distance − margin of every pair p >= ``first`` with ``mask[p]`` (every pair for an
     empty mask) into ``out[p]`` (not stored for an empty ``out``), bodies as placed in
-    ``world``.
+    ``world``: one class per pair (the bounded back-end's bodies).
 
-    Returns at the first pair whose clearance is at most ``stop``: its row (else −1; with
-    ``stop`` = −inf every pair is measured).
+    Returns at the first pair whose clearance is at most ``stop`` or is not a number
+    (fail closed): its row (else −1; with ``stop`` = −inf every number is measured).
 
-    A pair whose bounding balls (about each segment's middle; a box's own) are at least
-    ``coarse`` apart gets that lower bound instead of its distance (+inf: every distance
-    exact): far pairs cost a third.
-
-    :func:`pair_distance` written out over the pairs: numba's calls with array arguments
-    cost more than a pair's arithmetic (reference counts on every array), so the hot loops
-    of the kernel go through here, one call per configuration rather than per pair.
+    A pair whose bounding balls give a clearance above ``coarse`` gets that lower bound
+    instead of its distance (+inf: every distance exact): far pairs cost a third.
     """
     every = mask.shape[0] == 0
     keep = out.shape[0] > 0
@@ -399,50 +542,62 @@ def pair_distances(bd, world, pr, margin, mask, out, stop, first, coarse):  # pr
         if not every and not mask[p]:
             continue
         a, b = pr[p, 0], pr[p, 1]
-        if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
-            a, b = b, a
         if coarse < math.inf:
-            ball = bd[a, 9] + bd[a, 2]
-            ax = 0.5 * (world[a, 0] + world[a, 3])
-            ay = 0.5 * (world[a, 1] + world[a, 4])
-            az = 0.5 * (world[a, 2] + world[a, 5])
-            if bd[b, 1] == 1.0:
-                gap = point_box(ax, ay, az, bd, b) - ball
-            else:
-                bx = 0.5 * (world[b, 0] + world[b, 3]) - ax
-                by = 0.5 * (world[b, 1] + world[b, 4]) - ay
-                bz = 0.5 * (world[b, 2] + world[b, 5]) - az
-                gap = math.sqrt(bx * bx + by * by + bz * bz) - ball - bd[b, 9] - bd[b, 2]
-            if gap - margin >= coarse:
+            gap = ball_gap(bd, world, a, b) - margin
+            if gap > coarse:
                 if keep:
-                    out[p] = gap - margin
+                    out[p] = gap
                 continue
-        if bd[b, 1] == 1.0:
-            dist = segment_box(
-                world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
-            )
-            dist -= bd[a, 2]
-        else:
-            dist = segment_segment(
-                world[a, 0],
-                world[a, 1],
-                world[a, 2],
-                world[a, 3],
-                world[a, 4],
-                world[a, 5],
-                world[b, 0],
-                world[b, 1],
-                world[b, 2],
-                world[b, 3],
-                world[b, 4],
-                world[b, 5],
-            )
-            dist = dist - bd[a, 2] - bd[b, 2]
-        dist -= margin
+        dist = body_distance(bd, world, a, b) - margin
         if keep:
             out[p] = dist
-        if dist <= stop:
+        if not dist > stop:
             return p
+    return -1
+
+
+@nb.njit(cache=True, inline="always")
+def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no cover
+    """:func:`pair_distances` over the classes of ``geo`` (see :class:`KernelGeometry`).
+
+    A class's value is a lower bound on its smallest pair distance − margin: its bound
+    rows' when their balls already clear ``coarse`` (or, inside the class, a pair's ball
+    bound above ``coarse``), else the pairs' distances, stopping at the first pair at or
+    below ``stop``. The value is exact whenever it is at most ``coarse``. Returns the
+    first class at or below ``stop`` or not a number (fail closed), else −1.
+    """
+    bd, pr, cls, margin = geo.bd, geo.pr, geo.cls, geo.margin
+    every = mask.shape[0] == 0
+    keep = out.shape[0] > 0
+    for c in range(first, cls.shape[0]):
+        if not every and not mask[c]:
+            continue
+        start, end = cls[c, 2], cls[c, 3]
+        if coarse < math.inf:
+            gap = ball_gap(bd, world, cls[c, 0], cls[c, 1]) - margin
+            if gap > coarse:
+                if keep:
+                    out[c] = gap
+                continue
+        best = math.inf
+        for p in range(start, end):
+            a, b = pr[p, 0], pr[p, 1]
+            if end - start > 1:
+                gap = ball_gap(bd, world, a, b) - margin
+                if gap >= best:
+                    continue
+                if gap > coarse:
+                    best = gap
+                    continue
+            dist = body_distance(bd, world, a, b) - margin
+            if not dist >= best:  # smaller, or not a number: kept
+                best = dist
+                if not best > stop:
+                    break
+        if keep:
+            out[c] = best
+        if not best > stop:
+            return c
     return -1
 
 
@@ -455,68 +610,92 @@ def pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world):  # pragm
 
 
 @nb.njit(cache=True)
-def is_free(jt, bd, pr, margin, q, rot, pos, world):  # pragma: no cover - compiled
-    """True when every pair is farther apart than the margin (stops at the first that is not)."""
-    forward(jt, q, rot, pos)
-    place_bodies(bd, rot, pos, world)
+def class_clearances(geo, q, mask, out, rot, pos, world):  # pragma: no cover - compiled
+    """``out[c]`` = the exact smallest distance − margin of every class ``c`` with
+    ``mask[c]``, at ``q``."""
+    forward(geo.jt, q, rot, pos)
+    place_bodies(geo.bd, rot, pos, world)
+    class_distances(geo, world, mask, out, -math.inf, 0, math.inf)
+
+
+@nb.njit(cache=True)
+def is_free(geo, q, rot, pos, world):  # pragma: no cover - compiled
+    """True when every class is farther apart than the margin: a bound above it settles a
+    class, and the check stops at the first class that is not (fails closed on NaN)."""
+    forward(geo.jt, q, rot, pos)
+    place_bodies(geo.bd, rot, pos, world)
     every, unstored = np.empty(0, dtype=np.bool_), np.empty(0)
-    return pair_distances(bd, world, pr, margin, every, unstored, 0.0, 0, COARSE_M) < 0
+    return class_distances(geo, world, every, unstored, 0.0, 0, 0.0) < 0
 
 
 @nb.njit(cache=True)
-def _bounding(bd, world, i):  # pragma: no cover - compiled
-    """Centre and radius of a ball around body i (as placed in ``world``)."""
-    if bd[i, 1] == 1.0:
-        hx, hy, hz = bd[i, 6], bd[i, 7], bd[i, 8]
-        return bd[i, 3], bd[i, 4], bd[i, 5], math.sqrt(hx * hx + hy * hy + hz * hz)
-    ax, ay, az = world[i, 0], world[i, 1], world[i, 2]
-    bx, by, bz = world[i, 3], world[i, 4], world[i, 5]
-    dx, dy, dz = bx - ax, by - ay, bz - az
-    half = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz)
-    return 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz), half + bd[i, 2]
+def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
+    """Smallest clearance of each configuration ``qs[n]`` and the pair row (in ``geo.pr``)
+    that has it.
 
-
-@nb.njit(cache=True)
-def batch_min_clearance(jt, bd, pr, margin, qs):  # pragma: no cover - compiled
-    """Smallest clearance of each configuration ``qs[n]`` and the pair that has it.
-
-    Exact: a pair's distance is computed unless a ball around each body already puts the
-    pair farther than the smallest distance found so far at that configuration (the pair
-    that was closest at the previous configuration is computed first).
+    Exact: a class is refined unless its bound balls already put it farther than the
+    smallest distance found so far at that configuration, and so is a pair inside it (the
+    class that was closest at the previous configuration is computed first). A distance
+    that is not a number is taken as the smallest (fail closed).
     """
+    bd, pr, cls, margin = geo.bd, geo.pr, geo.cls, geo.margin
     n = qs.shape[0]
-    rot = np.empty((jt.shape[0], 3, 3))
-    pos = np.empty((jt.shape[0], 3))
+    rot = np.empty((geo.jt.shape[0], 3, 3))
+    pos = np.empty((geo.jt.shape[0], 3))
     world = np.empty((bd.shape[0], 6))
-    balls = np.empty((bd.shape[0], 4))
     best = np.empty(n)
     which = np.empty(n, dtype=np.int64)
-    first = 0
+    closest = 0
     for m in range(n):
-        forward(jt, qs[m], rot, pos)
+        forward(geo.jt, qs[m], rot, pos)
         place_bodies(bd, rot, pos, world)
-        for b in range(bd.shape[0]):
-            cx, cy, cz, radius = _bounding(bd, world, b)
-            balls[b, 0], balls[b, 1], balls[b, 2], balls[b, 3] = cx, cy, cz, radius
-        low = pair_distance(bd, world, pr[first, 0], pr[first, 1]) if pr.shape[0] else math.inf
-        arg = first
-        for p in range(pr.shape[0]):
-            if p == first:
+        low = math.inf
+        arg = -1
+        first = closest
+        for step in range(cls.shape[0] + 1):
+            c = first if step == 0 else step - 1
+            if (step > 0 and c == first) or c >= cls.shape[0]:
                 continue
-            i, k = pr[p, 0], pr[p, 1]
-            dx = balls[i, 0] - balls[k, 0]
-            dy = balls[i, 1] - balls[k, 1]
-            dz = balls[i, 2] - balls[k, 2]
-            if math.sqrt(dx * dx + dy * dy + dz * dz) - balls[i, 3] - balls[k, 3] >= low:
+            if low != low:  # a distance that is not a number: it stays the answer
+                break
+            if low < math.inf and ball_gap(bd, world, cls[c, 0], cls[c, 1]) >= low:
                 continue
-            d = pair_distance(bd, world, i, k)
-            if d < low:
-                low = d
-                arg = p
+            for p in range(cls[c, 2], cls[c, 3]):
+                a, b = pr[p, 0], pr[p, 1]
+                if low < math.inf and ball_gap(bd, world, a, b) >= low:
+                    continue
+                d = body_distance(bd, world, a, b)
+                if not d >= low:
+                    low = d
+                    arg = p
+                    closest = c
+                    if d != d:
+                        break
         best[m] = low - margin
         which[m] = arg
-        first = arg
     return best, which
+
+
+@nb.njit(cache=True)
+def pair_minima(geo, qs):  # pragma: no cover - compiled
+    """Each pair's smallest distance (m, margin not subtracted) over the configurations
+    ``qs``: a pair is refined only where its ball bound is below its smallest so far."""
+    bd, pr = geo.bd, geo.pr
+    rot = np.empty((geo.jt.shape[0], 3, 3))
+    pos = np.empty((geo.jt.shape[0], 3))
+    world = np.empty((bd.shape[0], 6))
+    low = np.full(pr.shape[0], math.inf)
+    for m in range(qs.shape[0]):
+        forward(geo.jt, qs[m], rot, pos)
+        place_bodies(bd, rot, pos, world)
+        for p in range(pr.shape[0]):
+            a, b = pr[p, 0], pr[p, 1]
+            if ball_gap(bd, world, a, b) >= low[p]:
+                continue
+            d = body_distance(bd, world, a, b)
+            if not d >= low[p] and low[p] == low[p]:  # a NaN stays
+                low[p] = d
+    return low
 
 
 @nb.njit(cache=True)
@@ -586,9 +765,6 @@ def path_frames_length(jt, path, joints, rots, poss, resolution):  # pragma: no 
 #: Relative inflation of every rate (covers the rounding of the bound's arithmetic).
 RATE_INFLATION = 1e-6
 
-#: Number of entries of a straight-segment context (see :func:`_segment_context`).
-_SEGMENT_CTX = 17
-
 
 @nb.njit(cache=True, inline="always")
 def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - compiled
@@ -627,50 +803,32 @@ def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - 
 
 @nb.njit(cache=True, inline="always")
 def _radii(
-    jt,
-    bd,
-    pr,
-    margin,
-    q,
-    rot,
-    pos,
-    world,
-    delta,
-    rates,
-    owner,
-    reach,
-    growth,
-    lever,
-    terms,
-    mask,
-    d,
-    r,
+    geo, q, rot, pos, world, delta, rates, growth, lever, terms, mask, d, r
 ):  # pragma: no cover
-    """Clearance ``d`` and proven radius ``r`` of every masked pair at configuration ``q``.
+    """Clearance ``d`` and proven radius ``r`` of every masked class at configuration ``q``.
 
     ``delta[c]`` bounds how fast configuration value c moves per unit of the segment's
-    parameter. Two bounds hold for the pair's distance away from the query, and the larger
-    radius wins. The static one: ``rate_p = Σ_c coef[p, c]·delta[c]`` (the reach bound). The
-    lever one: here every body point lies within ``lever[b, c]`` of joint c's axis, and that
-    distance grows by at most ``growth[b, c] = Σ_{k below c} delta[k]·reach[b, k]`` per unit,
-    so the pair moves at most ``A·u + B·u²/2`` within a parameter distance u, with
-    ``A = Σ_c delta[c]·lever`` and ``B = Σ_c delta[c]·growth`` over the joints that move one
-    body of the pair alone; ``terms[p]`` keeps (A, B) for :func:`radius_of`.
+    parameter. Two bounds hold for the class's distance away from the query, and the
+    larger radius wins. The static one: ``rate = Σ_c coef[k, c]·delta[c]`` (the reach
+    bound). The lever one: here every point of a bound row lies within ``lever[b, c]`` of
+    joint c's axis, and that distance grows by at most ``growth[b, c] = Σ_{k below c}
+    delta[k]·reach[b, k]`` per unit, so the class moves at most ``A·u + B·u²/2`` within a
+    parameter distance u, with ``A = Σ_c delta[c]·lever`` and ``B = Σ_c delta[c]·growth``
+    over the joints that move one side alone; ``terms[k]`` keeps (A, B) for
+    :func:`radius_of`. Every primitive of a class lies inside its bound rows, so their
+    levers and rates bound the primitives' too.
 
-    The hottest loop of every certified check: the lever sums are written out here rather
-    than called per pair (see :func:`pair_distances`).
-
-    A pair within the margin (clearance <= 0) ends the query: the march refuses on it
-    whatever the others measure, so their entries are left as they were. Returns its row
-    (−1 when every masked pair was measured).
+    A class within the margin (clearance <= 0, or not a number) ends the query: the march
+    refuses on it whatever the others measure, so their entries are left as they were.
+    Returns its row (−1 when every masked class was measured).
     """
-    forward(jt, q, rot, pos)
-    place_bodies(bd, rot, pos, world)
-    hit = pair_distances(bd, world, pr, margin, mask, d, 0.0, 0, COARSE_M)
+    forward(geo.jt, q, rot, pos)
+    place_bodies(geo.bd, rot, pos, world)
+    hit = class_distances(geo, world, mask, d, 0.0, 0, COARSE_M)
     if hit >= 0:
         return hit
-    levers(jt, bd, reach, rot, pos, world, delta, lever)
-    pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
+    levers(geo.jt, geo.bd, geo.reach, rot, pos, world, delta, lever)
+    pair_radii(geo.bound, delta, rates, geo.owner, growth, lever, terms, mask, d, r)
     return -1
 
 
@@ -710,7 +868,9 @@ def pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r):  # pr
 def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
     """The proven radius (in the segment's parameter) of a pair at clearance ``dist``, with
     static rate ``rate`` and lever sums ``lin``, ``quad`` (see :func:`_radii`)."""
-    if dist <= 0.0:
+    if not dist > 0.0:  # within the margin, or not a number: nothing proven
+        return 0.0
+    if not (rate >= 0.0 and lin >= 0.0 and quad >= 0.0):  # a bound that is not a number
         return 0.0
     inflate = 1.0 + RATE_INFLATION
     lin *= inflate
@@ -723,28 +883,21 @@ def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    """Clearance and proven radius of every masked pair at s along a → b (see _radii)."""
-    jt, bd, pr, margin, a, b, q, rot, pos, world, delta, rates, owner, reach, growth, lever = ctx[
-        :16
-    ]
+    """Clearance and proven radius of every masked class at s along a → b (see _radii)."""
+    a, b, q = ctx.a, ctx.b, ctx.q
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
     _radii(
-        jt,
-        bd,
-        pr,
-        margin,
+        ctx.geo,
         q,
-        rot,
-        pos,
-        world,
-        delta,
-        rates,
-        owner,
-        reach,
-        growth,
-        lever,
-        ctx[16],
+        ctx.rot,
+        ctx.pos,
+        ctx.world,
+        ctx.delta,
+        ctx.rates,
+        ctx.growth,
+        ctx.lever,
+        ctx.terms,
         mask,
         d,
         r,
@@ -753,26 +906,31 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _segment_probe(ctx, s):  # pragma: no cover - compiled
-    jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
+    a, b, q = ctx.a, ctx.b, ctx.q
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    return not is_free(jt, bd, pr, margin, q, rot, pos, world)
+    return not is_free(ctx.geo, q, ctx.rot, ctx.pos, ctx.world)
+
+
+def _context_of(ctx, kind) -> bool:
+    """True when the (numba) type ``ctx`` is the named tuple ``kind``."""
+    return isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is kind
 
 
 @overload(march.query, jit_options={"cache": True})
 def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    if len(ctx) == _SEGMENT_CTX:
+    if _context_of(ctx, Segment):
         return lambda ctx, s, mask, d, r: _segment_query(ctx, s, mask, d, r)
-    if len(ctx) == _SPACETIME_CTX:
+    if _context_of(ctx, SpaceTime):
         return lambda ctx, s, mask, d, r: _spacetime_query(ctx, s, mask, d, r)
     return None
 
 
 @overload(march.probe, jit_options={"cache": True})
 def _probe_overload(ctx, s):  # pragma: no cover - compiled
-    if len(ctx) == _SEGMENT_CTX:
+    if _context_of(ctx, Segment):
         return lambda ctx, s: _segment_probe(ctx, s)
-    if len(ctx) == _SPACETIME_CTX:
+    if _context_of(ctx, SpaceTime):
         return lambda ctx, s: _spacetime_probe(ctx, s)
     return None
 
@@ -811,81 +969,50 @@ def _bounds(jt, bd, pr, coef, owner, reach, delta):  # pragma: no cover - compil
 
 
 @nb.njit(cache=True)
-def _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b):  # pragma: no cover
+def segment_context(geo, a, b):  # pragma: no cover - compiled
+    """The :class:`Segment` of the straight motion a → b."""
     nq = a.shape[0]
     delta = np.empty(nq)
     for c in range(nq):
         delta[c] = abs(b[c] - a[c])
-    rates, growth = _bounds(jt, bd, pr, coef, owner, reach, delta)
-    q = np.empty(nq)
-    rot = np.empty((jt.shape[0], 3, 3))
-    pos = np.empty((jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
-    lever = np.zeros((bd.shape[0], nq + 1))
-    terms = np.empty((pr.shape[0], 2))
-    ctx = (
-        jt,
-        bd,
-        pr,
-        margin,
+    rates, growth = _bounds(geo.jt, geo.bd, geo.bound, geo.coef, geo.owner, geo.reach, delta)
+    n_bodies = geo.bd.shape[0]
+    return Segment(
+        geo,
         a,
         b,
-        q,
-        rot,
-        pos,
-        world,
+        np.empty(nq),
+        np.empty((geo.jt.shape[0], 3, 3)),
+        np.empty((geo.jt.shape[0], 3)),
+        np.empty((n_bodies, 6)),
         delta,
         rates,
-        owner,
-        reach,
         growth,
-        lever,
-        terms,
+        np.zeros((n_bodies, nq + 1)),
+        np.empty((geo.cls.shape[0], 2)),
     )
-    return ctx
 
 
 @nb.njit(cache=True)
-def certify_segment(
-    jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probe_count
-):  # pragma: no cover
+def certify_segment(geo, a, b, least, max_queries, probe_count):  # pragma: no cover
     """:func:`bpfps.collision.march.certify` of the straight motion a → b, compiled."""
-    ctx = _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
-    free, used, _ = _certify(ctx, pr.shape[0], least, max_queries, probe_count)
+    ctx = segment_context(geo, a, b)
+    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
     return free, used
 
 
 @nb.njit(cache=True)
 def advance_segment(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
-    a,
-    b,
-    least,
-    max_queries,
-    probe_count,
-    max_steps,
-    min_radius,
+    geo, a, b, least, max_queries, probe_count, max_steps, min_radius
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.advance` along a → b, compiled."""
-    ctx = _segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
-    return _advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
+    ctx = segment_context(geo, a, b)
+    return _advance(ctx, geo.cls.shape[0], least, max_queries, probe_count, max_steps, min_radius)
 
 
 @nb.njit(cache=True)
 def extend_segment(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
+    geo,
     near,
     toward,
     length,
@@ -922,18 +1049,16 @@ def extend_segment(
             target[k] = near[k] + (toward[k] - near[k]) * (length / dist)
         span = length
     probes = int(math.ceil(span / probe_resolution))  # noqa: RUF046 - numba: a float
-    ctx = _segment_context(jt, bd, pr, coef, owner, reach, margin, near, target)
+    ctx = segment_context(geo, near, target)
+    n_cls = geo.cls.shape[0]
     if certified:
-        s, used = _advance(ctx, pr.shape[0], least, max_queries, probes, max_steps, min_radius)
+        s, used = _advance(ctx, n_cls, least, max_queries, probes, max_steps, min_radius)
         return s, used, target, whole
-    free, used, _ = _certify(ctx, pr.shape[0], least, max_queries, probes)
+    free, used, _ = _certify(ctx, n_cls, least, max_queries, probes)
     return (1.0 if free else 0.0), used, target, whole
 
 
 # --------------------------------------------------------------------------- space-time
-
-#: Number of entries of a space-time context (see :func:`_spacetime_context`).
-_SPACETIME_CTX = 26
 
 
 @nb.njit(cache=True)
@@ -971,18 +1096,9 @@ def trajectory_speed(t_start, t_end, t0, dt, line, v0, acc, line_delta, out):  #
 @nb.njit(cache=True)
 def _spacetime_config(ctx, u):  # pragma: no cover - compiled
     """Fill the context's configuration for parameter u of a space-time edge."""
-    q = ctx[4]
-    qa, dq, ta, window, acc, cruise, ramp = (
-        ctx[14],
-        ctx[15],
-        ctx[16],
-        ctx[17],
-        ctx[18],
-        ctx[19],
-        ctx[20],
-    )
-    mine, theirs = ctx[21], ctx[22]
-    t = ta + u * window
+    q, window, acc, ramp, cruise = ctx.q, ctx.window, ctx.acc, ctx.ramp, ctx.cruise
+    mine, theirs, qa, dq = ctx.mine, ctx.theirs, ctx.qa, ctx.dq
+    t = ctx.ta + u * window
     # the slave's stretched trapezoid over the window
     tau = u * window
     if acc <= 0.0:
@@ -996,9 +1112,8 @@ def _spacetime_config(ctx, u):  # pragma: no cover - compiled
         sigma = 1.0 - 0.5 * acc * rest * rest
     for k in range(mine.shape[0]):
         q[mine[k]] = qa[k] + sigma * dq[k]
-    traj = ctx[23]
-    t0, dt, line, s0, v0, pa, starts, deltas = traj
-    other = ctx[24]
+    t0, dt, line, s0, v0, pa, starts, deltas = ctx.traj
+    other = ctx.other
     trajectory_at(t, t0, dt, line, s0, v0, pa, starts, deltas, other)
     for k in range(theirs.shape[0]):
         q[theirs[k]] = other[k]
@@ -1007,23 +1122,17 @@ def _spacetime_config(ctx, u):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
     _spacetime_config(ctx, u)
-    jt, bd, pr, margin, q, rot, pos, world, delta, rates, owner, reach, growth, lever = ctx[:14]
     _radii(
-        jt,
-        bd,
-        pr,
-        margin,
-        q,
-        rot,
-        pos,
-        world,
-        delta,
-        rates,
-        owner,
-        reach,
-        growth,
-        lever,
-        ctx[25],
+        ctx.geo,
+        ctx.q,
+        ctx.rot,
+        ctx.pos,
+        ctx.world,
+        ctx.delta,
+        ctx.rates,
+        ctx.growth,
+        ctx.lever,
+        ctx.terms,
         mask,
         d,
         r,
@@ -1033,14 +1142,14 @@ def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _spacetime_probe(ctx, u):  # pragma: no cover - compiled
     _spacetime_config(ctx, u)
-    jt, bd, pr, margin, q, rot, pos, world = ctx[:8]
-    return not is_free(jt, bd, pr, margin, q, rot, pos, world)
+    return not is_free(ctx.geo, ctx.q, ctx.rot, ctx.pos, ctx.world)
 
 
 @nb.njit(cache=True)
 def _spacetime_context(
-    jt, bd, pr, coef, owner, reach, margin, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj
+    geo, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj
 ):  # pragma: no cover
+    jt = geo.jt
     nq = jt.shape[0]
     window = tb - ta
     delta = np.zeros(nq)
@@ -1055,28 +1164,19 @@ def _spacetime_context(
     trajectory_speed(ta, tb, t0, dt, line, v0, pa, deltas, speed)
     for k in range(theirs.shape[0]):
         delta[theirs[k]] = speed[k] * window
-    rates, growth = _bounds(jt, bd, pr, coef, owner, reach, delta)
-    q = np.empty(nq)
-    rot = np.empty((jt.shape[0], 3, 3))
-    pos = np.empty((jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
-    lever = np.zeros((bd.shape[0], nq + 1))
-    other = np.empty(theirs.shape[0])
-    return (
-        jt,
-        bd,
-        pr,
-        margin,
-        q,
-        rot,
-        pos,
-        world,
+    rates, growth = _bounds(jt, geo.bd, geo.bound, geo.coef, geo.owner, geo.reach, delta)
+    n_bodies = geo.bd.shape[0]
+    return SpaceTime(
+        geo,
+        np.empty(nq),
+        np.empty((jt.shape[0], 3, 3)),
+        np.empty((jt.shape[0], 3)),
+        np.empty((n_bodies, 6)),
         delta,
         rates,
-        owner,
-        reach,
         growth,
-        lever,
+        np.zeros((n_bodies, nq + 1)),
+        np.empty((geo.cls.shape[0], 2)),
         qa,
         dq,
         ta,
@@ -1087,67 +1187,29 @@ def _spacetime_context(
         mine,
         theirs,
         traj,
-        other,
-        np.empty((pr.shape[0], 2)),
+        np.empty(theirs.shape[0]),
     )
 
 
 @nb.njit(cache=True)
 def certify_spacetime(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
-    mine,
-    theirs,
-    qa,
-    qb,
-    ta,
-    tb,
-    acc,
-    cruise,
-    ramp,
-    traj,
-    least,
-    max_queries,
-    probe_count,
+    geo, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj, least, max_queries, probe_count
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.certify` of one space-time edge, compiled: the slave
     (``mine`` columns) moves from qa to qb over [ta, tb] on its stretched trapezoid (path
     acceleration ``acc``, ``cruise`` speed, ``ramp`` time; ``acc = 0``: a wait) while the
     other arm (``theirs``) follows its trajectory ``traj`` (the arrays of a
     :class:`bpfps.trajectory.Trajectory`)."""
-    ctx = _spacetime_context(
-        jt,
-        bd,
-        pr,
-        coef,
-        owner,
-        reach,
-        margin,
-        mine,
-        theirs,
-        qa,
-        qb,
-        ta,
-        tb,
-        acc,
-        cruise,
-        ramp,
-        traj,
-    )
-    free, used, _ = _certify(ctx, pr.shape[0], least, max_queries, probe_count)
+    ctx = _spacetime_context(geo, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj)
+    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
     return free, used
 
 
 @nb.njit(cache=True)
-def clearances_at(jt, bd, pr, margin, q, out):  # pragma: no cover - compiled
-    """Every pair's clearance at ``q`` (a fresh work set; for occasional queries)."""
-    rot = np.empty((jt.shape[0], 3, 3))
-    pos = np.empty((jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
-    mask = np.ones(pr.shape[0], dtype=np.bool_)
-    pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world)
+def clearances_at(geo, q, out):  # pragma: no cover - compiled
+    """Every class's clearance at ``q`` (a fresh work set; for occasional queries)."""
+    rot = np.empty((geo.jt.shape[0], 3, 3))
+    pos = np.empty((geo.jt.shape[0], 3))
+    world = np.empty((geo.bd.shape[0], 6))
+    mask = np.ones(geo.cls.shape[0], dtype=np.bool_)
+    class_clearances(geo, q, mask, out, rot, pos, world)

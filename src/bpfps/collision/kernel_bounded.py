@@ -27,6 +27,7 @@ import itertools
 import math
 import warnings
 import weakref
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,8 +42,20 @@ with warnings.catch_warnings():
 _BACKENDS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 _TOKENS = itertools.count(1)
 
-#: Number of entries of a bounded segment context (see :func:`_bounded_context`).
-_BOUNDED_CTX = 25
+
+class Bounded(NamedTuple):
+    """The march's context of a straight motion on bounding bodies: the kernel's
+    :class:`~bpfps.collision.kernel.Segment` (one class per pair) and what reaches Coal."""
+
+    seg: kernel.Segment
+    token: int
+    exact_below: float
+    everything: np.ndarray
+    out: np.ndarray
+    least: float
+    inner: np.ndarray
+    placed: np.ndarray
+    hulls: tuple
 
 
 def register(backend) -> int:
@@ -82,18 +95,23 @@ def _rows_at_most(values, mask, limit):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     # the kernel's query on the bounding bodies, then Coal for the pairs near contact
-    jt, bd, pr, margin, a, b, q, rot, pos, world = ctx[:10]
-    delta, rates, owner, reach, growth, lever, terms = ctx[10:17]
+    seg = ctx.seg
+    geo, a, b, q, rot, pos, world = seg.geo, seg.a, seg.b, seg.q, seg.rot, seg.pos, seg.world
+    bd, pr, margin = geo.bd, geo.pr, geo.margin
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    kernel.forward(jt, q, rot, pos)
+    kernel.forward(geo.jt, q, rot, pos)
     kernel.place_bodies(bd, rot, pos, world)
-    if _inner_contact(bd, world, pr, margin, mask, d, rot, pos, ctx[22], ctx[23]) >= 0:
+    if _inner_contact(bd, world, pr, margin, mask, d, rot, pos, ctx.inner, ctx.placed) >= 0:
         return  # d holds the contact's inner clearance: the march refuses here
-    kernel.levers(jt, bd, reach, rot, pos, world, delta, lever)
-    below = ctx[18]
-    _, rows = _face_rows(_rows_at_most(d, mask, below), bd, pr, rot, pos, ctx[24], margin, d, below)
-    kernel.pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r)
+    kernel.levers(geo.jt, bd, geo.reach, rot, pos, world, seg.delta, seg.lever)
+    below = ctx.exact_below
+    _, rows = _face_rows(
+        _rows_at_most(d, mask, below), bd, pr, rot, pos, ctx.hulls, margin, d, below
+    )
+    kernel.pair_radii(
+        pr, seg.delta, seg.rates, geo.owner, seg.growth, seg.lever, seg.terms, mask, d, r
+    )
     if rows.shape[0] > 0:
         _exact_rows(ctx, rows[np.argsort(d[rows], kind="mergesort")], d, r)
 
@@ -207,7 +225,8 @@ def _inner_clearance(pr, margin, rot, pos, inner, placed, p):  # pragma: no cove
     i, k = pr[p, 0], pr[p, 1]
     kernel.place_body(inner, rot, pos, placed, i)
     kernel.place_body(inner, rot, pos, placed, k)
-    return kernel.pair_distance(inner, placed, i, k) - margin
+    clearance = kernel.body_distance(inner, placed, i, k) - margin
+    return clearance if clearance == clearance else -math.inf  # not a number: contact
 
 
 @nb.njit(cache=True)
@@ -217,7 +236,15 @@ def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
     segment whatever the others measure, and they keep their bounding clearance (a lower
     bound). The object-mode call is kept out of the inlined query (numba compiles a
     function with one differently)."""
-    margin, q, rates, terms, token, least = ctx[3], ctx[6], ctx[11], ctx[16], ctx[17], ctx[21]
+    seg = ctx.seg
+    margin, q, rates, terms, token, least = (
+        seg.geo.margin,
+        seg.q,
+        seg.rates,
+        seg.terms,
+        ctx.token,
+        ctx.least,
+    )
     with nb.objmode(exact="float64[:]"):
         exact = _exact_distances(token, q, rows, least)
     for n in range(exact.shape[0]):
@@ -229,14 +256,27 @@ def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _bounded_probe(ctx, s):  # pragma: no cover - compiled
-    q, a, b = ctx[6], ctx[4], ctx[5]
+    seg = ctx.seg
+    q, a, b = seg.q, seg.a, seg.b
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    jt, bd, pr, margin, rot, pos, world = ctx[0], ctx[1], ctx[2], ctx[3], ctx[7], ctx[8], ctx[9]
+    geo = seg.geo
     hit, rows = _state(
-        jt, bd, pr, margin, q, rot, pos, world, ctx[19], ctx[20], ctx[22], ctx[23], ctx[24]
+        geo.jt,
+        geo.bd,
+        geo.pr,
+        geo.margin,
+        q,
+        seg.rot,
+        seg.pos,
+        seg.world,
+        ctx.everything,
+        ctx.out,
+        ctx.inner,
+        ctx.placed,
+        ctx.hulls,
     )
-    return hit or (rows.shape[0] > 0 and _collides(ctx[17], q, rows))
+    return hit or (rows.shape[0] > 0 and _collides(ctx.token, q, rows))
 
 
 @nb.njit(cache=True, inline="always")
@@ -294,80 +334,51 @@ def _collides(token, q, rows):  # pragma: no cover - compiled
 
 @overload(march.query, jit_options={"cache": True})
 def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    if len(ctx) == _BOUNDED_CTX:
+    if kernel._context_of(ctx, Bounded):
         return lambda ctx, s, mask, d, r: _bounded_query(ctx, s, mask, d, r)
     return None
 
 
 @overload(march.probe, jit_options={"cache": True})
 def _probe_overload(ctx, s):  # pragma: no cover - compiled
-    if len(ctx) == _BOUNDED_CTX:
+    if kernel._context_of(ctx, Bounded):
         return lambda ctx, s: _bounded_probe(ctx, s)
     return None
 
 
 @nb.njit(cache=True)
-def _bounded_context(
-    jt, bd, pr, coef, owner, reach, margin, a, b, token, exact_below, least, inner, hulls
-):  # pragma: no cover
-    base = kernel._segment_context(jt, bd, pr, coef, owner, reach, margin, a, b)
-    everything = np.ones(pr.shape[0], dtype=np.bool_)
-    out = np.empty(pr.shape[0])
-    placed = np.empty((inner.shape[0], 6))
-    return (*base, token, exact_below, everything, out, least, inner, placed, hulls)
+def _bounded_context(geo, a, b, token, exact_below, least, inner, hulls):  # pragma: no cover
+    n = geo.pr.shape[0]
+    return Bounded(
+        kernel.segment_context(geo, a, b),
+        token,
+        exact_below,
+        np.ones(n, dtype=np.bool_),
+        np.empty(n),
+        least,
+        inner,
+        np.empty((inner.shape[0], 6)),
+        hulls,
+    )
 
 
 @nb.njit(cache=True)
 def certify_bounded(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
-    a,
-    b,
-    least,
-    max_queries,
-    probe_count,
-    token,
-    below,
-    inner,
-    hulls,
+    geo, a, b, least, max_queries, probe_count, token, below, inner, hulls
 ):  # pragma: no cover
-    """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact."""
-    ctx = _bounded_context(
-        jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner, hulls
-    )
-    free, used, _ = kernel._certify(ctx, pr.shape[0], least, max_queries, probe_count)
+    """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact
+    (``geo`` has one class per pair)."""
+    ctx = _bounded_context(geo, a, b, token, below, least, inner, hulls)
+    free, used, _ = kernel._certify(ctx, geo.pr.shape[0], least, max_queries, probe_count)
     return free, used
 
 
 @nb.njit(cache=True)
 def advance_bounded(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
-    a,
-    b,
-    least,
-    max_queries,
-    probe_count,
-    max_steps,
-    min_radius,
-    token,
-    below,
-    inner,
-    hulls,
+    geo, a, b, least, max_queries, probe_count, max_steps, min_radius, token, below, inner, hulls
 ):  # pragma: no cover
     """:func:`bpfps.collision.march.advance` along a → b on bounding bodies, Coal near
-    contact."""
-    ctx = _bounded_context(
-        jt, bd, pr, coef, owner, reach, margin, a, b, token, below, least, inner, hulls
-    )
-    return kernel._advance(ctx, pr.shape[0], least, max_queries, probe_count, max_steps, min_radius)
+    contact (``geo`` has one class per pair)."""
+    ctx = _bounded_context(geo, a, b, token, below, least, inner, hulls)
+    n = geo.pr.shape[0]
+    return kernel._advance(ctx, n, least, max_queries, probe_count, max_steps, min_radius)

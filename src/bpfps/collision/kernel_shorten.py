@@ -48,15 +48,12 @@ def _now():  # pragma: no cover - compiled
 def _free(geo, a, b, least, max_queries, probe_resolution, used):  # pragma: no cover
     """Certified check of a → b (probes every ``probe_resolution``); adds its queries to
     ``used[0]``."""
-    jt, bd, pr, coef, owner, reach, margin = geo
     length2 = 0.0
     for k in range(a.shape[0]):
         length2 += (b[k] - a[k]) ** 2
     length = math.sqrt(length2)
     probes = int(math.ceil(length / probe_resolution)) if length > 0.0 else 0  # noqa: RUF046
-    free, n = certify_segment(
-        jt, bd, pr, coef, owner, reach, margin, a, b, least, max_queries, probes
-    )
+    free, n = certify_segment(geo, a, b, least, max_queries, probes)
     used[0] += n
     return free
 
@@ -205,13 +202,7 @@ def _partial(
 
 @nb.njit(cache=True)
 def shorten(
-    jt,
-    bd,
-    pr,
-    coef,
-    owner,
-    reach,
-    margin,
+    geo,
     path,
     draws,
     patience,
@@ -228,7 +219,6 @@ def shorten(
     Returns:
         (path, queries used).
     """
-    geo = (jt, bd, pr, coef, owner, reach, margin)
     used = np.zeros(1, dtype=np.int64)
     pts = _greedy(geo, path, least, max_queries, probe_resolution, deadline, used)
     if draws.shape[0] > 0:

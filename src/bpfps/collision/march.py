@@ -10,7 +10,8 @@ lever arms of the current configuration, which prove more (see
 :mod:`bpfps.collision.kernel`). :func:`certify` marches every class from both ends until its proven
 intervals meet; :func:`advance` marches forward only and reports how far it got (OMPL's
 ``checkMotion`` with the last valid state). Neither accepts anything it has not proven:
-a clearance at or below ``least`` ends the march (refused), and so does ``max_queries``.
+a clearance at or below ``least``, or one that is not a number, ends the march (refused:
+it fails closed), and so does ``max_queries``.
 
 The geometry comes in through a context ``ctx`` and two functions of this module, so that
 one source serves both back-ends:
@@ -82,7 +83,7 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
     # [0, lo[c]) and (hi[c], 1] are proven for class c (open: the bound is strict)
     open_classes = 0
     for c in range(n_cls):
-        if d[c] <= least:
+        if not d[c] > least:  # within reach of contact, or not a number
             return False, used, s_valid
         hi[c] = 1.0 - r[c]
         mask[c] = hi[c] >= 0.0  # proven intervals are open: (hi, 1] must cover 0
@@ -96,7 +97,7 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
     r_hi = math.inf
     for c in range(n_cls):
         if mask[c]:
-            if d[c] <= least:
+            if not d[c] > least:  # within reach of contact, or not a number
                 return False, used, s_valid
             lo[c] = r[c]
             r_lo = min(r_lo, lo[c])
@@ -146,7 +147,7 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
         open_classes = 0
         for c in range(n_cls):
             if due[c]:
-                if d[c] <= least:
+                if not d[c] > least:  # within reach of contact, or not a number
                     return False, used, s_valid
                 radius = min(radius, r[c])
                 if low_side:
@@ -216,7 +217,7 @@ def advance(ctx, n_cls, least, max_queries, probe_count, max_steps, min_radius):
         used += 1
         radius = math.inf
         for c in range(n_cls):
-            if d[c] <= least:
+            if not d[c] > least:  # within reach of contact, or not a number
                 return last_valid, used
             radius = min(radius, r[c])
         last_valid = s

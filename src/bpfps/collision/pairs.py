@@ -192,20 +192,28 @@ def range_cull(
     keep = np.ones(pairs.size, dtype=bool)
     dropped: list[tuple[tuple[str, str], float]] = []
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    # the candidates, by the joints their distance depends on: one grid for each set
+    by_columns: dict[tuple[int, ...], list[int]] = {}
+    for row in np.flatnonzero(pairs.internal).tolist():
+        columns = tuple(np.flatnonzero(pairs.coef[row] > 0.0).tolist())
+        if 1 <= len(columns) <= 2 and np.all(np.isfinite(lower[list(columns)])):
+            by_columns.setdefault(columns, []).append(row)
+    if not by_columns:
+        return pairs
     evaluate = _grid_evaluator(model, geometry_model)
-    for row in np.flatnonzero(pairs.internal):
-        columns = np.flatnonzero(pairs.coef[row] > 0.0)
-        if not 1 <= columns.size <= 2 or not np.all(np.isfinite(lower[columns])):
-            continue
-        n = int(budget ** (1.0 / columns.size))
-        axes = [np.linspace(lower[c], upper[c], n) for c in columns]
-        slack = sum(pairs.coef[row, c] * (upper[c] - lower[c]) / (n - 1) / 2.0 for c in columns)
-        grid = np.repeat(np.clip(np.zeros(model.nq), lower, upper)[None], n**columns.size, 0)
-        grid[:, columns] = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, columns.size)
-        bound = evaluate(int(pairs.indices[row]), grid) - slack
-        if bound - margin > 1e-3:
-            keep[row] = False
-            dropped.append((pairs.names[row], float(bound)))
+    for columns, rows in by_columns.items():
+        cols = list(columns)
+        n = int(budget ** (1.0 / len(cols)))
+        axes = [np.linspace(lower[c], upper[c], n) for c in cols]
+        grid = np.repeat(np.clip(np.zeros(model.nq), lower, upper)[None], n ** len(cols), 0)
+        grid[:, cols] = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(cols))
+        smallest = evaluate(pairs.bodies[rows], pairs.indices[rows], grid)
+        for row, least in zip(rows, smallest.tolist(), strict=True):
+            slack = sum(pairs.coef[row, c] * (upper[c] - lower[c]) / (n - 1) / 2.0 for c in cols)
+            bound = least - slack
+            if bound - margin > 1e-3:
+                keep[row] = False
+                dropped.append((pairs.names[row], float(bound)))
     if keep.all():
         return pairs
     culled = pairs.subset(keep)
@@ -213,33 +221,43 @@ def range_cull(
 
 
 def _grid_evaluator(model: pin.Model, geometry_model: pin.GeometryModel):
-    """A function (pair index, configurations) → the pair's smallest distance over them:
-    the compiled kernel where it covers the geometry, Coal otherwise."""
+    """A function (pair bodies (n, 2), pair indices (n,), configurations) → each pair's
+    smallest distance over them (n,): the compiled kernel where it covers the geometry
+    (one pass, a pair refined only where its ball bound is below its smallest so far),
+    Coal otherwise. A distance that is not a number stays one (the pair is kept)."""
     from bpfps.collision import kernel
 
-    pairs = geometry_model.collisionPairs
     try:
-        km = kernel.kernel_model(model, geometry_model)
+        jt = kernel.joint_rows(model)
+        bd = kernel.body_rows(geometry_model)
     except kernel.KernelUnsupported:
-        km = None
-    if km is not None:
+        jt = None
+    if jt is not None:
 
-        def smallest(k: int, grid: np.ndarray) -> float:
-            pr = np.array([[pairs[k].first, pairs[k].second]], dtype=np.int64)
-            values, _ = kernel.batch_min_clearance(km.jt, km.bd, pr, 0.0, grid)
-            return float(values.min())
+        def smallest(bodies: np.ndarray, _indices: np.ndarray, grid: np.ndarray) -> np.ndarray:
+            pr = np.ascontiguousarray(bodies, dtype=np.int64).reshape(-1, 2)
+            cls, bound = kernel.trivial_classes(pr)
+            nothing = np.zeros((pr.shape[0], model.nq))
+            geo = kernel.KernelGeometry(
+                jt, bd, pr, cls, bound, nothing, cls[:, :1] * 0, np.zeros((len(bd), 1)), 0.0
+            )
+            return kernel.pair_minima(geo, np.ascontiguousarray(grid))
 
         return smallest
     data = model.createData()
 
-    def smallest_coal(k: int, grid: np.ndarray) -> float:
+    def smallest_coal(_bodies: np.ndarray, indices: np.ndarray, grid: np.ndarray) -> np.ndarray:
         gd = geometry_model.createData()
         gd.deactivateAllCollisionPairs()
-        gd.activateCollisionPair(k)
-        least = math.inf
+        for k in indices.tolist():
+            gd.activateCollisionPair(k)
+        least = np.full(len(indices), math.inf)
         for q in grid:
-            j = pin.computeDistances(model, data, geometry_model, gd, q)
-            least = min(least, gd.distanceResults[j].min_distance)
+            pin.computeDistances(model, data, geometry_model, gd, q)
+            for n, k in enumerate(indices.tolist()):
+                dist = gd.distanceResults[k].min_distance
+                if not dist >= least[n] and least[n] == least[n]:  # a NaN stays
+                    least[n] = dist
         return least
 
     return smallest_coal
@@ -257,10 +275,13 @@ def body_reach(
     model: pin.Model,
     geometry_model: pin.GeometryModel,
     supports: list[frozenset[int]] | None = None,
+    symmetric: bool = True,
 ) -> np.ndarray:
     """``reach[b, i]``: metres body b moves at most per unit of configuration value i.
 
-    See the module docstring. Prismatic joints move their bodies 1 m per m.
+    See the module docstring. Prismatic joints move their bodies 1 m per m. With
+    ``symmetric`` False no body counts as symmetric about its own joint's axis (a ball
+    that bounds other bodies: they move even where the ball, as a set, does not).
     """
     supports = supports if supports is not None else body_supports(model, geometry_model)
     reach = np.zeros((geometry_model.ngeoms, model.nq))
@@ -277,7 +298,11 @@ def body_reach(
             axis = joint_axis(model.joints[j])
             below = chain[pos + 1 :]
             if not below:
-                rho = axis_distance(g, axis)
+                rho = (
+                    axis_distance(g, axis)
+                    if symmetric
+                    else _perp(g.placement.translation, axis) + shape_extent(g.geometry)
+                )
             else:
                 rho = _perp(model.jointPlacements[below[0]].translation, axis)
                 rho += sum(

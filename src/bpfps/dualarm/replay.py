@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
+from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
 from bpfps.scene import Scene
 from bpfps.trajectory import Trajectory
@@ -170,10 +171,9 @@ def replay(
     values = which = None
     if backend != "coal":
         try:
-            km = kernel.kernel_model(robot.model, gm)
-            values, which = kernel.batch_min_clearance(
-                km.jt, km.bd, pairs, scene.safety_margin_m, np.ascontiguousarray(qs)
-            )
+            tables = scene_geometry(robot.model, gm, scene.safety_margin_m)
+            values, rows = kernel.batch_min_clearance(tables.geo, np.ascontiguousarray(qs))
+            which = tables.pair_rows[np.maximum(rows, 0)]
             used = "kernel"
         except KernelUnsupported:
             if backend == "kernel":

@@ -32,6 +32,7 @@ from bpfps.collision import kernel, march
 from bpfps.collision.backends import _WARM, CoalBackend, writable
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.pairs import classify_pairs, range_cull
+from bpfps.collision.tables import kernel_geometry
 from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, as_configuration
 from bpfps.planner import BoxSpace
@@ -135,14 +136,14 @@ class SpaceTimeChecker:
         self.coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
         if backend != "coal":
             try:
-                km = kernel.kernel_model(self.model, self.geometry_model)
-                self._kernel = (
-                    km.jt,
-                    km.bd,
-                    np.ascontiguousarray(self.pairs.bodies, dtype=np.int64),
-                    np.ascontiguousarray(self.pairs.coef),
-                    kernel.owner_rows(self.pairs.bodies, self.pairs.owner, self.pairs.body_reach),
-                    np.ascontiguousarray(self.pairs.body_reach),
+                self._geo = kernel_geometry(
+                    self.model, self.geometry_model, self.pairs, self.margin
+                ).geo
+                n = self._geo.jt.shape[0]
+                self._work = (
+                    np.empty((n, 3, 3)),
+                    np.empty((n, 3)),
+                    np.empty((self._geo.bd.shape[0], 6)),
                 )
                 self.backend_name = "kernel"
                 self._warm_up()
@@ -156,16 +157,9 @@ class SpaceTimeChecker:
         """Compile (or load) the space-time kernel now, not inside a planner's time cap."""
         if _WARM.get("spacetime"):
             return
-        jt, bd, pr, coef, owner, reach = self._kernel
         a = np.zeros(len(self.mine))
         kernel.certify_spacetime(
-            jt,
-            bd,
-            pr,
-            coef,
-            owner,
-            reach,
-            self.margin,
+            self._geo,
             self.mine,
             self.theirs,
             a,
@@ -234,11 +228,7 @@ class SpaceTimeChecker:
         self.counter.queries += 1
         q = self.configuration(x)
         if self.backend_name == "kernel":
-            jt, bd, pr = self._kernel[:3]
-            rot = np.empty((jt.shape[0], 3, 3))
-            pos = np.empty((jt.shape[0], 3))
-            world = np.empty((bd.shape[0], 6))
-            return bool(kernel.is_free(jt, bd, pr, self.margin, writable(q), rot, pos, world))
+            return bool(kernel.is_free(self._geo, writable(q), *self._work))
         return self.coal.is_collision_free(q)
 
     def clearance(self, x: np.ndarray) -> float:
@@ -278,15 +268,8 @@ class SpaceTimeChecker:
             ok = self.is_valid(b)
             return ok, 1
         if self.backend_name == "kernel":
-            jt, bd, pr, coef, owner, reach = self._kernel
             free, used = kernel.certify_spacetime(
-                jt,
-                bd,
-                pr,
-                coef,
-                owner,
-                reach,
-                self.margin,
+                self._geo,
                 self.mine,
                 self.theirs,
                 writable(a[:-1]),

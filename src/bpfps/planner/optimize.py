@@ -224,7 +224,7 @@ def partial_shortcuts(
         if n < 3 or time.perf_counter() > deadline or (patience is not None and idle >= patience):
             break
         idle += 1
-        seg = [math.sqrt(float(d @ d)) for d in np.diff(pts, axis=0)]
+        seg = [_norm(d) for d in np.diff(pts, axis=0)]
         cum = [0.0]
         for s in seg:
             cum.append(cum[-1] + s)
@@ -244,6 +244,15 @@ def partial_shortcuts(
                 idle = 0
                 break
     return pts
+
+
+def _norm(d: np.ndarray) -> float:
+    """The Euclidean norm summed in order, as the compiled twin sums it (a BLAS dot product
+    may sum in another order, and round differently)."""
+    total = 0.0
+    for x in d.tolist():
+        total += x * x
+    return math.sqrt(total)
 
 
 def _partial_candidate(
@@ -267,7 +276,7 @@ def _partial_candidate(
     new = 0.0
     for m in range(stretch.shape[0] - 1):
         d = stretch[m + 1] - stretch[m]
-        new += math.sqrt(float(d @ d))
+        new += _norm(d)
     return (s_b - s_a) - new, i, j, stretch
 
 
