@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -152,11 +153,10 @@ class GroupChecker:
                 and self.names[self.geometry_model.collisionPairs[k].second] not in self.ignored
             )
             classified = PairSet(**{**classified.subset(keep).__dict__, "fixed": fixed_pairs})
-        self.pairs: PairSet = range_cull(self.model, self.geometry_model, classified, self.margin)
+        self.pairs: PairSet = self._range_culled(classified, fixed)
         self.fixed_clearance_m = self._fixed_clearance()
         self.fixed_valid = self.fixed_clearance_m > 0.0
-        #: Coal, always there: the reference, and witness points for people and the field.
-        self.coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
+        self._coal: CoalBackend | _StaleBackend | None = None  # built on first use
         self.backend = self._backend(backend)
         self.counter = QueryCounter()
         self.state = StateValidator(
@@ -205,18 +205,66 @@ class GroupChecker:
                 ) from None
         return self.coal
 
+    def _range_culled(self, classified: PairSet, fixed: np.ndarray) -> PairSet:
+        """:func:`~bpfps.collision.pairs.range_cull` of the self pairs, computed once per
+        robot, group, ranges, other joints and margin (they do not depend on the scene's
+        obstacles): a new scene of the same robot reuses the list."""
+        robot = self.scene.robot
+        others = np.setdiff1d(np.arange(robot.model.nq), self.group.q_indices)
+        key = (
+            "range_cull",
+            self.group.joints,
+            self.group.lower.tobytes(),
+            self.group.upper.tobytes(),
+            np.asarray(fixed, dtype=np.float64)[others].tobytes(),
+            self.margin,
+        )
+        dropped = robot.checker_cache.get(key)
+        if dropped is None:
+            culled = range_cull(self.model, self.geometry_model, classified, self.margin)
+            robot.checker_cache[key] = dict(culled.range_culled)
+            return culled
+        keep = np.array([name not in dropped for name in classified.names], dtype=bool)
+        if keep.all():
+            return classified
+        names = [name for name in classified.names if name in dropped]
+        return PairSet(
+            **{
+                **classified.subset(keep).__dict__,
+                "range_culled": classified.range_culled
+                + tuple((name, dropped[name]) for name in names),
+            }
+        )
+
     def _fixed_clearance(self) -> float:
         """Clearance of the pairs the group cannot move (evaluated once), m."""
         if not self.pairs.fixed:
             return math.inf
-        gd = self.geometry_model.createData()
-        gd.deactivateAllCollisionPairs()
-        for k in self.pairs.fixed:
-            gd.activateCollisionPair(k)
-        k = pin.computeDistances(
-            self.model, self.model.createData(), self.geometry_model, gd, self._q
-        )
-        return float(gd.distanceResults[k].min_distance - self.margin)
+        objects, pairs = self.geometry_model.geometryObjects, self.geometry_model.collisionPairs
+        least = math.inf
+        for k in self.pairs.fixed:  # both bodies on the universe: placed where they stand
+            a, b = objects[pairs[k].first], objects[pairs[k].second]
+            dist = coal.distance(
+                a.geometry,
+                coal.Transform3s(a.placement.rotation, a.placement.translation),
+                b.geometry,
+                coal.Transform3s(b.placement.rotation, b.placement.translation),
+                coal.DistanceRequest(),
+                coal.DistanceResult(),
+            )
+            if not dist >= least:  # smaller, or not a number (it stays: fails closed)
+                least = dist
+                if dist != dist:
+                    break
+        return float(least - self.margin)
+
+    @property
+    def coal(self) -> CoalBackend:
+        """Coal, always there: the reference, and witness points for people and the field
+        (built on first use: a plan on the kernel never needs it)."""
+        if self._coal is None:
+            self._coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
+        return self._coal  # type: ignore[return-value]
 
     def _mark_stale(self) -> None:
         """Called by the scene when it changes: every later query raises."""
@@ -225,7 +273,7 @@ class GroupChecker:
             validator.backend = stale
             validator.fixed_valid = True  # reach the back-end, which raises
         self.state.in_range = stale.in_range
-        self.coal = stale  # type: ignore[assignment]
+        self._coal = stale
 
     @property
     def backend_name(self) -> str:
@@ -333,7 +381,7 @@ class GroupChecker:
 
     # ------------------------------------------------------------------ validated API
     def _check(self, q: object, what: str) -> np.ndarray:
-        if isinstance(self.coal, _StaleBackend):
+        if isinstance(self._coal, _StaleBackend):
             raise StaleCheckerError(self.group.name)
         return as_configuration(q, self.group.size, f"{what} of group {self.group.name!r}")
 
@@ -350,7 +398,7 @@ class GroupChecker:
 
     def external_closest(self, q: np.ndarray) -> Closest | None:
         """The closest obstacle / other-arm pair at group vector ``q`` (Coal), or None."""
-        if isinstance(self.coal, _StaleBackend):
+        if isinstance(self._coal, _StaleBackend):
             raise StaleCheckerError(self.group.name)
         self.counter.queries += 1
         found = self.coal.external_closest(self.full(q))

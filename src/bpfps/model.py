@@ -265,6 +265,9 @@ class RobotModel:
         self.capsules = bool(capsules)
         self._visual_model: pin.GeometryModel | None = None
         self._scenes: weakref.WeakSet = weakref.WeakSet()  # told when the limits change
+        #: Robot-side results of checker set-up, reused by every scene of this robot (the
+        #: range-culled self pairs; keyed by group, ranges, the other joints and margin).
+        self.checker_cache: dict[tuple, object] = {}
         self._end_effectors = _srdf_end_effectors(srdf_root)
         self.named_configurations = {key: _reduce(full, model, q) for key, q in named_full.items()}
         self.groups: dict[str, JointGroup] = {}

@@ -385,8 +385,9 @@ class KernelGeometry(NamedTuple):
     """Everything the compiled kernel knows of one group's scene: one value, passed whole.
 
     Pairs are checked in *classes* (the march's unit, one proven radius each). A class is
-    the set of checked primitive pairs between two bodies -- a body being every primitive
-    on one link (a spherized link's dozens of spheres), or an obstacle -- with a *bound*
+    the set of checked primitive pairs between two bodies -- a body being the primitives
+    rigidly attached to one joint (a spherized link's dozens of spheres), or an obstacle
+    (:mod:`bpfps.collision.tables`) -- with a *bound*
     row for each side: a ball that contains the side's primitives (the primitive itself
     when a side has one). The bound rows give the class's lower bound on its distance
     (their own distance), its lever arms and its rates, so a class is refined to its

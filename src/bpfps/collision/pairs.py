@@ -122,47 +122,53 @@ def classify_pairs(model: pin.Model, geometry_model: pin.GeometryModel, margin: 
     names = [g.name for g in objects]
     supports = body_supports(model, geometry_model)
     reach = body_reach(model, geometry_model, supports)
-    external: list[int] = []
-    internal: list[int] = []
-    fixed: list[int] = []
+    # S[b, c]: configuration column c moves body b
+    moves = np.zeros((len(objects), model.nq), dtype=bool)
+    for b, joints in enumerate(supports):
+        for j in joints:
+            moves[b, model.joints[j].idx_q] = True
+    all_pairs = np.array(
+        [(p.first, p.second) for p in geometry_model.collisionPairs], dtype=np.int64
+    ).reshape(-1, 2)
+    first_moves = moves[all_pairs[:, 0]].any(axis=1)
+    second_moves = moves[all_pairs[:, 1]].any(axis=1)
+    fixed = np.flatnonzero(~first_moves & ~second_moves).tolist()
+    keep = first_moves | second_moves
     culled: list[tuple[str, str]] = []
     culled_clearance = math.inf
-    for k, pair in enumerate(geometry_model.collisionPairs):
-        first, second = supports[pair.first], supports[pair.second]
-        if not (first or second):
-            fixed.append(k)
+    balls: dict[int, tuple[np.ndarray, float] | None] = {}
+    centre_gap: dict[tuple[int, int], float] = {}  # (ball centre's joint, fixed body) → m
+    for k in np.flatnonzero(first_moves ^ second_moves).tolist():
+        i, f = (int(x) for x in (all_pairs[k] if first_moves[k] else all_pairs[k, ::-1]))
+        if i not in balls:
+            balls[i] = _reach_ball(model, objects[i])
+        ball = balls[i]
+        if ball is None:
             continue
-        if not (first and second):
-            bound = ball_lower_bound(model, objects[pair.first], objects[pair.second])
-            if bound - margin > CULL_DISTANCE_M:
-                culled.append((names[pair.first], names[pair.second]))
-                culled_clearance = min(culled_clearance, bound - margin)
-                continue
-        (internal if first & second else external).append(k)
-    order = external + internal
-    bodies = np.array(
-        [
-            (geometry_model.collisionPairs[k].first, geometry_model.collisionPairs[k].second)
-            for k in order
-        ],
-        dtype=np.int64,
-    ).reshape(-1, 2)
-    coef = np.zeros((len(order), model.nq))
-    owner = np.zeros((len(order), model.nq), dtype=np.int64)
-    for row, (i, k) in enumerate(bodies):
-        only_i, only_k = supports[i] - supports[k], supports[k] - supports[i]
-        for body, side, joints in ((i, 1, only_i), (k, 2, only_k)):
-            for j in joints:
-                column = model.joints[j].idx_q
-                coef[row, column] = reach[body, column]
-                owner[row, column] = side if reach[body, column] > 0.0 else 0
+        # the ball's distance is its centre's less its radius where that is positive (a
+        # ball that meets the body is never culled): one Coal call per centre and body
+        key = (int(model.supports[objects[i].parentJoint][1]), f)
+        if key not in centre_gap:
+            centre_gap[key] = _ball_distance((ball[0], 0.0), objects[f])
+        bound = centre_gap[key] - ball[1]
+        if bound - margin > CULL_DISTANCE_M:
+            culled.append((names[all_pairs[k, 0]], names[all_pairs[k, 1]]))
+            culled_clearance = min(culled_clearance, bound - margin)
+            keep[k] = False
+    both = first_moves & second_moves
+    order = np.concatenate([np.flatnonzero(keep & ~both), np.flatnonzero(keep & both)])
+    bodies = np.ascontiguousarray(all_pairs[order])
+    i, k = bodies[:, 0], bodies[:, 1]
+    only_i, only_k = moves[i] & ~moves[k], moves[k] & ~moves[i]
+    coef = np.where(only_i, reach[i], 0.0) + np.where(only_k, reach[k], 0.0)
+    owner = np.where(only_i & (reach[i] > 0.0), 1, 0) + np.where(only_k & (reach[k] > 0.0), 2, 0)
     return PairSet(
-        indices=np.array(order, dtype=np.int64),
+        indices=order.astype(np.int64),
         bodies=bodies,
-        names=tuple((names[i], names[k]) for i, k in bodies),
-        internal=np.array([False] * len(external) + [True] * len(internal), dtype=bool),
+        names=tuple((names[a], names[b]) for a, b in bodies.tolist()),
+        internal=both[order],
         coef=coef,
-        owner=owner,
+        owner=owner.astype(np.int64),
         body_reach=reach,
         fixed=tuple(fixed),
         culled=tuple(culled),
@@ -285,33 +291,46 @@ def body_reach(
     """
     supports = supports if supports is not None else body_supports(model, geometry_model)
     reach = np.zeros((geometry_model.ngeoms, model.nq))
+    chains: dict[int, list[tuple[int, np.ndarray | None, float | None]]] = {}
     for b, g in enumerate(geometry_model.geometryObjects):
         if not supports[b]:
             continue
+        if g.parentJoint not in chains:
+            chains[g.parentJoint] = _chain_terms(model, g.parentJoint)
         extent = float(np.linalg.norm(g.placement.translation)) + shape_extent(g.geometry)
-        chain = [j for j in model.supports[g.parentJoint] if j > 0]
-        for pos, j in enumerate(chain):
-            column = model.joints[j].idx_q
-            if _is_prismatic(model.joints[j]):
+        for column, axis, above in chains[g.parentJoint]:
+            if axis is None:  # prismatic
                 reach[b, column] = 1.0
-                continue
-            axis = joint_axis(model.joints[j])
-            below = chain[pos + 1 :]
-            if not below:
-                rho = (
-                    axis_distance(g, axis)
-                    if symmetric
-                    else _perp(g.placement.translation, axis) + shape_extent(g.geometry)
-                )
+            elif above is not None:
+                reach[b, column] = above + extent
+            elif symmetric:
+                reach[b, column] = axis_distance(g, axis)
             else:
-                rho = _perp(model.jointPlacements[below[0]].translation, axis)
-                rho += sum(
-                    float(np.linalg.norm(model.jointPlacements[i].translation)) for i in below[1:]
-                )
-                rho += sum(_travel(model, i) for i in below if _is_prismatic(model.joints[i]))
-                rho += extent
-            reach[b, column] = rho
+                reach[b, column] = _perp(g.placement.translation, axis) + shape_extent(g.geometry)
     return reach
+
+
+def _chain_terms(model: pin.Model, joint: int) -> list[tuple[int, np.ndarray | None, float | None]]:
+    """Per joint above (and at) ``joint``: (configuration column, axis or None for a
+    prismatic joint, the reach bound's part that does not depend on the body -- None for
+    ``joint`` itself, whose bodies' reach is their own distance from its axis)."""
+    chain = [j for j in model.supports[joint] if j > 0]
+    terms: list[tuple[int, np.ndarray | None, float | None]] = []
+    for pos, j in enumerate(chain):
+        column = model.joints[j].idx_q
+        if _is_prismatic(model.joints[j]):
+            terms.append((column, None, None))
+            continue
+        axis = joint_axis(model.joints[j])
+        below = chain[pos + 1 :]
+        if not below:
+            terms.append((column, axis, None))
+            continue
+        rho = _perp(model.jointPlacements[below[0]].translation, axis)
+        rho += sum(float(np.linalg.norm(model.jointPlacements[i].translation)) for i in below[1:])
+        rho += sum(_travel(model, i) for i in below if _is_prismatic(model.joints[i]))
+        terms.append((column, axis, rho))
+    return terms
 
 
 def ball_lower_bound(model: pin.Model, a: pin.GeometryObject, b: pin.GeometryObject) -> float:
@@ -325,23 +344,37 @@ def ball_lower_bound(model: pin.Model, a: pin.GeometryObject, b: pin.GeometryObj
     moving, fixed = (a, b) if a.parentJoint else (b, a)
     if fixed.parentJoint != 0 or moving.parentJoint == 0:
         return -math.inf
+    return _ball_distance(_reach_ball(model, moving), fixed)
+
+
+def _reach_ball(model: pin.Model, moving: pin.GeometryObject) -> tuple[np.ndarray, float] | None:
+    """The fixed ball (centre, radius) that holds a moving body in every configuration (see
+    :func:`ball_lower_bound`), or None when a prismatic joint moves it."""
     chain = [j for j in model.supports[moving.parentJoint] if j > 0]
     if any(_is_prismatic(model.joints[j]) for j in chain):
-        return -math.inf
+        return None
     origin = model.jointPlacements[chain[0]].translation
     radius = sum(float(np.linalg.norm(model.jointPlacements[i].translation)) for i in chain[1:])
     radius += float(np.linalg.norm(moving.placement.translation)) + shape_extent(moving.geometry)
+    return np.array(origin), radius
+
+
+def _ball_distance(ball: tuple[np.ndarray, float] | None, fixed: pin.GeometryObject) -> float:
+    """Coal's distance from a ball (None: no ball, -inf) to a fixed body, m."""
+    if ball is None:
+        return -math.inf
     result = coal.DistanceResult()
+    tiny = 1e-12  # a point: Coal's sphere of (next to) no radius
     return float(
         coal.distance(
-            coal.Sphere(radius),
-            coal.Transform3s(np.eye(3), origin),
+            coal.Sphere(max(ball[1], tiny)),
+            coal.Transform3s(np.eye(3), ball[0]),
             fixed.geometry,
             coal.Transform3s(fixed.placement.rotation, fixed.placement.translation),
             coal.DistanceRequest(),
             result,
         )
-    )
+    ) - (tiny if ball[1] < tiny else 0.0)
 
 
 def _travel(model: pin.Model, joint: int) -> float:

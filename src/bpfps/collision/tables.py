@@ -4,11 +4,12 @@
 pairs (:class:`bpfps.collision.pairs.PairSet`) into one
 :class:`~bpfps.collision.kernel.KernelGeometry`: the value every compiled entry point takes.
 
-The hierarchy. Every primitive (a sphere, capsule or fixed box) on one link of the robot
-belongs to one *body*: a spherized link's dozens of spheres, or a capsule robot's single
-capsule. A body of several primitives gets a bound ball (in its joint's frame) that contains
-them all. The checked primitive pairs between two bodies form one *class*; the class's
-bound rows are the two bodies' balls (a single primitive is its own bound). The kernel
+The hierarchy. The primitives (spheres, capsules) rigidly attached to one joint of the
+robot form one *body*: a spherized link's dozens of spheres with the links fixed to it, or
+a capsule robot's single capsule; a fixed box or an obstacle is a body of its own. A body
+of several primitives gets a bound ball (in its joint's frame) that contains them all.
+The checked primitive pairs between two bodies form one *class*; the class's bound rows
+are the two bodies' balls (a single primitive is its own bound). The kernel
 measures a class's bound first and its pairs only when the bound is not enough, and the
 certified march keeps one proven radius per class, from the bound rows' levers and rates.
 The bound rows' reach is taken without the symmetry exemption of
@@ -44,13 +45,20 @@ class Tables(NamedTuple):
 
 
 def _bodies(geometry_model: pin.GeometryModel, bd: np.ndarray) -> list[int]:
-    """The body of each geometry object: moving spheres and capsules on one frame share
-    one; every other object is a body of its own."""
+    """The body of each geometry object: the spheres and capsules rigidly attached to one
+    joint share one (a spherized link and the links fixed to it: a gripper's fingers), and
+    so do those of one fixed robot frame (a torso); every other object (a box, an
+    obstacle) is a body of its own. Measured per query on the spherized Baxter: 181
+    classes by joint, 691 by frame, 739 with a body per primitive."""
     keys: dict[tuple, int] = {}
     out = []
     for i, g in enumerate(geometry_model.geometryObjects):
-        shared = g.parentJoint > 0 and bd[i, 1] == 0.0
-        key = ("frame", g.parentJoint, g.parentFrame) if shared else ("own", i)
+        if bd[i, 1] == 0.0 and g.parentJoint > 0:
+            key: tuple = ("joint", g.parentJoint)
+        elif bd[i, 1] == 0.0 and g.parentFrame > 0:  # a fixed part of the robot
+            key = ("frame", g.parentFrame)
+        else:
+            key = ("own", i)
         out.append(keys.setdefault(key, len(keys)))
     return out
 
@@ -78,7 +86,7 @@ def kernel_geometry(
         geometry_model: its geometry (robot bodies and obstacles).
         pairs: the classified pairs to check.
         margin: the safety margin, m.
-        hierarchy: group a link's primitives into one body with a bound ball (False: one
+        hierarchy: group a joint's primitives into one body with a bound ball (False: one
             class per pair, each pair its own bound, as the bounded back-end needs).
 
     Raises:
