@@ -254,7 +254,9 @@ class Scene:
         """
         g = self.robot.group(group)
         q_full = self.robot.neutral() if fixed is None else self.check_full(fixed, "fixed")
-        key = (group, q_full.tobytes(), backend, tuple(ignore))
+        others = q_full.copy()
+        others[g.q_indices] = 0.0  # the group's own values do not change its checker
+        key = (group, others.tobytes(), backend, tuple(ignore))
         if key not in self._checkers:
             for name in ignore:
                 self.robot.group(name)  # raises UnknownNameError

@@ -92,17 +92,25 @@ def _problem_runner(
     resolution: float,
     rrtstar_time_s: float,
 ) -> tuple[dict[str, Callable[[int], tuple[object, float]]], object]:
-    """Per planner a function seed → (result, seconds), all on one scene and checker."""
+    """Per planner a function seed → (result, seconds), all on one scene and checker. A
+    scenario with ``[[problems]]`` gives seed s its problem s mod their number (the same
+    problem to every planner)."""
     scenario = load_scenario(scenario_name)
-    start, goal, fixed = scenario.endpoints(group)
     scene = scenario.scene
-    checker = scene.checker(group, fixed=fixed)
+    count = len(scenario.problems) if group == scenario.group else 0
+
+    def endpoints(seed: int):
+        return scenario.endpoints(group, seed % count if count else None)
+
+    _, _, fixed = endpoints(0)
+    checker = scene.checker(group, fixed=fixed)  # the same for every problem of the group
     lower, upper = checker.group.lower, checker.group.upper
     ours = default_options(max_time_s=time_s)
     rrtc = joint_space_planners(max_time_s=time_s)["RRT-Connect"]
 
     def bpfps(options):
         def run(seed: int):
+            start, goal, fixed = endpoints(seed)
             plan = plan_arm(scene, group, start, goal, options, seed, fixed)
             return plan, plan.wall_time_s
 
@@ -110,6 +118,7 @@ def _problem_runner(
 
     def ompl(name: str, budget: float):
         def run(seed: int):
+            start, goal, _ = endpoints(seed)
             r = baselines.plan_ompl(
                 lower, upper, checker.is_valid, start, goal, name, budget, resolution, seed
             )
@@ -118,6 +127,7 @@ def _problem_runner(
         return run
 
     def pyroboplan(seed: int):
+        start, goal, _ = endpoints(seed)
         r = baselines.plan_pyroboplan(
             lower, upper, checker.is_valid, start, goal, time_s, resolution, seed
         )

@@ -1,0 +1,205 @@
+"""Spherized robots on the compiled kernel: the body hierarchy, its certificate, set-up."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from bpfps.collision import kernel
+from bpfps.errors import ModelFileError, UnknownNameError
+from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+from bpfps.model import load_spherized_robot
+from bpfps.recheck import PathRecheck
+from bpfps.scenario import load_scenario
+
+#: The marked run's segments per robot (``BPFPS_FUZZ=1`` and more: 10,000 within 1 cm).
+NEAR_SEGMENTS = 10_000 if os.environ.get("BPFPS_FUZZ") else 60
+
+
+@pytest.fixture(scope="module")
+def bin_scenario():
+    return load_scenario("panda-spheres-bin")
+
+
+@pytest.fixture(scope="module")
+def bookshelf():
+    return load_scenario("baxter-spheres-bookshelf")
+
+
+def test_spherized_robots_load_every_sphere_and_run_on_the_kernel_with_a_body_hierarchy():
+    panda = load_spherized_robot("panda")
+    assert panda.collision_model.ngeoms == 59
+    assert panda.group("panda_arm").size == 7
+    baxter = load_spherized_robot("baxter")
+    assert baxter.collision_model.ngeoms == 75
+    assert baxter.group("both_arms").size == 14
+    with pytest.raises(UnknownNameError, match="spherized robot 'fetch'"):
+        load_spherized_robot("fetch")
+
+
+def test_a_class_is_every_pair_between_two_bodies_and_its_ball_contains_them(bin_scenario):
+    checker = bin_scenario.scene.checker("panda_arm")
+    assert checker.backend_name == "kernel"
+    geo = checker.backend.geo
+    sizes = geo.cls[:, 3] - geo.cls[:, 2]
+    assert sizes.sum() == checker.pairs.size and sizes.max() > 1
+    assert geo.cls.shape[0] < checker.pairs.size / 5  # far fewer classes than pairs
+    # every primitive of a class lies inside the ball its bound row is, at any pose
+    rng = np.random.default_rng(0)
+    rot, pos = np.empty((geo.jt.shape[0], 3, 3)), np.empty((geo.jt.shape[0], 3))
+    world = np.empty((geo.bd.shape[0], 6))
+    for _ in range(20):
+        q = rng.uniform(checker.group.lower, checker.group.upper)
+        kernel.forward(geo.jt, q, rot, pos)
+        kernel.place_bodies(geo.bd, rot, pos, world)
+        for c in range(geo.cls.shape[0]):
+            for side in (0, 1):
+                ball = geo.cls[c, side]
+                centre, radius = world[ball, :3], geo.bd[ball, 2]
+                for p in range(geo.cls[c, 2], geo.cls[c, 3]):
+                    prim = geo.pr[p, side]
+                    if geo.bd[prim, 1] != 0.0 or prim == ball:
+                        continue
+                    far = max(
+                        np.linalg.norm(world[prim, :3] - centre),
+                        np.linalg.norm(world[prim, 3:6] - centre),
+                    )
+                    assert far + geo.bd[prim, 2] <= radius + 1e-9
+
+
+def test_kernel_state_checks_and_clearances_equal_coal_on_the_spherized_panda(bin_scenario):
+    checker = bin_scenario.scene.checker("panda_arm")
+    rng = np.random.default_rng(1)
+    valid = 0
+    for _ in range(300):
+        q = rng.uniform(checker.group.lower, checker.group.upper)
+        assert checker.is_valid(q) == checker.coal.is_collision_free(q)
+        kernel_min = float(checker.backend.kernel_clearances(q).min())
+        k, gd = checker.coal.all_distances(q)
+        coal_min = gd.distanceResults[k].min_distance - checker.margin
+        if coal_min > 1e-6:  # Coal reports penetration depth otherwise
+            assert kernel_min == pytest.approx(coal_min, abs=1e-9)
+            valid += 1
+    assert valid > 50
+
+
+def _near_segments(scenario, group, segments, rng):
+    """Certified segments that start within 1 cm of contact, re-checked by Coal collision on
+    the full model every 0.002 rad: returns (certified, refused)."""
+    _start, _, fixed = scenario.endpoints(group, 0)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    g = checker.group
+    recheck = PathRecheck(scenario.scene, group, fixed)
+    certified = refused = tries = 0
+    while certified < segments and tries < 2000 * segments:
+        tries += 1
+        a = rng.uniform(g.lower, g.upper)
+        if not (checker.is_valid(a) and min(checker.clearances(a)) < 0.01):
+            continue
+        d = rng.normal(size=g.size)
+        b = np.clip(a + rng.uniform(0.02, 0.4) * d / np.linalg.norm(d), g.lower, g.upper)
+        if checker.certify_segment(a, b).free:
+            certified += 1
+            assert recheck.path(np.stack([a, b]), 0.002).free, (a.tolist(), b.tolist())
+        else:
+            refused += 1
+    return certified, refused
+
+
+@pytest.mark.parametrize("name, group", [("panda-spheres-bin", "panda_arm")])
+def test_certified_segments_within_a_centimetre_of_contact_are_free(name, group):
+    certified, refused = _near_segments(
+        load_scenario(name), group, NEAR_SEGMENTS, np.random.default_rng(2)
+    )
+    assert certified == NEAR_SEGMENTS
+    assert refused > 0  # near contact some are refused: the test reaches the edge
+
+
+def test_certified_baxter_segments_within_a_centimetre_of_contact_are_free(bookshelf):
+    certified, _ = _near_segments(
+        bookshelf, "both_arms", max(NEAR_SEGMENTS // 3, 20), np.random.default_rng(3)
+    )
+    assert certified == max(NEAR_SEGMENTS // 3, 20)
+
+
+def test_a_distance_that_is_not_a_number_is_contact_everywhere(bin_scenario):
+    checker = bin_scenario.scene.checker("panda_arm")
+    geo = checker.backend.geo
+    bd = geo.bd.copy()
+    box = int(np.flatnonzero(bd[:, 1] == 1.0)[0])
+    bd[box, 3] = np.nan  # an obstacle's centre
+    broken = geo._replace(bd=bd)
+    q = bin_scenario.endpoints("panda_arm", 0)[0]
+    assert checker.is_valid(q)
+    rot, pos = np.empty((geo.jt.shape[0], 3, 3)), np.empty((geo.jt.shape[0], 3))
+    world = np.empty((bd.shape[0], 6))
+    assert not kernel.is_free(broken, q, rot, pos, world)
+    free, _ = kernel.certify_segment(broken, q, q + 0.01, 1e-4, 1000, 0)
+    assert not free
+    values, _ = kernel.batch_min_clearance(broken, np.stack([q, q]))
+    assert not np.any(values > 0.0)  # contact, or not a number: never free
+
+
+@pytest.mark.parametrize(
+    "name", ["panda-spheres-shelf", "panda-spheres-bin", "baxter-spheres-bookshelf"]
+)
+def test_the_spherized_scenarios_hold_thirty_valid_problems(name):
+    scenario = load_scenario(name)
+    assert len(scenario.problems) == 30
+    checker = scenario.scene.checker(scenario.group)
+    for k in range(len(scenario.problems)):
+        start, goal, _ = scenario.endpoints(scenario.group, k)
+        assert checker.is_valid(start) and checker.is_valid(goal)
+    with pytest.raises(UnknownNameError, match="problem"):
+        scenario.endpoints(scenario.group, 30)
+
+
+@pytest.mark.parametrize("name", ["panda-spheres-shelf", "panda-spheres-bin"])
+def test_the_spherized_panda_plans_its_problems_at_the_defaults_and_passes_the_recheck(name):
+    scenario = load_scenario(name)
+    for k in range(4):
+        start, goal, fixed = scenario.endpoints(scenario.group, k)
+        plan = plan_arm(
+            scenario.scene,
+            scenario.group,
+            start,
+            goal,
+            rng=k,
+            fixed=fixed,
+            recheck_resolution=RECHECK_RESOLUTION_RAD,
+        )
+        assert plan.result.success, (k, plan.result.status)
+        assert plan.recheck is not None and plan.recheck.free
+
+
+def test_a_new_scene_of_the_same_robot_reuses_the_robots_range_culled_pairs(bin_scenario):
+    robot = bin_scenario.robot
+    bin_scenario.scene.checker("panda_arm")
+    cached = dict(robot.checker_cache)
+    assert cached  # the robot's self pairs, culled once
+    scene = type(bin_scenario.scene)(robot, bin_scenario.scene.safety_margin_m)
+    scene.add_box("table", [0.5, 0.0, -0.05], [1.0, 1.0, 0.02], pin.SE3.Identity().rotation)
+    fresh = scene.checker("panda_arm")
+    assert robot.checker_cache == cached
+    first = bin_scenario.scene.checker("panda_arm").pairs
+    internal = {n for n, i in zip(first.names, first.internal, strict=True) if i}
+    assert internal == {
+        n for n, i in zip(fresh.pairs.names, fresh.pairs.internal, strict=True) if i
+    }
+
+
+def test_scenario_problems_are_validated(tmp_path):
+    path = tmp_path / "s.toml"
+    body = '[robot]\nspherized = "panda"\ngroup = "panda_arm"\n'
+    path.write_text('name = "s"\n' + body + "[[problems]]\nstart_deg = [0, 0]\n")
+    with pytest.raises(ModelFileError, match="exactly start_deg and goal_deg"):
+        load_scenario(path)
+    path.write_text('name = "s"\nproblems = 3\n' + body)
+    with pytest.raises(ModelFileError, match="array of tables"):
+        load_scenario(path)
+    path.write_text('name = "s"\n' + body + '[[problems]]\nstart_deg = ["a"]\ngoal_deg = [0]\n')
+    with pytest.raises(ModelFileError, match="list of numbers"):
+        load_scenario(path)
