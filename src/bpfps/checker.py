@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from bpfps.collision.backends import BoundedCoalBackend, CoalBackend, KernelBackend
 from bpfps.collision.kernel import KernelUnsupported
-from bpfps.collision.pairs import PairSet, classify_pairs, range_cull
+from bpfps.collision.pairs import PairSet, classify_pairs, range_cull_cached
 from bpfps.collision.validators import (
     CertifiedMotionValidator,
     Count,
@@ -185,7 +185,13 @@ class GroupChecker:
             return self.coal
         if backend in ("auto", "kernel"):
             try:
-                return KernelBackend(self.model, self.geometry_model, self.pairs, self.margin)
+                return KernelBackend(
+                    self.model,
+                    self.geometry_model,
+                    self.pairs,
+                    self.margin,
+                    self.scene.robot.collision_model.ngeoms,
+                )
             except KernelUnsupported as exc:
                 if backend == "kernel":
                     raise OptionError(
@@ -206,9 +212,9 @@ class GroupChecker:
         return self.coal
 
     def _range_culled(self, classified: PairSet, fixed: np.ndarray) -> PairSet:
-        """:func:`~bpfps.collision.pairs.range_cull` of the self pairs, computed once per
-        robot, group, ranges, other joints and margin (they do not depend on the scene's
-        obstacles): a new scene of the same robot reuses the list."""
+        """The range-culled self pairs, computed once per robot, group, ranges, other joints
+        and margin (:func:`~bpfps.collision.pairs.range_cull_cached`): a new scene of the
+        same robot reuses the list."""
         robot = self.scene.robot
         others = np.setdiff1d(np.arange(robot.model.nq), self.group.q_indices)
         key = (
@@ -219,21 +225,8 @@ class GroupChecker:
             np.asarray(fixed, dtype=np.float64)[others].tobytes(),
             self.margin,
         )
-        dropped = robot.checker_cache.get(key)
-        if dropped is None:
-            culled = range_cull(self.model, self.geometry_model, classified, self.margin)
-            robot.checker_cache[key] = dict(culled.range_culled)
-            return culled
-        keep = np.array([name not in dropped for name in classified.names], dtype=bool)
-        if keep.all():
-            return classified
-        names = [name for name in classified.names if name in dropped]
-        return PairSet(
-            **{
-                **classified.subset(keep).__dict__,
-                "range_culled": classified.range_culled
-                + tuple((name, dropped[name]) for name in names),
-            }
+        return range_cull_cached(
+            robot.checker_cache, key, self.model, self.geometry_model, classified, self.margin
         )
 
     def _fixed_clearance(self) -> float:

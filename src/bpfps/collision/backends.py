@@ -55,8 +55,9 @@ class _KernelTables:
         pairs: PairSet,
         margin: float,
         hierarchy: bool,
+        robot_bodies: int = 0,
     ) -> None:
-        tables = kernel_geometry(model, bodies, pairs, margin, hierarchy)  # KernelUnsupported
+        tables = kernel_geometry(model, bodies, pairs, margin, hierarchy, robot_bodies)
         self.geo = geo = tables.geo
         self.jt, self.bd = geo.jt, geo.bd
         #: The :class:`PairSet` row of each kernel pair row, and the internal classes.
@@ -71,9 +72,7 @@ class _KernelTables:
     def kernel_clearances(self, q: np.ndarray) -> np.ndarray:
         """Every class's exact clearance at ``q`` (a buffer, overwritten by the next
         call; with one class per pair, every pair's)."""
-        kernel.class_clearances(
-            self.geo, writable(q), self._mask, self._out, self._rot, self._pos, self._world
-        )
+        kernel.clearances_into(*self.geo, writable(q), self._out)
         return self._out
 
 
@@ -575,7 +574,9 @@ def writable(x: np.ndarray) -> np.ndarray:
 
 
 class KernelBackend(_KernelTables):
-    """The compiled kernel for one group (same interface as :class:`CoalBackend`).
+    """The compiled kernel for one group (same interface as :class:`CoalBackend`);
+    ``robot_bodies``: how many of the first geometry objects are the robot's (see
+    :func:`bpfps.collision.tables.kernel_geometry`).
 
     Raises:
         KernelUnsupported: the model or geometry holds what the kernel does not cover.
@@ -584,9 +585,14 @@ class KernelBackend(_KernelTables):
     name = "kernel"
 
     def __init__(
-        self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
+        self,
+        model: pin.Model,
+        geometry_model: pin.GeometryModel,
+        pairs: PairSet,
+        margin: float,
+        robot_bodies: int = 0,
     ) -> None:
-        self._tables(model, geometry_model, pairs, margin, hierarchy=True)
+        self._tables(model, geometry_model, pairs, margin, True, robot_bodies)
         self.model = model
         self.geometry_model = geometry_model
         self.pairs = pairs
@@ -622,7 +628,7 @@ class KernelBackend(_KernelTables):
         _WARM["kernel"] = True
 
     def is_collision_free(self, q: np.ndarray) -> bool:
-        return kernel.is_free(self.geo, writable(q), self._rot, self._pos, self._world)
+        return kernel.is_free_at(*self.geo, writable(q))
 
     def external_clearance(self, q: np.ndarray) -> float:
         out = self.kernel_clearances(q)
@@ -639,8 +645,8 @@ class KernelBackend(_KernelTables):
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
     ) -> tuple[bool, int]:
-        return kernel.certify_segment(
-            self.geo, writable(a), writable(b), least, max_queries, probe_count
+        return kernel.certify_from(
+            *self.geo, writable(a), writable(b), least, max_queries, probe_count
         )
 
     def advance(
@@ -653,8 +659,8 @@ class KernelBackend(_KernelTables):
         max_steps: int,
         min_radius: float,
     ) -> tuple[float, int]:
-        return kernel.advance_segment(
-            self.geo,
+        return kernel.advance_from(
+            *self.geo,
             writable(a),
             writable(b),
             least,
@@ -677,8 +683,8 @@ class KernelBackend(_KernelTables):
         min_radius: float,
     ) -> tuple[float, int, np.ndarray, bool]:
         """:func:`bpfps.collision.kernel.extend_segment`: steer and certify in one call."""
-        return kernel.extend_segment(
-            self.geo,
+        return kernel.extend_from(
+            *self.geo,
             writable(near),
             writable(toward),
             float(length),

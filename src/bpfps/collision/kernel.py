@@ -629,6 +629,32 @@ def is_free(geo, q, rot, pos, world):  # pragma: no cover - compiled
     return class_distances(geo, world, every, unstored, 0.0, 0, 0.0) < 0
 
 
+@nb.njit(cache=True, inline="always")
+def _balls(bd, world, balls, moving_only):  # pragma: no cover - compiled
+    """``balls[b]`` = (centre, radius) of a ball around every body row (a box's own bounding
+    ball); with ``moving_only`` the rows on the universe are left as they are."""
+    for b in range(bd.shape[0]):
+        if moving_only and bd[b, 0] < 0.0:
+            continue
+        if bd[b, 1] == 1.0:
+            hx, hy, hz = bd[b, 6], bd[b, 7], bd[b, 8]
+            balls[b, 0], balls[b, 1], balls[b, 2] = bd[b, 3], bd[b, 4], bd[b, 5]
+            balls[b, 3] = math.sqrt(hx * hx + hy * hy + hz * hz)
+            continue
+        for r in range(3):
+            balls[b, r] = 0.5 * (world[b, r] + world[b, 3 + r])
+        balls[b, 3] = bd[b, 9] + bd[b, 2]
+
+
+@nb.njit(cache=True, inline="always")
+def _apart(balls, a, b, low):  # pragma: no cover - compiled
+    """True when the balls of rows a and b are at least ``low`` apart."""
+    dx = balls[a, 0] - balls[b, 0]
+    dy = balls[a, 1] - balls[b, 1]
+    dz = balls[a, 2] - balls[b, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - balls[a, 3] - balls[b, 3] >= low
+
+
 @nb.njit(cache=True)
 def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     """Smallest clearance of each configuration ``qs[n]`` and the pair row (in ``geo.pr``)
@@ -644,12 +670,14 @@ def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
     world = np.empty((bd.shape[0], 6))
+    balls = np.empty((bd.shape[0], 4))
     best = np.empty(n)
     which = np.empty(n, dtype=np.int64)
     closest = 0
     for m in range(n):
         forward(geo.jt, qs[m], rot, pos)
         place_bodies(bd, rot, pos, world)
+        _balls(bd, world, balls, m > 0)  # the fixed rows' balls once
         low = math.inf
         arg = -1
         first = closest
@@ -659,11 +687,12 @@ def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
                 continue
             if low != low:  # a distance that is not a number: it stays the answer
                 break
-            if low < math.inf and ball_gap(bd, world, cls[c, 0], cls[c, 1]) >= low:
-                continue
-            for p in range(cls[c, 2], cls[c, 3]):
+            start, end = cls[c, 2], cls[c, 3]
+            if end - start > 1 and _apart(balls, cls[c, 0], cls[c, 1], low):
+                continue  # one pair: its own test below
+            for p in range(start, end):
                 a, b = pr[p, 0], pr[p, 1]
-                if low < math.inf and ball_gap(bd, world, a, b) >= low:
+                if _apart(balls, a, b, low):
                     continue
                 d = body_distance(bd, world, a, b)
                 if not d >= low:
@@ -1214,3 +1243,128 @@ def clearances_at(geo, q, out):  # pragma: no cover - compiled
     world = np.empty((geo.bd.shape[0], 6))
     mask = np.ones(geo.cls.shape[0], dtype=np.bool_)
     class_clearances(geo, q, mask, out, rot, pos, world)
+
+
+# --------------------------------------------------------------------------- from Python
+# numba types a named tuple argument in Python (about 3 µs a call: as much as a state
+# check), but arrays in C. The calls Python makes per state or per motion therefore take
+# the fields of a KernelGeometry one by one (``*geo``) and rebuild it here, at no cost.
+
+
+@nb.njit(cache=True)
+def is_free_at(jt, bd, pr, cls, bound, coef, owner, reach, margin, q):  # pragma: no cover
+    """:func:`is_free` from Python (``*geo, q``), with scratch of its own."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    rot = np.empty((jt.shape[0], 3, 3))
+    pos = np.empty((jt.shape[0], 3))
+    world = np.empty((bd.shape[0], 6))
+    return is_free(geo, q, rot, pos, world)
+
+
+@nb.njit(cache=True)
+def clearances_into(jt, bd, pr, cls, bound, coef, owner, reach, margin, q, out):  # pragma: no cover
+    """:func:`clearances_at` from Python (``*geo, q, out``)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    clearances_at(geo, q, out)
+
+
+@nb.njit(cache=True)
+def certify_from(
+    jt, bd, pr, cls, bound, coef, owner, reach, margin, a, b, least, max_queries, probe_count
+):  # pragma: no cover
+    """:func:`certify_segment` from Python (``*geo, ...``)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    return certify_segment(geo, a, b, least, max_queries, probe_count)
+
+
+@nb.njit(cache=True)
+def advance_from(
+    jt,
+    bd,
+    pr,
+    cls,
+    bound,
+    coef,
+    owner,
+    reach,
+    margin,
+    a,
+    b,
+    least,
+    max_queries,
+    probe_count,
+    max_steps,
+    min_radius,
+):  # pragma: no cover
+    """:func:`advance_segment` from Python (``*geo, ...``)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    return advance_segment(geo, a, b, least, max_queries, probe_count, max_steps, min_radius)
+
+
+@nb.njit(cache=True)
+def extend_from(
+    jt,
+    bd,
+    pr,
+    cls,
+    bound,
+    coef,
+    owner,
+    reach,
+    margin,
+    near,
+    toward,
+    length,
+    certified,
+    least,
+    max_queries,
+    probe_resolution,
+    max_steps,
+    min_radius,
+):  # pragma: no cover
+    """:func:`extend_segment` from Python (``*geo, ...``)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    return extend_segment(
+        geo,
+        near,
+        toward,
+        length,
+        certified,
+        least,
+        max_queries,
+        probe_resolution,
+        max_steps,
+        min_radius,
+    )
+
+
+@nb.njit(cache=True)
+def certify_spacetime_from(
+    jt,
+    bd,
+    pr,
+    cls,
+    bound,
+    coef,
+    owner,
+    reach,
+    margin,
+    mine,
+    theirs,
+    qa,
+    qb,
+    ta,
+    tb,
+    acc,
+    cruise,
+    ramp,
+    traj,
+    least,
+    max_queries,
+    probe_count,
+):  # pragma: no cover
+    """:func:`certify_spacetime` from Python (``*geo, ...``)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    return certify_spacetime(
+        geo, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj, least, max_queries, probe_count
+    )

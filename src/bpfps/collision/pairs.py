@@ -226,6 +226,35 @@ def range_cull(
     return PairSet(**{**culled.__dict__, "range_culled": pairs.range_culled + tuple(dropped)})
 
 
+def range_cull_cached(
+    cache: dict,
+    key: tuple,
+    model: pin.Model,
+    geometry_model: pin.GeometryModel,
+    pairs: PairSet,
+    margin: float,
+) -> PairSet:
+    """:func:`range_cull` with its result kept in ``cache`` under ``key``: the dropped
+    pairs' names and bounds. Range-culled pairs are self pairs of the robot, so a key that
+    names the robot's group, its ranges, the other joints' values and the margin lets every
+    scene of that robot reuse the list."""
+    dropped = cache.get(key)
+    if dropped is None:
+        culled = range_cull(model, geometry_model, pairs, margin)
+        cache[key] = dict(culled.range_culled)
+        return culled
+    keep = np.array([name not in dropped for name in pairs.names], dtype=bool)
+    if keep.all():
+        return pairs
+    names = [name for name in pairs.names if name in dropped]
+    return PairSet(
+        **{
+            **pairs.subset(keep).__dict__,
+            "range_culled": pairs.range_culled + tuple((n, dropped[n]) for n in names),
+        }
+    )
+
+
 def _grid_evaluator(model: pin.Model, geometry_model: pin.GeometryModel):
     """A function (pair bodies (n, 2), pair indices (n,), configurations) → each pair's
     smallest distance over them (n,): the compiled kernel where it covers the geometry

@@ -29,6 +29,10 @@ import pinocchio as pin
 from bpfps.collision import kernel
 from bpfps.collision.pairs import PairSet, body_reach, body_supports
 
+#: A joint's primitives form one body from this many on: a ball around two capsules proves
+#: less than each of them does (the PUMA's forearm and wrist capsules: +5 % queries).
+MIN_BODY_PRIMITIVES = 3
+
 
 class Tables(NamedTuple):
     """A group's kernel geometry and how its rows relate to the pair set.
@@ -44,23 +48,31 @@ class Tables(NamedTuple):
     class_internal: np.ndarray
 
 
-def _bodies(geometry_model: pin.GeometryModel, bd: np.ndarray) -> list[int]:
+def _bodies(geometry_model: pin.GeometryModel, bd: np.ndarray, robot_bodies: int) -> list[int]:
     """The body of each geometry object: the spheres and capsules rigidly attached to one
     joint share one (a spherized link and the links fixed to it: a gripper's fingers), and
     so do those of one fixed robot frame (a torso); every other object (a box, an
-    obstacle) is a body of its own. Measured per query on the spherized Baxter: 181
+    obstacle) is a body of its own. The first ``robot_bodies`` objects are the robot's
+    (a scene's obstacles follow them). Measured per query on the spherized Baxter: 181
     classes by joint, 691 by frame, 739 with a body per primitive."""
-    keys: dict[tuple, int] = {}
-    out = []
-    for i, g in enumerate(geometry_model.geometryObjects):
+    objects = geometry_model.geometryObjects
+
+    def shared(i: int, g: pin.GeometryObject) -> tuple:
         if bd[i, 1] == 0.0 and g.parentJoint > 0:
-            key: tuple = ("joint", g.parentJoint)
-        elif bd[i, 1] == 0.0 and g.parentFrame > 0:  # a fixed part of the robot
-            key = ("frame", g.parentFrame)
-        else:
-            key = ("own", i)
-        out.append(keys.setdefault(key, len(keys)))
-    return out
+            return ("joint", g.parentJoint)
+        if bd[i, 1] == 0.0 and i < robot_bodies:  # a fixed part of the robot
+            return ("frame", g.parentFrame)
+        return ("own", i)
+
+    wanted = [shared(i, g) for i, g in enumerate(objects)]
+    counts: dict[tuple, int] = {}
+    for key in wanted:
+        counts[key] = counts.get(key, 0) + 1
+    keys: dict[tuple, int] = {}
+    return [
+        keys.setdefault(key if counts[key] >= MIN_BODY_PRIMITIVES else ("own", i), len(keys))
+        for i, key in enumerate(wanted)
+    ]
 
 
 def _ball(rows: np.ndarray) -> tuple[np.ndarray, float]:
@@ -78,6 +90,7 @@ def kernel_geometry(
     pairs: PairSet,
     margin: float,
     hierarchy: bool = True,
+    robot_bodies: int = 0,
 ) -> Tables:
     """The kernel's geometry of a group (see the module docstring).
 
@@ -88,16 +101,27 @@ def kernel_geometry(
         margin: the safety margin, m.
         hierarchy: group a joint's primitives into one body with a bound ball (False: one
             class per pair, each pair its own bound, as the bounded back-end needs).
+        robot_bodies: how many of the first geometry objects are the robot's (its fixed
+            parts are grouped by frame; the objects after them, obstacles, never are).
 
     Raises:
         KernelUnsupported: joints or bodies the kernel does not cover.
     """
     return _tables(
-        model, geometry_model, pairs.bodies, pairs.internal, pairs.body_reach, margin, hierarchy
+        model,
+        geometry_model,
+        pairs.bodies,
+        pairs.internal,
+        pairs.body_reach,
+        margin,
+        hierarchy,
+        robot_bodies,
     )
 
 
-def scene_geometry(model: pin.Model, geometry_model: pin.GeometryModel, margin: float) -> Tables:
+def scene_geometry(
+    model: pin.Model, geometry_model: pin.GeometryModel, margin: float, robot_bodies: int = 0
+) -> Tables:
     """The kernel's geometry of every collision pair of a model, in ``collisionPairs``'
     order (for state checks and replays over the whole scene), with the hierarchy: its
     ``pr`` rows are the pairs' indices after :attr:`Tables.pair_rows`.
@@ -110,15 +134,24 @@ def scene_geometry(model: pin.Model, geometry_model: pin.GeometryModel, margin: 
     ).reshape(-1, 2)
     reach = body_reach(model, geometry_model)
     internal = np.zeros(len(bodies), dtype=bool)
-    return _tables(model, geometry_model, bodies, internal, reach, margin, True)
+    return _tables(model, geometry_model, bodies, internal, reach, margin, True, robot_bodies)
 
 
-def _tables(model, geometry_model, pair_bodies, pair_internal, body_reach_rows, margin, hierarchy):
+def _tables(
+    model,
+    geometry_model,
+    pair_bodies,
+    pair_internal,
+    body_reach_rows,
+    margin,
+    hierarchy,
+    robot_bodies,
+):
     jt = kernel.joint_rows(model)
     prims = kernel.body_rows(geometry_model)
     n_prims = prims.shape[0]
     reach = np.array(body_reach_rows, dtype=np.float64)
-    body = _bodies(geometry_model, prims) if hierarchy else list(range(n_prims))
+    body = _bodies(geometry_model, prims, robot_bodies) if hierarchy else list(range(n_prims))
     members: dict[int, list[int]] = {}
     for i, b in enumerate(body):
         members.setdefault(b, []).append(i)

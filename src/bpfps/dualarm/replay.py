@@ -171,7 +171,9 @@ def replay(
     values = which = None
     if backend != "coal":
         try:
-            tables = scene_geometry(robot.model, gm, scene.safety_margin_m)
+            tables = scene_geometry(
+                robot.model, gm, scene.safety_margin_m, robot.collision_model.ngeoms
+            )
             values, rows = kernel.batch_min_clearance(tables.geo, np.ascontiguousarray(qs))
             which = tables.pair_rows[np.maximum(rows, 0)]
             used = "kernel"

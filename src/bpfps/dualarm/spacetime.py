@@ -31,7 +31,7 @@ import pinocchio as pin
 from bpfps.collision import kernel, march
 from bpfps.collision.backends import _WARM, CoalBackend, writable
 from bpfps.collision.kernel import KernelUnsupported
-from bpfps.collision.pairs import classify_pairs, range_cull
+from bpfps.collision.pairs import classify_pairs, range_cull_cached
 from bpfps.collision.tables import kernel_geometry
 from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, as_configuration
@@ -115,7 +115,24 @@ class SpaceTimeChecker:
         mine_cols = np.zeros(self.model.nq, dtype=bool)
         mine_cols[self.mine] = True
         involves_me = np.any(pairs.coef[:, mine_cols] > 0, axis=1)
-        pairs = range_cull(self.model, self.geometry_model, pairs.subset(involves_me), self.margin)
+        moving = np.union1d(self.group.q_indices, self.other.q_indices)
+        key = (
+            "range_cull:spacetime",
+            self.group.joints,
+            self.other.joints,
+            robot.model.lowerPositionLimit[moving].tobytes(),
+            robot.model.upperPositionLimit[moving].tobytes(),
+            np.delete(full, moving).tobytes(),
+            self.margin,
+        )
+        pairs = range_cull_cached(
+            robot.checker_cache,
+            key,
+            self.model,
+            self.geometry_model,
+            pairs.subset(involves_me),
+            self.margin,
+        )
         # the Coal back-end's two classes: the pairs with the other arm (dynamic) and the rest
         dynamic = np.any(pairs.coef[:, ~mine_cols] > 0, axis=1)
         self.pairs = pairs.subset(np.ones(pairs.size, dtype=bool), internal=dynamic)
@@ -133,18 +150,16 @@ class SpaceTimeChecker:
             np.ascontiguousarray(trajectory.line_delta),
         )
         self.backend_name = "coal"
-        self.coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
+        self._coal: CoalBackend | None = None  # built on first use
         if backend != "coal":
             try:
                 self._geo = kernel_geometry(
-                    self.model, self.geometry_model, self.pairs, self.margin
+                    self.model,
+                    self.geometry_model,
+                    self.pairs,
+                    self.margin,
+                    robot_bodies=robot.collision_model.ngeoms,
                 ).geo
-                n = self._geo.jt.shape[0]
-                self._work = (
-                    np.empty((n, 3, 3)),
-                    np.empty((n, 3)),
-                    np.empty((self._geo.bd.shape[0], 6)),
-                )
                 self.backend_name = "kernel"
                 self._warm_up()
             except KernelUnsupported as exc:
@@ -153,13 +168,20 @@ class SpaceTimeChecker:
                         "backend", backend, f"the kernel does not cover {exc}"
                     ) from None
 
+    @property
+    def coal(self) -> CoalBackend:
+        """Coal on this checker's pairs (built on first use: the kernel rarely needs it)."""
+        if self._coal is None:
+            self._coal = CoalBackend(self.model, self.geometry_model, self.pairs, self.margin)
+        return self._coal
+
     def _warm_up(self) -> None:
         """Compile (or load) the space-time kernel now, not inside a planner's time cap."""
         if _WARM.get("spacetime"):
             return
         a = np.zeros(len(self.mine))
-        kernel.certify_spacetime(
-            self._geo,
+        kernel.certify_spacetime_from(
+            *self._geo,
             self.mine,
             self.theirs,
             a,
@@ -228,7 +250,7 @@ class SpaceTimeChecker:
         self.counter.queries += 1
         q = self.configuration(x)
         if self.backend_name == "kernel":
-            return bool(kernel.is_free(self._geo, writable(q), *self._work))
+            return bool(kernel.is_free_at(*self._geo, writable(q)))
         return self.coal.is_collision_free(q)
 
     def clearance(self, x: np.ndarray) -> float:
@@ -268,8 +290,8 @@ class SpaceTimeChecker:
             ok = self.is_valid(b)
             return ok, 1
         if self.backend_name == "kernel":
-            free, used = kernel.certify_spacetime(
-                self._geo,
+            free, used = kernel.certify_spacetime_from(
+                *self._geo,
                 self.mine,
                 self.theirs,
                 writable(a[:-1]),
