@@ -112,8 +112,30 @@ class ArmPlan:
         return self.result.path
 
 
+#: Groups of more joints than this take the long-arm step rule (:func:`default_step`).
+MANY_JOINTS = 12
+
+#: The joint-space step (rad) of :func:`default_options`: up to :data:`MANY_JOINTS`
+#: joints, and beyond (docs/planners.md, "Step size and joints").
+STEP_RAD = 3.0
+MANY_JOINTS_STEP_RAD = 1.0
+
+
+def default_step(joints: int | None) -> tuple[float, bool]:
+    """(step, adaptive steps) of the defaults for a group of ``joints`` joints (None: up to
+    :data:`MANY_JOINTS`): 3 rad with per-node adaptive steps up to 12 joints (every PUMA
+    problem, one arm or both, the Panda, the UR5); 1 rad without them beyond (Baxter's 14
+    joints: 21 of 30 spherized bookshelf problems in 2 s against 5 of 10 at 3 rad, and
+    the mesh shelf in 390 ms against 963 ms; the sweep in docs/planners.md)."""
+    if joints is not None and joints > MANY_JOINTS:
+        return MANY_JOINTS_STEP_RAD, False
+    return STEP_RAD, True
+
+
 @lru_cache(maxsize=16)  # frozen options: validating them costs ~40 µs of a ~1.3 ms plan
-def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> BPFPSOptions:
+def default_options(
+    max_time_s: float = 5.0, max_iterations: int = 200_000, joints: int | None = None
+) -> BPFPSOptions:
     """BPFPS-RRT in joint space as the toolkit ships it (see ``docs/planners.md``).
 
     All four parts stay on (A, B, C with the paper's gains kg = 1.5, kr = 1, D); beyond the
@@ -128,13 +150,16 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
     longer paths. No obstacle repulsion (it held trees out of shelves).
     Lazy checking where the checker asks for it (``lazy_resolution="auto"``: meshes on
     bounded Coal grow their trees on sampled motions and certify a joined path edge by
-    edge; the kernel certifies every motion as it is added).
+    edge; the kernel certifies every motion as it is added). ``joints``: the group's size,
+    for the step rule of :func:`default_step` (more than 12 joints: a 1 rad step without
+    adaptive steps).
     """
+    step, adaptive = default_step(joints)
     return BPFPSOptions(
-        step_size=3.0,
+        step_size=step,
         goal_probability=0.1,
         connect="greedy",
-        adaptive_step=True,
+        adaptive_step=adaptive,
         min_step_fraction=0.05,
         stall_iterations=20,
         node_failures=3,
@@ -148,20 +173,23 @@ def default_options(max_time_s: float = 5.0, max_iterations: int = 200_000) -> B
 
 
 def joint_space_planners(
-    max_time_s: float = 5.0, step_rad: float = 3.0
+    max_time_s: float = 5.0, step_rad: float | None = None, joints: int | None = None
 ) -> dict[str, PlannerOptions]:
     """Every planner in the toolkit's joint-space configuration, by name.
 
-    All get the same long step ``step_rad`` (each motion certified whole), the same caps
-    and the same optimisation as :func:`default_options` (greedy pass, one round of corner
-    cutting, a partial-shortcut attempt per joint and the greedy pass). "BPFPS-RRT" is
+    All get the same long step ``step_rad`` (each motion certified whole; None: the step
+    :func:`default_step` gives ``joints`` joints), the same caps and the same optimisation
+    as :func:`default_options` (greedy pass, one round of corner cutting, a
+    partial-shortcut attempt per joint and the greedy pass). "BPFPS-RRT" is
     :func:`default_options`.
     """
+    if step_rad is None:
+        step_rad = default_step(joints)[0]
     caps = {"max_time_s": max_time_s, "max_iterations": 200_000}
     d = {"optimize": True, "shortcut_attempts": 0, "corner_rounds": 1, "partial_attempts": "dof"}
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
-        "BPFPS-RRT": default_options(max_time_s),
+        "BPFPS-RRT": default_options(max_time_s, joints=joints),
         "RRT-Connect": RRTConnectOptions(step_size=step_rad, lazy_resolution="auto", **d, **caps),
         "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
@@ -379,7 +407,9 @@ def plan_arm(
     problem = arm_problem(scene, group, start, goal, fixed, backend, ignore)
     checker = problem.checker
     assert isinstance(checker, GroupChecker)
-    result = plan(problem, default_options() if options is None else options, rng)
+    if options is None:
+        options = default_options(joints=checker.group.size)
+    result = plan(problem, options, rng)
     recheck = None
     length = 0.0
     if result.success:

@@ -105,8 +105,9 @@ def _problem_runner(
     _, _, fixed = endpoints(0)
     checker = scene.checker(group, fixed=fixed)  # the same for every problem of the group
     lower, upper = checker.group.lower, checker.group.upper
-    ours = default_options(max_time_s=time_s)
-    rrtc = joint_space_planners(max_time_s=time_s)["RRT-Connect"]
+    joints = checker.group.size
+    ours = default_options(max_time_s=time_s, joints=joints)
+    rrtc = joint_space_planners(max_time_s=time_s, joints=joints)["RRT-Connect"]
 
     def bpfps(options):
         def run(seed: int):

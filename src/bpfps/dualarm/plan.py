@@ -68,9 +68,9 @@ class DualStatus(enum.Enum):
         return self is DualStatus.SOLVED
 
 
-def _main_defaults() -> PlannerOptions:
+def _main_defaults(joints: int | None = None) -> PlannerOptions:
     # no corner cutting: every waypoint is a stop of the executed motion
-    return replace(default_options(), corner_rounds=0)
+    return replace(default_options(joints=joints), corner_rounds=0)
 
 
 def _slave_defaults() -> PlannerOptions:
@@ -303,6 +303,8 @@ def plan_group(
     everything = _timed(result, "setup", scene.checker, "all")
     _timed(result, "setup", scene.checker, group, fixed=base)
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
+        if everything.is_valid(full[which]):  # the kernel's answer; Coal only to name a pair
+            continue
         closest = everything.closest(full[which])
         if closest.clearance_m <= 0.0:
             result.status = status
@@ -311,7 +313,8 @@ def plan_group(
                 f" at {closest.distance_m * 1e3:.1f} mm (margin {scene.safety_margin_m} m)"
             )
             return _finish(result, t_start)
-    options = options if options is not None else _main_defaults()
+    if options is None:
+        options = _main_defaults(scene.robot.group(group).size)
     arm = _timed(
         result,
         "planning",
