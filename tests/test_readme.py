@@ -22,6 +22,8 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     assert (tmp_path / "replay.html").stat().st_size > 500_000
     assert namespace["arm"].result.success and namespace["arm"].recheck.free
     assert namespace["checker"].group.name == "arm"  # the Panda's
+    assert namespace["spheres"].collision_model.ngeoms == 59
+    assert namespace["in_bin"].result.success
     assert namespace["result"].success
 
 

@@ -203,3 +203,13 @@ def test_scenario_problems_are_validated(tmp_path):
     path.write_text('name = "s"\n' + body + '[[problems]]\nstart_deg = ["a"]\ngoal_deg = [0]\n')
     with pytest.raises(ModelFileError, match="list of numbers"):
         load_scenario(path)
+
+
+def test_bench_setup_reports_the_kernel_shape_and_costs_of_a_scenario():
+    from bpfps.benchmarks.setup import main, measure
+
+    row = measure("panda-spheres-shelf", states=20)
+    assert row["backend"] == "kernel" and row["classes"] < row["pairs"]
+    assert row["is_valid_us"] > 0 and row["queries_per_segment"] >= 1
+    table = main(("paper-table5",))
+    assert table.splitlines()[2].startswith("| paper-table5 | main (6 joints) | kernel |")

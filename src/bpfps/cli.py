@@ -86,6 +86,14 @@ def _cmd_bench_checks(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_setup(args: argparse.Namespace) -> int:
+    from bpfps.benchmarks.setup import SCENARIOS, main
+
+    scenarios = tuple(args.scenarios.split(",")) if args.scenarios else SCENARIOS
+    print(main(scenarios, seed=args.seed))
+    return 0
+
+
 def _cmd_bench_table(args: argparse.Namespace) -> int:
     from bpfps.experiments import run_table
 
@@ -275,6 +283,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=_runs, default=40, help="segments per row (default 40)")
     p.add_argument("--repeat", type=_runs, default=15, help="timing batches (default 15)")
     p.set_defaults(func=_cmd_bench_checks)
+    p = bsub.add_parser(
+        "setup", help="a scene's set-up (first, new), state checks and certified queries"
+    )
+    p.add_argument("--scenarios", default=None, help="comma-separated (default: four)")
+    p.add_argument("--seed", type=_seed_arg, default=0)
+    p.set_defaults(func=_cmd_bench_setup)
     for name, text in (
         ("table3", "E1, paper Table 3: point space, five spheres (Figures 7-8)"),
         ("table4", "E2, paper Table 4: the ablation, four spheres (Figure 9)"),
