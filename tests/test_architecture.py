@@ -59,3 +59,72 @@ def test_nothing_but_the_cli_and_the_demo_imports_viz():
         if rel.parts[0] in ("viz", "cli.py", "demo.py"):
             continue
         assert not {n for n in _imports(path) if n.startswith("bpfps.viz")}, rel
+
+
+def _table() -> dict[str, set[str] | None]:
+    """docs/architecture.md's table: module → the bpfps modules it may import (None:
+    anything)."""
+    import re
+
+    text = (SRC.parents[1] / "docs" / "architecture.md").read_text(encoding="utf-8")
+    rules: dict[str, set[str] | None] = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 3 or not cells[0].startswith("`"):
+            continue
+        modules = re.findall(r"`([a-z_.]+)`", cells[0])
+        allowed_text = re.sub(r"\([^)]*\)", "", cells[2])  # notes in brackets
+        allowed = (
+            None
+            if "anything" in allowed_text
+            else {w for w in re.findall(r"[a-z_]+(?:\.[a-z_]+)*", allowed_text)}
+        )
+        for module in modules:
+            rules[module] = allowed
+    return rules
+
+
+def _targets(path: Path) -> set[str]:
+    """The bpfps modules a file imports (``from bpfps.collision import kernel`` names
+    ``collision.kernel``), without the ``bpfps.`` prefix."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            for a in node.names:
+                sub = f"{node.module}.{a.name}"
+                package = SRC.parent.joinpath(*sub.split("."))
+                is_module = package.is_dir() or package.with_suffix(".py").exists()
+                names.add(sub if is_module else node.module)
+    return {n[len("bpfps.") :] for n in names if n.startswith("bpfps.")}
+
+
+def _module_files(module: str) -> list[Path]:
+    path = SRC.joinpath(*module.split("."))
+    if path.is_dir():
+        return sorted(path.rglob("*.py"))
+    return [path.with_suffix(".py")] if path.with_suffix(".py").exists() else []
+
+
+def test_every_module_imports_only_what_the_architecture_table_allows():
+    rules = _table()
+    assert {"collision.kernel", "collision.tables", "planner", "dualarm", "checker"} <= set(rules)
+    checked = 0
+    for module, allowed in rules.items():
+        if allowed is None:
+            continue
+        for path in _module_files(module):
+            checked += 1
+            for target in _targets(path):
+                if target in ("errors", "progress"):  # leaves: everyone may
+                    continue
+                ok = (
+                    target == module
+                    or target.startswith(module + ".")
+                    or any(target == a or target.startswith(a + ".") for a in allowed)
+                    # a top-level package's own modules may import each other
+                    or ("." not in module and target.split(".")[0] == module)
+                )
+                assert ok, f"{path.relative_to(SRC)} imports bpfps.{target}; allowed: {allowed}"
+    assert checked > 20

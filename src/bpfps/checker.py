@@ -22,7 +22,7 @@ import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import Literal, Protocol
 
 import coal
 import numpy as np
@@ -42,10 +42,24 @@ from bpfps.collision.validators import (
     range_check,
 )
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
-from bpfps.model import JointGroup, bounding_geometry, hull_points, inner_geometry
+from bpfps.model import (
+    JointGroup,
+    RobotModel,
+    bounding_geometry,
+    hull_points,
+    inner_geometry,
+)
 
-if TYPE_CHECKING:
-    from bpfps.scene import Scene
+
+class SceneView(Protocol):
+    """What a checker needs of its scene (:class:`bpfps.scene.Scene` is one): the robot,
+    the geometry with its pairs and the margin. A protocol, so that ``checker`` does not
+    import ``scene`` (the scene makes checkers)."""
+
+    robot: RobotModel
+    geometry_model: pin.GeometryModel
+    safety_margin_m: float
+
 
 Backend = Literal["auto", "kernel", "bounded", "coal"]
 """Which geometry back-end a checker uses: ``"auto"`` is the kernel where it covers the
@@ -111,7 +125,7 @@ class GroupChecker:
 
     def __init__(
         self,
-        scene: Scene,
+        scene: SceneView,
         group: JointGroup,
         fixed: np.ndarray,
         backend: Backend = "auto",
@@ -484,7 +498,7 @@ class GroupChecker:
         return self.pairs.internal_reach[self._idx]
 
 
-def _bodies_of(scene: Scene, groups: tuple[str, ...]) -> frozenset[str]:
+def _bodies_of(scene: SceneView, groups: tuple[str, ...]) -> frozenset[str]:
     """Names of the robot bodies moved by any joint of the named groups."""
     robot = scene.robot
     joints = {j for name in groups for j in robot.group(name).joint_ids}

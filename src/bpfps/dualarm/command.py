@@ -135,7 +135,7 @@ def _flange_lengths(scenario, plan) -> dict[str, float]:
 
 
 def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
-    from bpfps.experiments.plots import plot_joint_angles
+    from bpfps.dualarm.figure import plot_joint_angles
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".bpfps-plan-", dir=out_dir.parent))

@@ -8,14 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from bpfps.dualarm.figure import plot_joint_angles
 from bpfps.planner import PlanResult, Problem
 
-if TYPE_CHECKING:
-    from bpfps.experiments.tables import TableResult
+__all__ = ["plot_boxplots", "plot_joint_angles", "plot_trees"]
 
 _LABELS = {
     "time_ms": "search time (ms)",
@@ -34,7 +33,7 @@ def _pyplot():
     return plt
 
 
-def plot_boxplots(result: TableResult, path: Path, length_unit: str = "mm") -> Path:
+def plot_boxplots(result, path: Path, length_unit: str = "mm") -> Path:
     """Four box plots (time, length, tree nodes, path nodes) over successful runs.
 
     Args:
@@ -147,40 +146,3 @@ def plot_trees(
         return fig
     fig.savefig(path, dpi=80)
     return path
-
-
-def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz: float = 100.0):
-    """Joint angles (deg) against time (s) of every arm of a motion (the paper's Figure 12).
-
-    Args:
-        motion: a :class:`bpfps.dualarm.replay.Motion`.
-        path: where to write the PNG (None: only return the figure).
-        title: the figure's title.
-        rate_hz: sampling rate of the curves.
-
-    Returns:
-        The matplotlib figure.
-    """
-    from matplotlib.figure import Figure
-
-    robot = motion.scene.robot
-    times = np.arange(0.0, motion.duration + 0.5 / rate_hz, 1.0 / rate_hz)
-    q = np.degrees(motion.configurations(np.minimum(times, motion.duration)))
-    arms = [a for a in ("main", "slave") if a in robot.groups]
-    if not arms or not set(motion.trajectories) <= {"main", "slave", "both"}:
-        arms = list(motion.trajectories)  # another robot: one panel per planned group
-    fig = Figure(figsize=(8, 2.6 * len(arms)), dpi=80, constrained_layout=True)
-    axes = fig.subplots(len(arms), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, arm in zip(axes, arms, strict=True):
-        group = robot.group(arm)
-        for k, index in enumerate(group.q_indices):
-            ax.plot(times, q[:, index], label=f"θ{k + 1}")
-        ax.set_ylabel(f"{arm} arm, deg" if arm in ("main", "slave") else f"{arm}, deg")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", ncol=min(7, group.size), fontsize="small")
-    axes[-1].set_xlabel("time (s)")
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        fig.savefig(path)
-    return fig
