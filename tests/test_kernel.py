@@ -163,3 +163,22 @@ def test_validity_agrees_between_the_kernel_and_coal(dual_arm, backend):
             assert checker.is_valid(q) == reference.is_valid(q)
             agree += 1
     assert agree > 450
+
+
+def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
+    """numba keys the compiled march by march.py alone; it inlines the kernel's queries, so
+    a cache older than kernel.py or kernel_bounded.py would run old code: it is deleted."""
+    import os
+    from pathlib import Path
+
+    folder = Path(kernel.__file__).resolve().parent / "__pycache__"
+    folder.mkdir(exist_ok=True)
+    stale = folder / "march.stale-test.py311.nbi"
+    stale.write_bytes(b"")
+    os.utime(stale, (0, 0))  # 1970: older than every source
+    try:
+        assert stale.name in kernel.drop_stale_march_cache()
+        assert not stale.exists()
+        assert kernel.drop_stale_march_cache() == []  # what import left is current
+    finally:
+        stale.unlink(missing_ok=True)

@@ -965,6 +965,28 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
     return None
 
 
+def drop_stale_march_cache() -> list[str]:
+    """Delete numba's cache of :mod:`bpfps.collision.march` where it is older than a source
+    that it inlines. numba keys a cached function by its own file only, but the compiled
+    march inlines this module's and :mod:`~bpfps.collision.kernel_bounded`'s queries: after
+    an edit of either, the old march would still load. Returns the files deleted."""
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    sources = [here / name for name in ("march.py", "kernel.py", "kernel_bounded.py")]
+    newest = max(p.stat().st_mtime for p in sources if p.exists())
+    dropped = []
+    for cached in (here / "__pycache__").glob("march.*.nb[ic]"):
+        try:
+            if cached.stat().st_mtime < newest:
+                cached.unlink()
+                dropped.append(cached.name)
+        except OSError:  # another process got there first, or a read-only install
+            continue
+    return dropped
+
+
+drop_stale_march_cache()
 _certify = nb.njit(cache=True)(march.certify)
 _advance = nb.njit(cache=True)(march.advance)
 
