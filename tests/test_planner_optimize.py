@@ -199,7 +199,8 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
     scenario = load_scenario(name)
     start, goal, fixed = scenario.endpoints(group)
     checker = scenario.scene.checker(group, fixed=fixed)
-    compiled = checker.shorten_path  # the kernel's: present on a direct kernel checker
+    compiled = checker.capabilities  # the kernel's shortening: declared by a kernel checker
+    assert compiled.shorten_path is not None
     for options in (
         joint_space_planners()["BPFPS-RRT"],
         replace(joint_space_planners()["RRT-Connect"], shortcut_attempts=40, shortcut_patience=3),
@@ -212,11 +213,11 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
     ):
         for seed in range(4):
             fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
-            del checker.shorten_path  # the Python stages
+            checker.capabilities = replace(compiled, shorten_path=None)  # the Python stages
             try:
                 slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
             finally:
-                checker.shorten_path = compiled
+                checker.capabilities = compiled
             assert fast.result.success and slow.result.success
             assert np.array_equal(fast.result.path, slow.result.path)
             assert fast.result.collision_queries == slow.result.collision_queries
@@ -233,6 +234,7 @@ def test_the_compiled_stages_stop_at_the_deadline_with_the_path_as_it_is():
     zigzag = np.stack([start, (start + goal) / 2 + 0.05, (start + goal) / 2 - 0.05, goal])
     draws = rng.random((40, 4))
     # a deadline already past: nothing is checked, nothing is removed
-    assert np.array_equal(checker.shorten_path(zigzag, draws, None, 2, deadline=0.0), zigzag)
-    done = checker.shorten_path(zigzag, draws, None, 2, deadline=float("inf"))
+    shorten = checker.capabilities.shorten_path
+    assert np.array_equal(shorten(zigzag, draws, None, 2, deadline=0.0), zigzag)
+    done = shorten(zigzag, draws, None, 2, deadline=float("inf"))
     assert len(done) <= len(zigzag) and np.array_equal(done[[0, -1]], zigzag[[0, -1]])

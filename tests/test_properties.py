@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -110,12 +111,12 @@ def test_every_returned_path_is_free_within_limits_and_between_the_asked_ends(
         return  # a scene that leaves no room: nothing to plan
     start, goal = ends
     options = joint_space_planners(max_time_s=CAP_S)[planner]
-    originals = checker.extend, checker.check_motion
+    originals = checker.extend, checker.check_motion, checker.capabilities
     certified = _record_certified(checker)
     t = time.perf_counter()
     arm = plan_arm(scene, group, start, goal, options, rng=seed, fixed=fixed)
     elapsed = time.perf_counter() - t
-    checker.extend, checker.check_motion = originals
+    checker.extend, checker.check_motion, checker.capabilities = originals
     COUNTS["plans"] += 1
     COUNTS["certified"] += len(certified)
     assert arm.result.wall_time_s <= CAP_S * 1.1 + 0.05, arm.result.wall_time_s
@@ -138,8 +139,9 @@ def test_every_returned_path_is_free_within_limits_and_between_the_asked_ends(
 
 
 def _record_certified(checker) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Wrap the checker's motion checks (as instance attributes, which the planners look up)
-    so that every motion they prove free is kept; returns the growing list."""
+    """Wrap the checker's motion checks (as instance attributes and in its declared
+    capabilities, where the planners look them up) so that every motion they prove free is
+    kept; returns the growing list."""
     seen: list[tuple[np.ndarray, np.ndarray]] = []
     extend, check_motion = checker.extend, checker.check_motion
 
@@ -156,6 +158,7 @@ def _record_certified(checker) -> list[tuple[np.ndarray, np.ndarray]]:
         return ok
 
     checker.extend, checker.check_motion = recording_extend, recording_check
+    checker.capabilities = replace(checker.capabilities, extend=recording_extend)
     return seen
 
 

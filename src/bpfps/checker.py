@@ -49,6 +49,7 @@ from bpfps.model import (
     hull_points,
     inner_geometry,
 )
+from bpfps.planner.core import Capabilities
 
 
 class SceneView(Protocol):
@@ -188,9 +189,15 @@ class GroupChecker:
             self.check_motion = self.motion.check_motion
             self.advance = self.motion.advance
             self.extend = self.motion.extend
-            if hasattr(self.backend, "shorten") and self.fixed_valid:
-                #: The optimisation stages compiled (the kernel); planners use it if there.
-                self.shorten_path = self.motion.shorten
+        compiled = self._direct and hasattr(self.backend, "shorten") and self.fixed_valid
+        #: What planners may use beyond the protocol: the compiled extension, the compiled
+        #: shortening stages (the kernel), batched states, the lazy resolution.
+        self.capabilities = Capabilities(
+            extend=self.extend,
+            shorten_path=self.motion.shorten if compiled else None,
+            check_states=self.check_states,
+            lazy_resolution=self.lazy_resolution,
+        )
 
     # ------------------------------------------------------------------ set-up
     def _backend(self, backend: Backend):

@@ -35,7 +35,7 @@ from bpfps.collision.pairs import classify_pairs, range_cull_cached
 from bpfps.collision.tables import kernel_geometry
 from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, as_configuration
-from bpfps.planner import BoxSpace
+from bpfps.planner import BoxSpace, Capabilities
 from bpfps.scene import Scene
 from bpfps.trajectory import Trajectory, minimum_duration
 
@@ -52,7 +52,7 @@ class SpaceTimeChecker:
 
     Implements the planners' ``ValidityChecker`` protocol over states ``[q, τ]``. A part
     of a free motion is not a free motion here (it is a different motion in time), which
-    ``subsegments_inherit = False`` tells the path optimisation stages.
+    its capabilities tell the path optimisation stages (``subsegments_inherit`` False).
 
     Args:
         scene: the scene (obstacles, margin).
@@ -198,8 +198,11 @@ class SpaceTimeChecker:
         )
         _WARM["spacetime"] = True
 
-    #: Planners' path stages: a part of a certified edge is not itself certified.
-    subsegments_inherit = False
+    @property
+    def capabilities(self) -> Capabilities:
+        """Its own extension (each new state gets a time); never lazy; for the path stages,
+        a part of a certified edge is not itself certified."""
+        return Capabilities(extend=self.extend, subsegments_inherit=False)
 
     # ------------------------------------------------------------------ the space
     def set_horizon(self, horizon_s: float) -> None:

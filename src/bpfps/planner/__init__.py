@@ -7,6 +7,7 @@ arm and the 12-DOF pair (in rad): they only see a :class:`BoxSpace` and a
 
 from bpfps.planner.core import (
     BoxSpace,
+    Capabilities,
     PlanResult,
     PlanStatus,
     Problem,
@@ -54,6 +55,7 @@ __all__ = [
     "TABLE4_SPHERES",
     "BPFPSOptions",
     "BoxSpace",
+    "Capabilities",
     "ExtensionRecord",
     "ExtensionTrace",
     "GBIRRTOptions",

@@ -9,6 +9,7 @@ among spheres, one 6-DOF arm and the 12-DOF pair.
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -93,6 +94,34 @@ class BoxSpace:
         return arr
 
 
+@dataclass(frozen=True)
+class Capabilities:
+    """What a checker offers beyond :class:`ValidityChecker`'s methods, declared once
+    (planners read it; they do not probe for methods).
+
+    Attributes:
+        extend: ``extend(near, toward, length, forward, certified)`` → (state or None,
+            whole): one extension steered and checked in one call; None: the planner
+            steers and calls ``check_motion`` / ``advance``.
+        shorten_path: ``shorten_path(path, draws, patience, corner_rounds, deadline,
+            partial)``: the stages of :mod:`bpfps.planner.optimize` in one call (the
+            shortcut and partial-shortcut draws given); None: the Python stages.
+        check_states: ``check_states(a, b, ts)``: the states ``a + t(b − a)`` checked in
+            one call; None: one ``is_valid`` each.
+        lazy_resolution: rad between the sampled states of a lazy planner's motions when
+            it asks the checker (``lazy_resolution="auto"``); None: certify every motion.
+        subsegments_inherit: False where a part of a free motion is not itself free
+            (space-time: a shorter edge is another motion in time); the shortening stages
+            then check both parts.
+    """
+
+    extend: Callable | None = None
+    shorten_path: Callable | None = None
+    check_states: Callable | None = None
+    lazy_resolution: float | None = None
+    subsegments_inherit: bool = True
+
+
 @runtime_checkable
 class ValidityChecker(Protocol):
     """State and motion validity, and the clearance that VT-RRT uses (OMPL's
@@ -106,14 +135,12 @@ class ValidityChecker(Protocol):
     parent, as OMPL's RRTConnect does), so that a space where motions only run one way (time
     in space-time planning) works with every planner.
 
-    Two optional methods let a checker do a planner's inner loops in compiled code; the
-    planners use them when present: ``extend(near, toward, length, forward, certified)``
-    (steer and check one extension) and ``shorten_path(path, draws, patience, corner_rounds,
-    deadline, partial)`` (the stages of :mod:`bpfps.planner.optimize` with the shortcut and
-    partial-shortcut draws given).
+    What a checker can do beyond these methods (a compiled extension, compiled shortening,
+    batched states, lazy checking) it declares in :attr:`capabilities`.
     """
 
     queries: int
+    capabilities: Capabilities
 
     def is_valid(self, q: np.ndarray) -> bool:
         """True when ``q`` is free (every checked pair farther apart than the margin)."""

@@ -15,7 +15,8 @@ its edges); every segment a stage adds is checked with ``checker.check_motion`` 
 checker first screened by sampled states, :func:`bpfps.planner.sampled.screened`: the same
 decisions, cheaper refusals). A part of a
 free segment is free in a static space; a checker for which that does not hold (space-time:
-a shorter edge is a different motion in time) says so with ``subsegments_inherit = False``,
+a shorter edge is a different motion in time) says so in its capabilities
+(``Capabilities.subsegments_inherit`` False),
 and the stages then check the parts they keep too.
 """
 
@@ -123,7 +124,7 @@ def shorten_shortcut(
     """
     _check_count("attempts", attempts)
     gen = make_rng(rng)
-    inherit = getattr(checker, "subsegments_inherit", True)
+    inherit = checker.capabilities.subsegments_inherit
     pts = shorten_greedy(path, checker, deadline=deadline)
     check = screened(checker)
     draws = gen.random((attempts, 4)).tolist()
@@ -216,7 +217,7 @@ def partial_shortcuts(
     uniforms: c candidates an attempt), duplicate points dropped, without the final greedy
     pass (the compiled twin's reference)."""
     pts = _dedupe(np.asarray(path, dtype=np.float64))
-    inherit = getattr(checker, "subsegments_inherit", True)
+    inherit = checker.capabilities.subsegments_inherit
     check = screened(checker)
     idle = 0
     for row in np.asarray(draws, dtype=np.float64).tolist():
@@ -305,7 +306,7 @@ def cut_corners(
     """
     _check_count("rounds", rounds)
     pts = [p for p in np.asarray(path, dtype=np.float64)]
-    inherit = getattr(checker, "subsegments_inherit", True)
+    inherit = checker.capabilities.subsegments_inherit
     check = screened(checker)
     for _ in range(rounds):
         i = 1

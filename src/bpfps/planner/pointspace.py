@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from bpfps.errors import OptionError
-from bpfps.planner.core import BoxSpace, Problem
+from bpfps.planner.core import BoxSpace, Capabilities, Problem
 
 POINT_LOWER_MM = np.zeros(3)
 """Lower corner of the paper's point space, mm."""
@@ -121,6 +121,9 @@ class PointSphereChecker:
         ]
         self._reach_list = self._reach.tolist()
         self.queries = 0
+
+    #: Nothing beyond the protocol: the planners steer and check in Python.
+    capabilities = Capabilities()
 
     def is_valid(self, q: np.ndarray) -> bool:
         """True when ``q`` is farther than radius + margin from every centre."""

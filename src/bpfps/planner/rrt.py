@@ -142,16 +142,15 @@ class _Extend:
     __slots__ = ("advance", "certified", "check", "compiled", "fast", "lazy", "states", "valid")
 
     def __init__(self, checker, rule: StepRule, lazy: float | None = None) -> None:
+        caps = checker.capabilities
         self.check = checker.check_motion
-        self.advance = getattr(checker, "advance", None)
-        self.compiled = getattr(checker, "extend", None)
+        self.advance = checker.advance
+        self.compiled = caps.extend
         self.fast = self.compiled if lazy is None else None
         self.certified = rule == "certified"
         self.lazy = lazy
         self.valid = checker.is_valid
-        self.states = getattr(checker, "check_states", None)
-        if self.certified and self.advance is None:
-            raise OptionError("step_rule", rule, "a checker with advance() for 'certified'")
+        self.states = caps.check_states
         if self.certified and lazy is not None:
             raise OptionError("lazy_resolution", lazy, "None with step_rule='certified'")
 
@@ -207,7 +206,7 @@ class _Extend:
 def _lazy(option, checker) -> float | None:
     """The lazy resolution an option asks for: ``"auto"`` takes the checker's own (None for
     a checker without one: every motion certified)."""
-    return getattr(checker, "lazy_resolution", None) if option == "auto" else option
+    return checker.capabilities.lazy_resolution if option == "auto" else option
 
 
 def _proven(checker, trees: list[ArrayTree], leaves: tuple[int, int]) -> bool:
@@ -415,7 +414,7 @@ class _Run:
         else:
             raw = _dedupe(raw_path)
             path = raw
-            fast = getattr(self.checker, "shorten_path", None)
+            fast = self.checker.capabilities.shorten_path
             o = self.shortening
             attempts = dim if o.partial == "dof" else int(o.partial)
             if optimize and fast is not None:  # the same stages in one compiled call

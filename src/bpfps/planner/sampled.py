@@ -61,8 +61,8 @@ def screened(checker):
     (``lazy_resolution`` and ``check_states``): a motion with a sampled state in collision
     is refused without its certificate. The decisions are the certificate's; the refusals
     cost a few state checks instead of a march."""
-    resolution = getattr(checker, "lazy_resolution", None)
-    states = getattr(checker, "check_states", None)
+    caps = checker.capabilities
+    resolution, states = caps.lazy_resolution, caps.check_states
     if resolution is None or states is None:
         return checker.check_motion
     certified = checker.check_motion
