@@ -114,14 +114,16 @@ def test_certified_segments_within_a_centimetre_of_contact_are_free(name, group)
     certified, refused = _near_segments(
         load_scenario(name), group, NEAR_SEGMENTS, np.random.default_rng(2)
     )
+    print(f"\n{name}: {certified} certified within 1 cm of contact, re-checked; {refused} refused")
     assert certified == NEAR_SEGMENTS
     assert refused > 0  # near contact some are refused: the test reaches the edge
 
 
 def test_certified_baxter_segments_within_a_centimetre_of_contact_are_free(bookshelf):
-    certified, _ = _near_segments(
+    certified, refused = _near_segments(
         bookshelf, "both_arms", max(NEAR_SEGMENTS // 3, 20), np.random.default_rng(3)
     )
+    print(f"\nbaxter: {certified} certified within 1 cm of contact, re-checked; {refused} refused")
     assert certified == max(NEAR_SEGMENTS // 3, 20)
 
 
