@@ -215,3 +215,28 @@ def test_bench_setup_reports_the_kernel_shape_and_costs_of_a_scenario():
     assert row["is_valid_us"] > 0 and row["queries_per_segment"] >= 1
     table = main(("paper-table5",))
     assert table.splitlines()[2].startswith("| paper-table5 | main (6 joints) | kernel |")
+
+
+def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers():
+    """Replays of mesh robots measure Coal only where the kernel's bounding bodies leave the
+    answer open: the smallest clearance, its time and pair, and the first contact are
+    Coal's all the same."""
+    from bpfps.dualarm.plan import plan_group
+    from bpfps.dualarm.replay import Motion, replay
+    from bpfps.trajectory import parameterize
+
+    scenario = load_scenario("panda-shelf")
+    group = scenario.group
+    start, goal, fixed = scenario.endpoints(group)
+    plan = plan_group(scenario.scene, group, start, goal, fixed, rng=0)
+    assert plan.status.solved
+    bounded, coal = replay(plan.motion), replay(plan.motion, backend="coal")
+    assert bounded.backend == "coal-bounded" and coal.backend == "coal"
+    assert bounded.free and coal.free
+    assert bounded.min_clearance_m == coal.min_clearance_m
+    assert (bounded.min_time_s, bounded.min_pair) == (coal.min_time_s, coal.min_pair)
+    ones = np.ones(len(start))
+    line = parameterize(np.stack([start, goal]), ones, ones)  # not free: a planner is needed
+    straight = Motion(scenario.scene, {group: line}, fixed)
+    hit_bounded, hit_coal = replay(straight), replay(straight, backend="coal")
+    assert not hit_bounded.free and hit_bounded.first_contact == hit_coal.first_contact

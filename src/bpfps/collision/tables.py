@@ -120,18 +120,24 @@ def kernel_geometry(
 
 
 def scene_geometry(
-    model: pin.Model, geometry_model: pin.GeometryModel, margin: float, robot_bodies: int = 0
+    model: pin.Model,
+    geometry_model: pin.GeometryModel,
+    margin: float,
+    robot_bodies: int = 0,
+    pairs_of: pin.GeometryModel | None = None,
 ) -> Tables:
     """The kernel's geometry of every collision pair of a model, in ``collisionPairs``'
     order (for state checks and replays over the whole scene), with the hierarchy: its
-    ``pr`` rows are the pairs' indices after :attr:`Tables.pair_rows`.
+    ``pr`` rows are the pairs' indices after :attr:`Tables.pair_rows`. ``pairs_of``: the
+    model whose pairs to take (same objects in the same order: bounding bodies of it).
 
     Raises:
         KernelUnsupported: joints or bodies the kernel does not cover.
     """
-    bodies = np.array(
-        [(p.first, p.second) for p in geometry_model.collisionPairs], dtype=np.int64
-    ).reshape(-1, 2)
+    source = geometry_model if pairs_of is None else pairs_of
+    bodies = np.array([(p.first, p.second) for p in source.collisionPairs], dtype=np.int64).reshape(
+        -1, 2
+    )
     reach = body_reach(model, geometry_model)
     internal = np.zeros(len(bodies), dtype=bool)
     return _tables(model, geometry_model, bodies, internal, reach, margin, True, robot_bodies)

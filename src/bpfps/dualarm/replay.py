@@ -116,7 +116,8 @@ class Replay:
         step_s: time between samples.
         max_joint_step_rad: the largest joint motion between two samples.
         first_contact: the first sample in contact (None when free).
-        backend: ``"kernel"`` or ``"coal"``.
+        backend: ``"kernel"``, ``"coal-bounded"`` (Coal where the kernel's bounding bodies
+            leave it open) or ``"coal"``.
     """
 
     free: bool
@@ -180,6 +181,12 @@ def replay(
         except KernelUnsupported:
             if backend == "kernel":
                 raise OptionError("backend", backend, "a scene the kernel covers") from None
+    if values is None and backend == "auto":
+        try:  # Coal only where the kernel's bounding bodies leave the answer open
+            values, which = _bounded_min_clearance(scene, qs)
+            used = "coal-bounded"
+        except KernelUnsupported:
+            values = None
     if values is None:
         values, which = _coal_min_clearance(scene, qs)
     k = int(np.argmin(values))
@@ -204,6 +211,55 @@ def replay(
         first_contact=contact,
         backend=used,
     )
+
+
+def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample, the smallest clearance and its pair, with Coal's exact distance only
+    where it can matter: the compiled kernel gives every sample a lower bound on bodies
+    that contain the real ones (:func:`bpfps.model.bounding_geometry`); Coal then measures
+    the samples in order of their bound until the bound reaches the smallest exact value
+    found (so the smallest clearance, its time and pair are Coal's), and, where bounds say
+    contact, the samples in time order until one is in contact by Coal (so the first
+    contact is Coal's). Other samples keep their bound (at least the smallest clearance, or
+    a contact that a sample before them already shows).
+
+    Raises:
+        KernelUnsupported: the scene's bodies cannot be bounded by the kernel's shapes.
+    """
+    from bpfps.model import bounding_geometry
+
+    robot = scene.robot
+    gm = scene.geometry_model
+    bounds = bounding_geometry(gm)
+    tables = scene_geometry(
+        robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pairs_of=gm
+    )
+    lower, rows = kernel.batch_min_clearance(tables.geo, np.ascontiguousarray(qs))
+    values = lower.copy()
+    which = tables.pair_rows[np.maximum(rows, 0)]
+    exact = np.zeros(len(qs), dtype=bool)
+    model = robot.model
+    data, gd = model.createData(), gm.createData()
+    margin = scene.safety_margin_m
+
+    def measure(n: int) -> float:
+        k = pin.computeDistances(model, data, gm, gd, qs[n])
+        values[n] = gd.distanceResults[k].min_distance - margin
+        which[n] = k
+        exact[n] = True
+        return float(values[n])
+
+    best = math.inf
+    for n in np.argsort(lower, kind="stable").tolist():
+        if not lower[n] < best:  # not a number sorts last and is measured here
+            if lower[n] == lower[n]:
+                break
+        best = min(best, measure(n))
+    for n in np.flatnonzero(~(values > 0.0)).tolist():  # time order: the first contact
+        if exact[n] or not measure(n) > 0.0:
+            if not values[n] > 0.0:
+                break
+    return values, which
 
 
 def _coal_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
