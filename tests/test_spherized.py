@@ -240,3 +240,17 @@ def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers():
     straight = Motion(scenario.scene, {group: line}, fixed)
     hit_bounded, hit_coal = replay(straight), replay(straight, backend="coal")
     assert not hit_bounded.free and hit_bounded.first_contact == hit_coal.first_contact
+
+
+def test_the_step_rule_takes_1_rad_beyond_twelve_joints_and_refuses_a_bad_size():
+    from bpfps.errors import OptionError
+    from bpfps.jointspace import default_options, default_step, joint_space_planners
+
+    assert default_step(None) == default_step(6) == default_step(12) == (3.0, True)
+    assert default_step(14) == (1.0, False)
+    wide = default_options(joints=14)
+    assert wide.step_size == 1.0 and not wide.adaptive_step
+    assert joint_space_planners(joints=14)["RRT-Connect"].step_size == 1.0
+    for bad in (0, -3, 2.5, "7", True):
+        with pytest.raises(OptionError, match="joints"):
+            default_step(bad)

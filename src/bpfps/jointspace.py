@@ -127,6 +127,10 @@ def default_step(joints: int | None) -> tuple[float, bool]:
     problem, one arm or both, the Panda, the UR5); 1 rad without them beyond (Baxter's 14
     joints: 21 of 30 spherized bookshelf problems in 2 s against 5 of 10 at 3 rad, and
     the mesh shelf in 390 ms against 963 ms; the sweep in docs/planners.md)."""
+    if joints is not None and (
+        isinstance(joints, bool) or not isinstance(joints, int) or joints < 1
+    ):
+        raise OptionError("joints", joints, "None or an int >= 1 (the group's size)")
     if joints is not None and joints > MANY_JOINTS:
         return MANY_JOINTS_STEP_RAD, False
     return STEP_RAD, True
