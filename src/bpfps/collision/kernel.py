@@ -344,35 +344,6 @@ def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
     return math.sqrt(x * x + y * y + z * z)
 
 
-@nb.njit(cache=True)
-def pair_distance(bd, world, i, k):  # pragma: no cover - compiled
-    """Distance between bodies ``i`` and ``k`` (negative radii sum when they overlap)."""
-    if bd[i, 1] == 1.0:  # a box first: swap so that the segment comes first
-        i, k = k, i
-    ax, ay, az = world[i, 0], world[i, 1], world[i, 2]
-    bx, by, bz = world[i, 3], world[i, 4], world[i, 5]
-    if bd[k, 1] == 1.0:
-        return segment_box(ax, ay, az, bx, by, bz, bd, k) - bd[i, 2]
-    return (
-        segment_segment(
-            ax,
-            ay,
-            az,
-            bx,
-            by,
-            bz,
-            world[k, 0],
-            world[k, 1],
-            world[k, 2],
-            world[k, 3],
-            world[k, 4],
-            world[k, 5],
-        )
-        - bd[i, 2]
-        - bd[k, 2]
-    )
-
-
 #: Pairs whose bounding balls are farther apart than this (m) take that lower bound in
 #: certified queries (see :func:`pair_distances`).
 COARSE_M = 0.1
