@@ -122,11 +122,7 @@ def classify_pairs(model: pin.Model, geometry_model: pin.GeometryModel, margin: 
     names = [g.name for g in objects]
     supports = body_supports(model, geometry_model)
     reach = body_reach(model, geometry_model, supports)
-    # S[b, c]: configuration column c moves body b
-    moves = np.zeros((len(objects), model.nq), dtype=bool)
-    for b, joints in enumerate(supports):
-        for j in joints:
-            moves[b, model.joints[j].idx_q] = True
+    moves = moving_columns(model, supports)
     all_pairs = np.array(
         [(p.first, p.second) for p in geometry_model.collisionPairs], dtype=np.int64
     ).reshape(-1, 2)
@@ -158,22 +154,42 @@ def classify_pairs(model: pin.Model, geometry_model: pin.GeometryModel, margin: 
     both = first_moves & second_moves
     order = np.concatenate([np.flatnonzero(keep & ~both), np.flatnonzero(keep & both)])
     bodies = np.ascontiguousarray(all_pairs[order])
-    i, k = bodies[:, 0], bodies[:, 1]
-    only_i, only_k = moves[i] & ~moves[k], moves[k] & ~moves[i]
-    coef = np.where(only_i, reach[i], 0.0) + np.where(only_k, reach[k], 0.0)
-    owner = np.where(only_i & (reach[i] > 0.0), 1, 0) + np.where(only_k & (reach[k] > 0.0), 2, 0)
+    coef, owner = pair_rates(moves, reach, bodies)
     return PairSet(
         indices=order.astype(np.int64),
         bodies=bodies,
         names=tuple((names[a], names[b]) for a, b in bodies.tolist()),
         internal=both[order],
         coef=coef,
-        owner=owner.astype(np.int64),
+        owner=owner,
         body_reach=reach,
         fixed=tuple(fixed),
         culled=tuple(culled),
         culled_clearance_m=culled_clearance,
     )
+
+
+def moving_columns(model: pin.Model, supports: list[frozenset[int]]) -> np.ndarray:
+    """``moves[b, c]``: configuration column c moves body b (``supports``: the joints that
+    move each body, :func:`body_supports`)."""
+    moves = np.zeros((len(supports), model.nq), dtype=bool)
+    for b, joints in enumerate(supports):
+        for j in joints:
+            moves[b, model.joints[j].idx_q] = True
+    return moves
+
+
+def pair_rates(
+    moves: np.ndarray, reach: np.ndarray, bodies: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The static rate coefficients and owners of the pairs ``bodies`` (P, 2) (see
+    :class:`PairSet`'s ``coef`` and ``owner``): a column that moves one body alone takes
+    that body's reach; one that moves both or neither, nothing."""
+    i, k = bodies[:, 0], bodies[:, 1]
+    only_i, only_k = moves[i] & ~moves[k], moves[k] & ~moves[i]
+    coef = np.where(only_i, reach[i], 0.0) + np.where(only_k, reach[k], 0.0)
+    owner = np.where(only_i & (reach[i] > 0.0), 1, 0) + np.where(only_k & (reach[k] > 0.0), 2, 0)
+    return coef, owner.astype(np.int64)
 
 
 #: Grid points a range-cull check may use per pair.
@@ -195,7 +211,6 @@ def range_cull(
     ``Σ_j coef_j·h_j/2`` (h_j the spacing), so ``min(grid) − Σ_j coef_j·h_j/2`` bounds it from
     below everywhere in the ranges. Pairs whose bound exceeds the margin by 1 mm are dropped.
     """
-    keep = np.ones(pairs.size, dtype=bool)
     dropped: list[tuple[tuple[str, str], float]] = []
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     # the candidates, by the joints their distance depends on: one grid for each set
@@ -218,10 +233,17 @@ def range_cull(
             slack = sum(pairs.coef[row, c] * (upper[c] - lower[c]) / (n - 1) / 2.0 for c in cols)
             bound = least - slack
             if bound - margin > 1e-3:
-                keep[row] = False
                 dropped.append((pairs.names[row], float(bound)))
-    if keep.all():
+    return _without(pairs, dropped)
+
+
+def _without(pairs: PairSet, dropped: list[tuple[tuple[str, str], float]]) -> PairSet:
+    """``pairs`` less the range-culled ones ``dropped`` (name, lower bound), which join its
+    ``range_culled`` list."""
+    if not dropped:
         return pairs
+    gone = {name for name, _ in dropped}
+    keep = np.array([name not in gone for name in pairs.names], dtype=bool)
     culled = pairs.subset(keep)
     return PairSet(**{**culled.__dict__, "range_culled": pairs.range_culled + tuple(dropped)})
 
@@ -243,16 +265,7 @@ def range_cull_cached(
         culled = range_cull(model, geometry_model, pairs, margin)
         cache[key] = dict(culled.range_culled)
         return culled
-    keep = np.array([name not in dropped for name in pairs.names], dtype=bool)
-    if keep.all():
-        return pairs
-    names = [name for name in pairs.names if name in dropped]
-    return PairSet(
-        **{
-            **pairs.subset(keep).__dict__,
-            "range_culled": pairs.range_culled + tuple((n, dropped[n]) for n in names),
-        }
-    )
+    return _without(pairs, [(name, dropped[name]) for name in pairs.names if name in dropped])
 
 
 def _grid_evaluator(model: pin.Model, geometry_model: pin.GeometryModel):

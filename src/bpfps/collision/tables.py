@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from bpfps.collision import kernel
-from bpfps.collision.pairs import PairSet, body_reach, body_supports
+from bpfps.collision.pairs import PairSet, body_reach, body_supports, moving_columns, pair_rates
 
 #: A joint's primitives form one body from this many on: a ball around two capsules proves
 #: less than each of them does (the PUMA's forearm and wrist capsules: +5 % queries).
@@ -201,23 +201,14 @@ def _tables(
     pr = np.ascontiguousarray(np.asarray(pair_bodies, dtype=np.int64).reshape(-1, 2)[pair_rows])
     n_cls = len(order)
     cls = np.zeros((n_cls, 4), dtype=np.int64)
-    coef = np.zeros((n_cls, model.nq))
-    owner = np.zeros((n_cls, model.nq), dtype=np.int64)
     internal = np.zeros(n_cls, dtype=bool)
     start = 0
     for c, ((bi, bk), rs) in enumerate(order.items()):
-        a, b = int(bound_of[bi]), int(bound_of[bk])
-        cls[c] = (a, b, start, start + len(rs))
+        cls[c] = (bound_of[bi], bound_of[bk], start, start + len(rs))
         start += len(rs)
         internal[c] = bool(pair_internal[rs[0]])
-        for row_body, side, joints in (
-            (a, 1, supports[a] - supports[b]),
-            (b, 2, supports[b] - supports[a]),
-        ):
-            for j in joints:
-                column = model.joints[j].idx_q
-                coef[c, column] = reach[row_body, column]
-                owner[c, column] = side if reach[row_body, column] > 0.0 else 0
+    # the classes' rates on their bound rows, by the pair set's own rule
+    coef, owner = pair_rates(moving_columns(model, supports), reach, cls[:, :2])
     bound = np.ascontiguousarray(cls[:, :2])
     geo = kernel.KernelGeometry(
         jt=jt,
