@@ -151,6 +151,9 @@ class SpaceTimeChecker:
         )
         self.backend_name = "coal"
         self._coal: CoalBackend | None = None  # built on first use
+        #: Its own extension (each new state gets a time); never lazy; for the path stages,
+        #: a part of a certified edge is not itself certified.
+        self.capabilities = Capabilities(extend=self.extend, subsegments_inherit=False)
         if backend != "coal":
             try:
                 self._geo = kernel_geometry(
@@ -197,12 +200,6 @@ class SpaceTimeChecker:
             1,
         )
         _WARM["spacetime"] = True
-
-    @property
-    def capabilities(self) -> Capabilities:
-        """Its own extension (each new state gets a time); never lazy; for the path stages,
-        a part of a certified edge is not itself certified."""
-        return Capabilities(extend=self.extend, subsegments_inherit=False)
 
     # ------------------------------------------------------------------ the space
     def set_horizon(self, horizon_s: float) -> None:
