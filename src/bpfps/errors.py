@@ -42,20 +42,31 @@ class NonFiniteConfigurationError(BpfpsError, ValueError):
 class JointLimitError(BpfpsError, ValueError):
     """A joint value lies outside the joint's range.
 
-    Attributes give the arm, the joint, the value and the range, all in radians.
+    Attributes give the arm, the joint, the value and the range, in the joint's unit
+    (``unit``: ``"rad"`` for a revolute joint, ``"m"`` for a prismatic one).
     """
 
-    def __init__(self, arm: str, joint: str, value: float, lower: float, upper: float) -> None:
+    def __init__(
+        self, arm: str, joint: str, value: float, lower: float, upper: float, unit: str = "rad"
+    ) -> None:
         self.arm = arm
         self.joint = joint
         self.value = value
         self.lower = lower
         self.upper = upper
-        super().__init__(
-            f"arm {arm!r}, joint {joint!r}: value {value:.6g} rad ({np.degrees(value):.4g} deg) "
-            f"is outside its range [{lower:.6g}, {upper:.6g}] rad "
-            f"([{np.degrees(lower):.4g}, {np.degrees(upper):.4g}] deg)"
+        self.unit = unit
+        text = (
+            f"arm {arm!r}, joint {joint!r}: value {value:.6g} {unit} "
+            f"is outside its range [{lower:.6g}, {upper:.6g}] {unit}"
         )
+        if unit == "rad":
+            text = (
+                f"arm {arm!r}, joint {joint!r}: value {value:.6g} rad "
+                f"({np.degrees(value):.4g} deg) is outside its range "
+                f"[{lower:.6g}, {upper:.6g}] rad "
+                f"([{np.degrees(lower):.4g}, {np.degrees(upper):.4g}] deg)"
+            )
+        super().__init__(text)
 
 
 class OutOfBoundsError(BpfpsError, ValueError):

@@ -26,7 +26,9 @@ from bpfps.errors import (
     UnknownNameError,
     as_configuration,
 )
+from bpfps.files import NativeStderr, read_bytes
 from bpfps.urdf.generate import DUAL_ARM_NAME, SINGLE_ARM_NAME
+from bpfps.urdf.screen import MAX_JOINT_VALUE, screen_urdf
 
 #: Largest URDF/SRDF file accepted, in bytes (the generated dual URDF is ≈ 20 kB).
 MAX_XML_BYTES = 5_000_000
@@ -45,13 +47,7 @@ def read_xml(path: Path | str, root_tag: str) -> tuple[str, ET.Element]:
             or a root element other than ``root_tag``.
     """
     path = Path(path)
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise ModelFileError(str(path), f"cannot read file ({exc.strerror})") from exc
-    if size > MAX_XML_BYTES:
-        raise ModelFileError(str(path), f"file is {size} bytes; at most {MAX_XML_BYTES} allowed")
-    data = path.read_bytes()
+    data = read_bytes(path, MAX_XML_BYTES)
     if _DTD.search(data):
         raise ModelFileError(
             str(path), "DOCTYPE/ENTITY declarations are not allowed (entity expansion)"
@@ -118,6 +114,10 @@ AUTO_LOCKED_TYPES = (
     "JointModelPrismaticUnaligned",
 )
 
+
+#: Most self-collision pairs a robot may leave checked after its SRDF (spherized Baxter:
+#: 2,608 after MoveIt's rules).
+MAX_SELF_PAIRS = 20_000
 
 #: The values of ``RobotModel(self_collisions=...)``.
 SELF_COLLISION_RULES = ("auto", "srdf")
@@ -203,6 +203,7 @@ class RobotModel:
         _, urdf_root = read_xml(urdf_path, "robot")
         srdf_root = read_xml(srdf_path, "robot")[1] if srdf_path is not None else None
         dirs = [str(Path(d)) for d in package_dirs] + _default_package_dirs()
+        screen_urdf(urdf_root, urdf_path, dirs)
         self.continuous_joints = _bound_continuous(urdf_root, urdf_path, continuous_range)
         self._urdf_text = (
             ET.tostring(urdf_root, encoding="unicode") if self.continuous_joints else None
@@ -211,11 +212,16 @@ class RobotModel:
         full, collision = self._build(pin.GeometryType.COLLISION, urdf_path)
         lock = _locked_values(full, urdf_path, dict(locked or {}))
         if srdf_path is not None:
+            log = NativeStderr()
             try:
-                pin.loadReferenceConfigurations(full, str(srdf_path), False)
+                with log:
+                    pin.loadReferenceConfigurations(full, str(srdf_path), False)
             except (RuntimeError, ValueError) as exc:
+                said = log.first_error()
                 raise ModelFileError(
-                    str(srdf_path), f"Pinocchio could not read it: {exc}"
+                    str(srdf_path),
+                    f"Pinocchio could not read it: {_one_line(exc)}"
+                    + (f" ({said})" if said else ""),
                 ) from None
         named_full = {e.key(): np.array(e.data()) for e in full.referenceConfigurations}
         reference = pin.neutral(full)
@@ -237,13 +243,24 @@ class RobotModel:
             collision = bounding_capsules(collision)
         collision.addAllCollisionPairs()
         if srdf_path is not None:
+            log = NativeStderr()
             try:
-                pin.removeCollisionPairs(model, collision, str(srdf_path), False)
+                with log:
+                    pin.removeCollisionPairs(model, collision, str(srdf_path), False)
             except (RuntimeError, ValueError) as exc:
+                said = log.first_error()
                 raise ModelFileError(
-                    str(srdf_path), f"Pinocchio could not read it: {exc}"
+                    str(srdf_path),
+                    f"Pinocchio could not read it: {_one_line(exc)}"
+                    + (f" ({said})" if said else ""),
                 ) from None
         _drop_rigid_pairs(collision)
+        if len(collision.collisionPairs) > MAX_SELF_PAIRS:
+            raise ModelFileError(
+                str(urdf_path),
+                f"{len(collision.collisionPairs)} self-collision pairs to check; at most "
+                f"{MAX_SELF_PAIRS} allowed (disable pairs in an SRDF, or use fewer shapes)",
+            )
         if capsules:
             _drop_adjacent_pairs(model, collision)
         #: Pairs left unchecked by :func:`default_disabled_pairs` (name pair → rule).
@@ -285,15 +302,20 @@ class RobotModel:
         """The full Pinocchio model and its ``kind`` bodies, from the file or, where
         continuous joints were bounded, from the edited text."""
         dirs = list(self.package_dirs)
+        log = NativeStderr()
         try:
-            if self._urdf_text is None:
-                return pin.buildModelsFromUrdf(
-                    str(urdf_path), package_dirs=dirs, geometry_types=kind
+            with log:
+                if self._urdf_text is None:
+                    return pin.buildModelsFromUrdf(
+                        str(urdf_path), package_dirs=dirs, geometry_types=kind
+                    )
+                full = pin.buildModelFromXML(self._urdf_text)
+                geometry = pin.buildGeomFromUrdfString(
+                    full, self._urdf_text, kind, package_dirs=dirs
                 )
-            full = pin.buildModelFromXML(self._urdf_text)
-            return full, pin.buildGeomFromUrdfString(full, self._urdf_text, kind, package_dirs=dirs)
+            return full, geometry
         except (RuntimeError, ValueError) as exc:
-            raise ModelFileError(str(urdf_path), _load_message(exc, dirs)) from None
+            raise ModelFileError(str(urdf_path), _load_message(exc, dirs, log)) from None
 
     @property
     def visual_model(self) -> pin.GeometryModel:
@@ -412,8 +434,12 @@ class RobotModel:
         if not self.model.existJointName(joint):
             valid = [self.model.names[j] for j in range(1, self.model.njoints)]
             raise UnknownNameError("joint", joint, valid)
-        if not (np.isfinite(lower) and np.isfinite(upper) and lower < upper):
-            raise OptionError(f"limits of {joint}", (lower, upper), "finite with lower < upper")
+        if not (-MAX_JOINT_VALUE <= lower < upper <= MAX_JOINT_VALUE):
+            raise OptionError(
+                f"limits of {joint}",
+                (lower, upper),
+                f"lower < upper, both within ±{MAX_JOINT_VALUE:g} rad",
+            )
         idx = self.model.joints[self.model.getJointId(joint)].idx_q
         self.model.lowerPositionLimit[idx] = lower
         self.model.upperPositionLimit[idx] = upper
@@ -506,11 +532,25 @@ def _default_package_dirs() -> list[str]:
     return [str(robots.resolve().parents[1])]
 
 
-def _load_message(exc: Exception, dirs: list[str]) -> str:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    if "could not be found" in text or "Mesh" in text:
+def _load_message(exc: Exception, dirs: list[str], log: NativeStderr) -> str:
+    """One line: Pinocchio's error and what the C++ loggers said (urdfdom, assimp)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    said = log.first_error()
+    text = lines[0] if lines else type(exc).__name__
+    message = [line for line in lines if line.startswith("message:")]
+    if message:  # Coal's mesh loader: a source location, then "message: ..."
+        detail = " ".join(line for line in lines[lines.index(message[0]) + 1 :])
+        text = message[0].removeprefix("message:").strip() + (f": {detail}" if detail else "")
+    elif said and said not in text:
+        text = f"{text} ({said})"
+    if "could not be found" in text:
         return f"Pinocchio could not load it: {text} (searched package_dirs {dirs})"
     return f"Pinocchio could not load it: {text}"
+
+
+def _one_line(exc: Exception) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[0] if lines else type(exc).__name__
 
 
 def _locked_values(model: pin.Model, urdf_path: Path, locked: dict[str, float]) -> dict:
@@ -526,9 +566,13 @@ def _locked_values(model: pin.Model, urdf_path: Path, locked: dict[str, float]) 
                 str(urdf_path), f"joint {joint!r} ({jm.shortname()}) cannot be locked by value"
             )
         lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-        number = float(value)
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise OptionError(f"locked value of {joint}", value, "a number") from None
         if not (np.isfinite(number) and lo <= number <= hi):
-            raise JointLimitError("locked", joint, number, lo, hi)
+            unit = "rad" if jm.shortname() in REVOLUTE_TYPES else "m"
+            raise JointLimitError("locked", joint, number, lo, hi, unit)
         out[joint] = number
     for j in range(1, model.njoints):
         name, kind = model.names[j], model.joints[j].shortname()

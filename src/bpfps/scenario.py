@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.errors import BpfpsError, ModelFileError, UnknownNameError
+from bpfps.files import read_text
 from bpfps.model import RobotModel, load_dual_arm
 from bpfps.scene import Box, Capsule, Obstacle, Scene, Sphere
 
@@ -78,6 +79,8 @@ _ROBOT_KEYS = {
 }
 #: Largest scenario file accepted, bytes.
 MAX_SCENARIO_BYTES = 1_000_000
+#: Largest planning step a scenario may give, rad.
+MAX_STEP_RAD = 2 * np.pi
 _SHAPES = {
     "sphere": (Sphere, {"centre", "radius"}),
     "box": (Box, {"centre", "size"}),
@@ -182,16 +185,7 @@ def load_scenario(name_or_path: str | Path, robot: RobotModel | None = None) -> 
             raise UnknownNameError("scenario", str(name_or_path), shipped_scenarios())
         path = Path(str(resources.files("bpfps") / "scenarios" / f"{name_or_path}.toml"))
     try:
-        size = path.stat().st_size
-        if size > MAX_SCENARIO_BYTES:
-            raise ModelFileError(
-                str(path), f"file is {size} bytes; at most {MAX_SCENARIO_BYTES} allowed"
-            )
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelFileError(str(path), f"cannot read file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise ModelFileError(str(path), "not UTF-8 text") from None
+        data = tomllib.loads(read_text(path, MAX_SCENARIO_BYTES))
     except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(str(path), f"not valid TOML: {exc}") from None
     if robot is None:
@@ -276,19 +270,32 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
         raise ModelFileError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
     if "name" not in data:
         raise ModelFileError(where, "missing key 'name'")
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise ModelFileError(where, f"{key} must be a string, got {data[key]!r}")
     limits: dict[str, tuple[float, float]] = {}
-    for joint, pair in data.get("limits_deg", {}).items():
+    for joint, pair in _table(data, "limits_deg", where).items():
         if not (isinstance(pair, list) and len(pair) == 2):
             raise ModelFileError(where, f"limits_deg.{joint} must be [lower, upper] in degrees")
-        try:
-            lower, upper = (float(v) for v in pair)
-        except (TypeError, ValueError):
-            raise ModelFileError(where, f"limits_deg.{joint} must be two numbers") from None
+        if not all(_is_number(v) for v in pair):
+            raise ModelFileError(where, f"limits_deg.{joint} must be two numbers, got {pair!r}")
+        lower, upper = (float(v) for v in pair)
         robot.with_limits(joint, np.radians(lower), np.radians(upper))
         limits[joint] = (lower, upper)
+    margin = data.get("safety_margin_m", 0.0)
+    if not _is_number(margin):
+        raise ModelFileError(where, f"safety_margin_m must be a number (m), got {margin!r}")
+    step = data.get("step_rad")
+    if step is not None and not (_is_number(step) and 0.0 < step <= MAX_STEP_RAD):
+        raise ModelFileError(
+            where, f"step_rad must be a number > 0 and ≤ {MAX_STEP_RAD:g} (rad), got {step!r}"
+        )
+    obstacles = data.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise ModelFileError(where, "obstacles must be an array of tables ([[obstacles]])")
     try:
-        scene = Scene(robot, float(data.get("safety_margin_m", 0.0)))
-        for entry in data.get("obstacles", []):
+        scene = Scene(robot, float(margin))
+        for entry in obstacles:
             name, obstacle = _obstacle(entry, where)
             scene.add_obstacle(name, obstacle)
     except BpfpsError:
@@ -296,15 +303,15 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
     except (TypeError, ValueError) as exc:
         raise ModelFileError(where, str(exc)) from None
     scenario = Scenario(
-        name=str(data["name"]),
-        description=str(data.get("description", "")),
+        name=data["name"],
+        description=data.get("description", ""),
         scene=scene,
-        step_rad=float(data["step_rad"]) if "step_rad" in data else None,
+        step_rad=None if step is None else float(step),
         limits_deg=limits,
         path=path,
     )
     section = data.get("robot", {})
-    for group_name, entry in data.get("groups", {}).items():
+    for group_name, entry in _table(data, "groups", where).items():
         group = robot.group(group_name)
         if not isinstance(entry, dict):
             raise ModelFileError(where, f"groups.{group_name} must be a table")
@@ -341,17 +348,38 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
     return scenario
 
 
+def _is_number(value: object) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
+
+
+def _table(data: dict, key: str, where: str) -> dict:
+    """``data[key]`` when it is a table (default: empty)."""
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ModelFileError(where, f"{key} must be a table ([{key}]), got {value!r}")
+    return value
+
+
 def _degrees(values: object, where: str, what: str) -> np.ndarray:
     """A list of numbers in degrees as radians (raises ModelFileError)."""
-    try:
-        return np.radians(np.asarray(values, dtype=np.float64))
-    except (TypeError, ValueError):
-        raise ModelFileError(where, f"{what} must be a list of numbers (degrees)") from None
+    if not (isinstance(values, list) and all(_is_number(v) or _non_finite(v) for v in values)):
+        raise ModelFileError(where, f"{what} must be a list of numbers (degrees)")
+    return np.radians(np.asarray(values, dtype=np.float64))
 
 
-def _obstacle(entry: dict, where: str) -> tuple[str, Obstacle]:
+def _non_finite(value: object) -> bool:
+    """NaN or inf: a number, refused later with the joint it is for."""
+    return isinstance(value, float) and not np.isfinite(value)
+
+
+def _obstacle(entry: object, where: str) -> tuple[str, Obstacle]:
+    if not isinstance(entry, dict):
+        raise ModelFileError(where, f"an obstacle must be a table, got {entry!r}")
     if "name" not in entry:
         raise ModelFileError(where, f"obstacle without a name: {entry}")
+    if not isinstance(entry["name"], str):
+        raise ModelFileError(where, f"obstacle name must be a string, got {entry['name']!r}")
     kinds = [k for k in entry if k != "name"]
     if len(kinds) != 1 or kinds[0] not in _SHAPES:
         raise ModelFileError(
@@ -359,6 +387,8 @@ def _obstacle(entry: dict, where: str) -> tuple[str, Obstacle]:
         )
     cls, keys = _SHAPES[kinds[0]]
     params = entry[kinds[0]]
+    if not isinstance(params, dict):
+        raise ModelFileError(where, f"{kinds[0]} {entry['name']!r} must be a table")
     allowed = keys | ({"rotation"} if cls is Box else set())
     if not keys <= set(params) <= allowed:
         raise ModelFileError(

@@ -14,7 +14,6 @@ than ``safety_margin_m`` apart. Segment checks are certified by conservative adv
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import coal
@@ -41,16 +40,35 @@ __all__ = [
 ]
 
 
+#: Largest magnitude of any obstacle coordinate or size, m. Far enough for any work cell,
+#: and small enough that no distance computed from it can overflow (a safety check must
+#: never rest on an inf or a NaN).
+MAX_EXTENT_M = 1_000.0
+
+#: Largest safety margin, m.
+MAX_MARGIN_M = 1.0
+
+#: Most obstacles a scene holds (each is a row of every checker's tables).
+MAX_OBSTACLES = 1_000
+
+
 def _point(value: object, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise OptionError(name, value, "three finite coordinates in metres")
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = np.full(1, np.nan)
+    if arr.shape != (3,) or not np.all(np.abs(arr) <= MAX_EXTENT_M):
+        raise OptionError(name, value, f"three finite numbers, each within ±{MAX_EXTENT_M:g} m")
     return arr
 
 
-def _positive(value: float, name: str) -> float:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
-        raise OptionError(name, value, "a finite number > 0 (metres)")
+def _positive(value: object, name: str) -> float:
+    if not (
+        isinstance(value, int | float | np.floating | np.integer)
+        and not isinstance(value, bool)
+        and 0.0 < value <= MAX_EXTENT_M
+    ):
+        raise OptionError(name, value, f"a number > 0 and ≤ {MAX_EXTENT_M:g} (metres)")
     return float(value)
 
 
@@ -80,12 +98,18 @@ class Box:
     def __post_init__(self) -> None:
         object.__setattr__(self, "centre", _point(self.centre, "box centre"))
         size = _point(self.size, "box size")
-        if np.any(size <= 0):
-            raise OptionError("box size", self.size, "three edge lengths > 0 m")
+        if not np.all(size > 0):
+            raise OptionError(
+                "box size", self.size, f"three edge lengths > 0 and ≤ {MAX_EXTENT_M:g} m"
+            )
         object.__setattr__(self, "size", size)
-        rot = np.asarray(self.rotation, dtype=np.float64)
+        try:
+            rot = np.asarray(self.rotation, dtype=np.float64)
+        except (TypeError, ValueError):
+            rot = np.full(1, np.nan)
         if (
             rot.shape != (3, 3)
+            or not np.all(np.isfinite(rot))
             or not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9)
             or (np.linalg.det(rot) < 0)
         ):
@@ -132,8 +156,14 @@ class Scene:
     """
 
     def __init__(self, robot: RobotModel, safety_margin_m: float = 0.0) -> None:
-        if not (math.isfinite(safety_margin_m) and safety_margin_m >= 0.0):
-            raise OptionError("safety_margin_m", safety_margin_m, "a finite distance >= 0 m")
+        if not (
+            isinstance(safety_margin_m, int | float | np.floating | np.integer)
+            and not isinstance(safety_margin_m, bool)
+            and 0.0 <= safety_margin_m <= MAX_MARGIN_M
+        ):
+            raise OptionError(
+                "safety_margin_m", safety_margin_m, f"a distance from 0 to {MAX_MARGIN_M:g} m"
+            )
         self.robot = robot
         self.safety_margin_m = float(safety_margin_m)
         self._obstacles: dict[str, Obstacle] = {}
@@ -153,10 +183,17 @@ class Scene:
 
         Raises:
             DuplicateNameError: the name is taken (by an obstacle or a robot body).
-            OptionError: ``obstacle`` is not a Sphere, Box or Capsule.
+            OptionError: the name is not a non-empty string, ``obstacle`` is not a Sphere,
+                Box or Capsule, or the scene holds :data:`MAX_OBSTACLES` already.
         """
+        if not isinstance(name, str) or not name:
+            raise OptionError("obstacle name", name, "a non-empty string")
         if not isinstance(obstacle, Sphere | Box | Capsule):
             raise OptionError("obstacle", obstacle, "a Sphere, Box or Capsule")
+        if len(self._obstacles) >= MAX_OBSTACLES:
+            raise OptionError(
+                "obstacles", len(self._obstacles) + 1, f"at most {MAX_OBSTACLES} in a scene"
+            )
         body_names = {g.name for g in self.robot.collision_model.geometryObjects}
         if name in self._obstacles or name in body_names:
             raise DuplicateNameError("obstacle", name)
@@ -165,7 +202,7 @@ class Scene:
 
     def add_sphere(self, name: str, centre: object, radius: float) -> Sphere:
         """Add a sphere (centre in m, radius in m) and return it."""
-        sphere = Sphere(np.asarray(centre, dtype=np.float64), radius)
+        sphere = Sphere(centre, radius)  # type: ignore[arg-type]
         self.add_obstacle(name, sphere)
         return sphere
 

@@ -26,10 +26,11 @@ Files with another schema name or a newer version are refused with a clear error
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import asdict, fields
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,7 @@ import numpy as np
 from bpfps.dualarm.plan import DualArmOptions, DualPlan
 from bpfps.dualarm.replay import Motion, Replay
 from bpfps.errors import ModelFileError
+from bpfps.files import read_text
 from bpfps.jointspace import ArmPlan
 from bpfps.planner import PlanResult
 from bpfps.planner.options import describe
@@ -230,35 +232,158 @@ def _finite(value):
     return value
 
 
+def plan_schema() -> dict:
+    """The JSON Schema of ``plan.json`` (draft 2020-12), shipped as ``plan.schema.json``."""
+    return json.loads((resources.files("bpfps") / "dualarm" / "plan.schema.json").read_text())
+
+
 def load_plan(path: Path | str) -> tuple[dict, Scenario, Motion | None]:
     """Read ``plan.json``: the data, its scenario (loaded again) and the motion.
 
+    Nothing in the file is trusted: it must be a regular file of at most
+    :data:`MAX_PLAN_BYTES`, valid against :func:`plan_schema`, and every trajectory must
+    fit its joint group (shapes, finite values, phase times, line indices, joint ranges,
+    a duration of at most :data:`MAX_DURATION_S`).
+
     Raises:
-        ModelFileError: not a bpfps plan, a newer version, or malformed.
+        ModelFileError: not a bpfps plan, a newer version, or malformed (naming the field).
     """
     path = Path(path)
+    where = str(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelFileError(str(path), f"cannot read file ({exc.strerror})") from None
+        data = json.loads(read_text(path, MAX_PLAN_BYTES))
     except json.JSONDecodeError as exc:
-        raise ModelFileError(str(path), f"not valid JSON: {exc}") from None
+        raise ModelFileError(where, f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise ModelFileError(where, "not a plan: nested too deeply") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-        raise ModelFileError(str(path), f"not a {SCHEMA} file")
-    if not isinstance(data.get("version"), int) or data["version"] > VERSION:
+        raise ModelFileError(where, f"not a {SCHEMA} file")
+    version = data.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= VERSION:
         raise ModelFileError(
-            str(path), f"version {data.get('version')!r}; this bpfps reads up to {VERSION}"
+            where, f"version {version!r}; this bpfps reads versions 1 to {VERSION}"
         )
-    try:
-        where = data["scenario"]["path"] or data["scenario"]["name"]
-        scenario = load_scenario(where)
-        motion = None
-        if data.get("trajectories"):
-            trajectories = {
-                name: trajectory_from_dict(t) for name, t in data["trajectories"].items()
-            }
-            if ("main" in trajectories) == ("slave" in trajectories) or "both" in trajectories:
-                motion = Motion(scenario.scene, trajectories, scenario.full_configuration("start"))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ModelFileError(str(path), f"malformed plan: {exc}") from None
+    from jsonschema.exceptions import best_match
+
+    error = best_match(_validator().iter_errors(data))
+    if error is not None:
+        field = "/".join(str(p) for p in error.absolute_path) or "(top)"
+        raise ModelFileError(where, f"malformed plan at {field}: {_short(error.message)}")
+    where_from = data["scenario"]["path"] or data["scenario"]["name"]
+    scenario = load_scenario(where_from)
+    motion = None
+    if data.get("trajectories"):
+        trajectories = {}
+        for name, entry in data["trajectories"].items():
+            if name not in scenario.robot.groups:
+                raise ModelFileError(
+                    where, f"trajectories/{name}: the scenario's robot has no group {name!r}"
+                )
+            trajectories[name] = _checked_trajectory(entry, scenario.robot.group(name), where)
+        if ("main" in trajectories) == ("slave" in trajectories) or "both" in trajectories:
+            motion = Motion(scenario.scene, trajectories, scenario.full_configuration("start"))
+    for arm, info in (data.get("arms") or {}).items():
+        _check_arm(arm, info, scenario, where)
     return data, scenario, motion
+
+
+#: Largest ``plan.json`` read, bytes.
+MAX_PLAN_BYTES = 50_000_000
+#: Longest motion a ``plan.json`` may hold, s.
+MAX_DURATION_S = 3_600.0
+#: Tolerance on a trajectory's joint ranges and phase times as read back.
+_TOLERANCE = 1e-6
+
+
+@functools.cache
+def _validator():
+    from jsonschema import Draft202012Validator
+
+    return Draft202012Validator(plan_schema())
+
+
+def _short(text: str) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= 160 else text[:157] + "..."
+
+
+def _checked_trajectory(entry: dict, group, where: str) -> Trajectory:
+    """A trajectory read back, refused unless it is one the group could follow."""
+    what = f"trajectories/{group.name}"
+
+    def bad(reason: str) -> ModelFileError:
+        return ModelFileError(where, f"{what}: {reason}")
+
+    try:
+        arrays = {name: np.asarray(entry[name], dtype=np.float64) for name in _TRAJECTORY_FIELDS}
+    except ValueError:
+        raise bad("arrays of unequal rows") from None
+    dof = group.size
+    for name in ("waypoints", "line_start", "line_delta"):
+        a = arrays[name]
+        if a.size == 0 and name != "waypoints":
+            arrays[name] = a = a.reshape(0, dof)
+        if a.ndim != 2 or a.shape[1] != dof:
+            raise bad(f"{name} must have {dof} columns (the group's joints), got {a.shape}")
+    phases = len(arrays["t0"])
+    for name in ("dt", "line_of_phase", "s0", "v0", "u"):
+        if arrays[name].shape != (phases,):
+            raise bad(f"{name} has {arrays[name].shape[0]} values, t0 has {phases}")
+    if arrays["waypoint_times"].shape != (len(arrays["waypoints"]),):
+        raise bad("waypoint_times must give one time per waypoint")
+    if arrays["line_start"].shape != arrays["line_delta"].shape:
+        raise bad("line_start and line_delta differ in shape")
+    for name, a in arrays.items():
+        if not np.all(np.isfinite(a)):
+            raise bad(f"{name} holds a value that is not finite")
+    lines = arrays["line_of_phase"]
+    if phases and (
+        np.any(lines != np.round(lines))
+        or lines.min() < 0
+        or lines.max() >= len(arrays["line_start"])
+    ):
+        raise bad(f"line_of_phase must index the {len(arrays['line_start'])} lines")
+    t0, dt = arrays["t0"], arrays["dt"]
+    if phases:
+        if abs(t0[0]) > _TOLERANCE or np.any(np.abs(t0[1:] - (t0[:-1] + dt[:-1])) > _TOLERANCE):
+            raise bad("phases must start at 0 s and follow each other")
+        if t0[-1] + dt[-1] > MAX_DURATION_S:
+            raise bad(f"lasts {t0[-1] + dt[-1]:.6g} s; at most {MAX_DURATION_S:g} s")
+        ends = (arrays["s0"], arrays["s0"] + arrays["v0"] * dt + 0.5 * arrays["u"] * dt * dt)
+        if any(np.any((s < -_TOLERANCE) | (s > 1 + _TOLERANCE)) for s in ends):
+            raise bad("a phase leaves its line (path position outside [0, 1])")
+    for name, q in (
+        ("waypoints", arrays["waypoints"]),
+        ("line_start", arrays["line_start"]),
+        ("line ends", arrays["line_start"] + arrays["line_delta"]),
+    ):
+        outside = (q < group.lower - _TOLERANCE) | (q > group.upper + _TOLERANCE)
+        if np.any(outside):
+            row, col = (int(i) for i in np.argwhere(outside)[0])
+            raise bad(
+                f"{name}[{row}] puts joint {group.joints[col]!r} at {q[row, col]:.6g} rad, "
+                f"outside [{group.lower[col]:.6g}, {group.upper[col]:.6g}]"
+            )
+    arrays["line_of_phase"] = lines.astype(np.int64)
+    return Trajectory(**arrays)
+
+
+def _check_arm(arm: str, info: dict, scenario: Scenario, where: str) -> None:
+    """Waypoints and trees drawn by the replay: shapes, finite values, parent indices."""
+    if arm not in scenario.robot.groups:
+        raise ModelFileError(where, f"arms/{arm}: the scenario's robot has no group {arm!r}")
+    dof = scenario.robot.group(arm).size
+    for key in ("waypoints_rad", "raw_waypoints_rad"):
+        rows = info.get(key) or []
+        if any(len(row) != dof for row in rows):
+            raise ModelFileError(where, f"arms/{arm}/{key}: every row needs {dof} values")
+    for n, tree in enumerate(info.get("trees") or []):
+        nodes, parents = tree["nodes_rad"], tree["parents"]
+        if len(nodes) != len(parents) or any(len(row) != dof for row in nodes):
+            raise ModelFileError(
+                where, f"arms/{arm}/trees/{n}: one parent per node, {dof} values per node"
+            )
+        if any(not -1 <= p < k for k, p in enumerate(parents)):
+            raise ModelFileError(
+                where, f"arms/{arm}/trees/{n}/parents: each parent must come before its node"
+            )

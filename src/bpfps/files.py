@@ -1,0 +1,121 @@
+"""Reading input files safely: regular files only, never more than a stated number of bytes.
+
+A FIFO, a device (``/dev/zero``), a socket or a folder given where a file is expected is
+refused at once: the file is opened without blocking and checked with ``fstat`` before a
+byte is read, and the read itself stops one byte past the cap (``st_size`` says nothing
+about a device). Symbolic links are followed; what they point to is what is checked.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import sys
+import tempfile
+from pathlib import Path
+
+from bpfps.errors import ModelFileError
+
+
+def read_bytes(path: Path | str, max_bytes: int) -> bytes:
+    """The content of the regular file ``path``, at most ``max_bytes`` long.
+
+    Raises:
+        ModelFileError: the file is missing or unreadable, is not a regular file (a folder,
+            FIFO, device or socket), or is longer than ``max_bytes``.
+    """
+    name = str(path)
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ModelFileError(name, f"cannot read file ({exc.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise ModelFileError(name, f"is {_kind(mode)}, not a regular file")
+        os.set_blocking(fd, True)
+        chunks, total = [], 0
+        while total <= max_bytes:
+            chunk = os.read(fd, min(1 << 20, max_bytes + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+    except OSError as exc:
+        raise ModelFileError(name, f"cannot read file ({exc.strerror})") from None
+    finally:
+        os.close(fd)
+    if total > max_bytes:
+        raise ModelFileError(name, f"file is over {max_bytes} bytes; at most {max_bytes} allowed")
+    return b"".join(chunks)
+
+
+def read_text(path: Path | str, max_bytes: int) -> str:
+    """:func:`read_bytes` decoded as UTF-8 (a file that is not UTF-8 is refused)."""
+    data = read_bytes(path, max_bytes)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(str(path), f"not UTF-8 text (byte {exc.start})") from None
+
+
+def check_regular(path: Path | str, max_bytes: int, what: str = "file") -> None:
+    """Refuse ``path`` unless it is a regular file of at most ``max_bytes`` (for files that
+    a C++ library opens itself, such as meshes)."""
+    name = str(path)
+    try:
+        info = os.stat(name)
+    except OSError as exc:
+        raise ModelFileError(name, f"cannot read {what} ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ModelFileError(name, f"{what} is {_kind(info.st_mode)}, not a regular file")
+    if info.st_size > max_bytes:
+        raise ModelFileError(name, f"{what} is {info.st_size} bytes; at most {max_bytes} allowed")
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a special file"
+
+
+class NativeStderr:
+    """Capture what C++ libraries (urdfdom, assimp) write to file descriptor 2.
+
+    Python's ``sys.stderr`` never sees those lines, so they would reach a user's terminal
+    as raw C++ log output before the toolkit's own one-line message. Within ``with
+    NativeStderr() as log:`` they go to a temporary file instead; after the block,
+    ``log.text`` holds them and ``log.first_error()`` the first line worth quoting.
+    """
+
+    def __init__(self) -> None:
+        self.text = ""
+
+    def __enter__(self) -> NativeStderr:
+        sys.stderr.flush()
+        self._file = tempfile.TemporaryFile()
+        self._saved = os.dup(2)
+        os.dup2(self._file.fileno(), 2)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        sys.stderr.flush()
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+        self._file.seek(0)
+        self.text = self._file.read(64_000).decode("utf-8", errors="replace")
+        self._file.close()
+
+    def first_error(self) -> str:
+        """The first line that says what is wrong (not a source location), or ''."""
+        for line in self.text.splitlines():
+            line = line.strip()
+            if line and not line.startswith("at line") and "From file:" not in line:
+                return line.removeprefix("Error:").strip()
+        return ""
