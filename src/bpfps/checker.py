@@ -150,6 +150,7 @@ class GroupChecker:
         self._joint_ids = tuple(self.model.getJointId(name) for name in group.joints)
         self._idx = np.array([self.model.joints[j].idx_q for j in self._joint_ids], dtype=np.intp)
         self._direct = bool(np.array_equal(self._idx, np.arange(self.model.nq)))
+        self._shape = (group.size,)
         self._q = np.zeros(self.model.nq)
         self._q[self._idx] = fixed[group.q_indices]
         self.names = [g.name for g in self.geometry_model.geometryObjects]
@@ -335,13 +336,28 @@ class GroupChecker:
         full[:, self._idx] = states
         return full
 
+    def _vector(self, q: object) -> np.ndarray:
+        """``q`` itself when it is a float vector of the group's size (the planners' fast
+        path; NaN there is simply not valid), else validated (a list, a wrong length or
+        NaN in a list raise the project's errors)."""
+        if type(q) is np.ndarray and q.shape == self._shape and q.dtype == np.float64:
+            return q
+        return self._check(q, "configuration")
+
     def is_valid(self, q: np.ndarray) -> bool:
-        """True when ``q`` (group vector, rad) is in range and no checked pair is too close."""
+        """True when ``q`` (group vector, rad) is in range and no checked pair is too close.
+
+        Raises:
+            ConfigurationShapeError: ``q`` is not a vector of the group's size.
+            NonFiniteConfigurationError: ``q`` is not an array and holds NaN or inf (an
+                array holding them is not valid).
+        """
+        q = self._vector(q)
         return self.state.in_range(q) and self.state.is_collision_free(self.full(q))
 
     def is_collision_free(self, q: np.ndarray) -> bool:
         """True when no checked pair is within the margin (joint ranges not checked)."""
-        return self.state.is_collision_free(self.full(q))
+        return self.state.is_collision_free(self.full(self._vector(q)))
 
     def clearance(self, q: np.ndarray) -> float:
         """Distance minus margin to the nearest obstacle or other-arm body, m.
@@ -350,10 +366,11 @@ class GroupChecker:
         checked for validity but left out here (the PUMA's upper arm and forearm are never
         more than 0.051 m apart, which would pin every step at its minimum).
         """
-        return self.state.clearance(self.full(q))
+        return self.state.clearance(self.full(self._vector(q)))
 
     def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Certified check of the straight motion ``a → b``."""
+        a, b = self._vector(a), self._vector(b)
         return self.motion.check_motion(self.full(a).copy(), self.full(b))
 
     def check_states(self, a: np.ndarray, b: np.ndarray, ts: np.ndarray) -> bool:
@@ -387,7 +404,7 @@ class GroupChecker:
 
     def clearances(self, q: np.ndarray) -> tuple[float, float]:
         """(external, internal) clearance at group configuration ``q``, m."""
-        return self.state.clearances(self.full(q))
+        return self.state.clearances(self.full(self._vector(q)))
 
     def discrete(self, resolution: float) -> DiscreteMotionValidator:
         """A sampled motion validator on this checker's state validity (resolution in rad)."""

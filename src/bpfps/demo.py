@@ -20,6 +20,7 @@ from bpfps.dualarm.command import options_for, run
 from bpfps.dualarm.io import load_plan
 from bpfps.dualarm.plan import straight_motion
 from bpfps.dualarm.replay import replay
+from bpfps.files import write_text_atomically
 
 
 def run_demo(
@@ -58,7 +59,7 @@ def run_demo(
         q = straight.configurations([contact.time_s])[0]
         drawing.markers.append(viz.contact_marker(scenario.scene, q, contact.pair))
     files.append(viz.export_html(drawing, out / "no_planning.html").path)
-    (out / "summary.md").write_text(summary + "\n", encoding="utf-8")
+    write_text_atomically((out / "summary.md"), summary + "\n")
     files.append(out / "summary.md")
     lines += [
         "",

@@ -8,6 +8,8 @@ about a device). Symbolic links are followed; what they point to is what is chec
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import stat
 import sys
@@ -119,3 +121,80 @@ class NativeStderr:
             if line and not line.startswith("at line") and "From file:" not in line:
                 return line.removeprefix("Error:").strip()
         return ""
+
+
+def write_atomically(path: Path | str, data: bytes) -> Path:
+    """Write ``data`` to ``path`` whole or not at all.
+
+    The bytes go to a hidden temporary file in the same folder, which is renamed over
+    ``path`` when complete; on any failure (a full disk, a signal, ``path`` being a folder)
+    the temporary file is removed and ``path`` is left as it was.
+
+    Raises:
+        OSError: the folder cannot be written, the disk is full, or ``path`` is a folder.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(21, "is a folder, not a file", str(path))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # a temporary file starts private
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def publish(staging: Path, out_dir: Path, names: list[str]) -> list[Path]:
+    """Move the files ``names`` from ``staging`` into ``out_dir``, all or none.
+
+    Targets that are not regular files (a folder of the same name) are refused before
+    anything moves. A file already at a target is kept aside and put back if a later move
+    fails, so a failure leaves ``out_dir`` as it was.
+
+    Raises:
+        OSError: a target is a folder, or a move failed (after the rollback).
+    """
+    for name in names:
+        target = out_dir / name
+        if os.path.lexists(target) and not target.is_file():
+            raise IsADirectoryError(21, "is in the way (not a regular file)", str(target))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    moved: list[tuple[Path, Path | None]] = []
+    try:
+        for name in names:
+            target = out_dir / name
+            kept = None
+            if os.path.lexists(target):
+                kept = staging / f".old-{name}"
+                os.replace(target, kept)
+            moved.append((target, kept))
+            os.replace(staging / name, target)
+    except BaseException:
+        for target, kept in reversed(moved):
+            with contextlib.suppress(OSError):
+                if kept is not None:
+                    os.replace(kept, target)
+                else:
+                    os.unlink(target)
+        raise
+    return [out_dir / name for name in names]
+
+
+def write_text_atomically(path: Path | str, text: str) -> Path:
+    """:func:`write_atomically` of ``text`` in UTF-8."""
+    return write_atomically(path, text.encode("utf-8"))
+
+
+def save_figure(figure: object, path: Path | str, **options: object) -> Path:
+    """A matplotlib figure saved whole or not at all (format from the file's suffix)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=Path(path).suffix[1:] or "png", **options)  # type: ignore[attr-defined]
+    return write_atomically(path, buffer.getvalue())

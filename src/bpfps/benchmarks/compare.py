@@ -32,6 +32,7 @@ import numpy as np
 from bpfps.benchmarks import baselines
 from bpfps.benchmarks.ompl_log import STATUS_NAMES, write_log
 from bpfps.errors import OptionError
+from bpfps.files import write_text_atomically
 from bpfps.jointspace import (
     RECHECK_RESOLUTION_RAD,
     default_options,
@@ -300,7 +301,8 @@ def write_outputs(
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = summarize(runs)
     written = [out_dir / "compare.json", out_dir / "compare.md"]
-    written[0].write_text(
+    write_text_atomically(
+        written[0],
         json.dumps(
             {
                 "runs": [asdict(r) for r in runs],
@@ -310,9 +312,8 @@ def write_outputs(
             },
             indent=1,
         ),
-        encoding="utf-8",
     )
-    written[1].write_text(format_table(rows) + "\n", encoding="utf-8")
+    write_text_atomically(written[1], format_table(rows) + "\n")
     for problem in dict.fromkeys(r.problem for r in runs):
         planners: dict[str, list[dict[str, object]]] = {}
         for r in runs:

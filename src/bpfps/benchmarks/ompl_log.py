@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.errors import OptionError
+from bpfps.files import write_text_atomically
 
 #: Values of the "status ENUM" property (OMPL's ``PlannerStatus`` strings).
 STATUS_NAMES = (
@@ -132,5 +133,5 @@ def write_log(
         lines += ["".join(f"{_format(run.get(p))}; " for p in properties) for run in runs]
         lines.append(".")
     path = Path(path)
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_text_atomically(path, "\n".join(lines) + "\n")
     return path

@@ -26,6 +26,7 @@ from bpfps.dualarm.plan import (
 )
 from bpfps.dualarm.replay import replay
 from bpfps.errors import OptionError, UnknownNameError
+from bpfps.files import publish
 from bpfps.jointspace import flange_path_length, joint_space_planners
 from bpfps.scenario import load_scenario
 
@@ -135,6 +136,7 @@ def _flange_lengths(scenario, plan) -> dict[str, float]:
 
 
 def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
+    """plan.json and joints.png in ``out_dir``, both or neither."""
     from bpfps.dualarm.figure import plot_joint_angles
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -146,13 +148,7 @@ def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
             title = f"{scenario}: {data['mode']}, {data['planner']}, seed {data['seed']}"
             plot_joint_angles(plan.motion, staging / "joints.png", title)
             names.append("joints.png")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        written = []
-        for name in names:
-            target = out_dir / name
-            (staging / name).replace(target)
-            written.append(target)
-        return written
+        return publish(staging, out_dir, names)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
 

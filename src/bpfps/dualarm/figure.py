@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bpfps.files import save_figure
+
 
 def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz: float = 100.0):
     """Joint angles (deg) against time (s) of every arm of a motion (the paper's Figure 12).
@@ -43,5 +45,5 @@ def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz
     if title:
         fig.suptitle(title)
     if path is not None:
-        fig.savefig(path)
+        save_figure(fig, path)
     return fig

@@ -38,7 +38,7 @@ import numpy as np
 from bpfps.dualarm.plan import DualArmOptions, DualPlan
 from bpfps.dualarm.replay import Motion, Replay
 from bpfps.errors import ModelFileError
-from bpfps.files import read_text
+from bpfps.files import read_text, write_atomically
 from bpfps.jointspace import ArmPlan
 from bpfps.planner import PlanResult
 from bpfps.planner.options import describe
@@ -217,9 +217,7 @@ def plan_to_dict(
 
 def write_plan(path: Path | str, data: dict[str, object]) -> Path:
     """Write ``plan.json`` (strict JSON: non-finite numbers become null)."""
-    path = Path(path)
-    path.write_text(json.dumps(_finite(data), indent=1) + "\n", encoding="utf-8")
-    return path
+    return write_atomically(path, (json.dumps(_finite(data), indent=1) + "\n").encode("utf-8"))
 
 
 def _finite(value):

@@ -27,6 +27,7 @@ from __future__ import annotations
 import enum
 import itertools
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -34,7 +35,7 @@ import numpy as np
 
 from bpfps.dualarm.replay import Motion, Replay, replay
 from bpfps.dualarm.spacetime import SpaceTimeChecker
-from bpfps.errors import OptionError
+from bpfps.errors import OptionError, UnknownNameError
 from bpfps.jointspace import ArmPlan, default_options, plan_arm
 from bpfps.planner import PlannerOptions, PlanResult, Problem, RngLike, make_rng, plan
 from bpfps.scene import Scene
@@ -234,6 +235,13 @@ def plan_dual(
     robot = scene.robot
     full = {}
     for which, table in (("start", starts), ("goal", goals)):
+        if not isinstance(table, Mapping):
+            raise OptionError(f"{which}s", table, "a mapping {'main': q, 'slave': q} (rad)")
+        unknown = set(table) - {"main", "slave"}
+        if unknown:
+            raise UnknownNameError(
+                f"arm in the {which}s", sorted(map(str, unknown))[0], ("main", "slave")
+            )
         q = robot.neutral()
         for arm in ("main", "slave"):
             group = robot.group(arm)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.dualarm.figure import plot_joint_angles
+from bpfps.files import save_figure
 from bpfps.planner import PlanResult, Problem
 
 __all__ = ["plot_boxplots", "plot_joint_angles", "plot_trees"]
@@ -59,7 +60,7 @@ def plot_boxplots(result, path: Path, length_unit: str = "mm") -> Path:
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"{result.name}: {result.runs} seeded runs per planner")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -144,5 +145,5 @@ def plot_trees(
     fig.tight_layout()
     if path is None:
         return fig
-    fig.savefig(path, dpi=80)
+    save_figure(fig, path, dpi=80)
     return path

@@ -31,6 +31,7 @@ import numpy as np
 
 from bpfps.dualarm import DualArmOptions, plan_dual
 from bpfps.errors import OptionError
+from bpfps.files import save_figure, write_text_atomically
 from bpfps.jointspace import flange_path_length, joint_space_planners, paper_planners
 from bpfps.planner import BPFPSOptions
 from bpfps.progress import bar as progress_bar
@@ -273,7 +274,8 @@ def write_table6(result: Table6Result, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     name = f"table6-{result.scenario}-{result.config}"
     paths = [out_dir / f"{name}.json", out_dir / f"{name}.md", out_dir / f"{name}_boxplots.png"]
-    paths[0].write_text(
+    write_text_atomically(
+        paths[0],
         json.dumps(
             {
                 "scenario": result.scenario,
@@ -286,9 +288,8 @@ def write_table6(result: Table6Result, out_dir: Path) -> list[Path]:
             indent=1,
             default=float,
         ),
-        encoding="utf-8",
     )
-    paths[1].write_text(format_table6(result) + "\n", encoding="utf-8")
+    write_text_atomically(paths[1], format_table6(result) + "\n")
     _boxplots(result, paths[2])
     return paths
 
@@ -314,4 +315,4 @@ def _boxplots(result: Table6Result, path: Path) -> None:
     fig.suptitle(
         f"E3 (Table 6), {result.scenario}, {result.config} configuration, {result.runs} seeds"
     )
-    fig.savefig(path)
+    save_figure(fig, path)

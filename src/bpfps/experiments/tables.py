@@ -13,7 +13,9 @@ returned path, start and goal included.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import math
 import sys
@@ -25,6 +27,7 @@ from typing import Literal
 import numpy as np
 
 from bpfps.errors import UnknownNameError
+from bpfps.files import write_text_atomically
 from bpfps.planner import (
     BPFPSOptions,
     GBIRRTOptions,
@@ -374,6 +377,14 @@ def run_table(
     return result
 
 
+@contextlib.contextmanager
+def _csv_file(path: Path):
+    """A text buffer written to ``path`` whole when the block ends without an error."""
+    buffer = io.StringIO(newline="")
+    yield buffer
+    write_text_atomically(path, buffer.getvalue())
+
+
 def _write(spec: TableSpec, result: TableResult, out: Path, plots: bool) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = []
@@ -390,10 +401,12 @@ def _write(spec: TableSpec, result: TableResult, out: Path, plots: bool) -> list
         "records": result.records,
     }
     p = out / f"{spec.name}.json"
-    p.write_text(json.dumps(_finite(payload), indent=1, default=_json_default, allow_nan=False))
+    write_text_atomically(
+        p, json.dumps(_finite(payload), indent=1, default=_json_default, allow_nan=False)
+    )
     files.append(p)
     p = out / f"{spec.name}_runs.csv"
-    with p.open("w", newline="") as fh:
+    with _csv_file(p) as fh:
         first = next(iter(result.records.values()))[0]
         writer = csv.DictWriter(fh, fieldnames=["planner", *first.keys()])
         writer.writeheader()
@@ -402,7 +415,7 @@ def _write(spec: TableSpec, result: TableResult, out: Path, plots: bool) -> list
                 writer.writerow({"planner": name, **row})
     files.append(p)
     p = out / f"{spec.name}_summary.csv"
-    with p.open("w", newline="") as fh:
+    with _csv_file(p) as fh:
         writer = csv.writer(fh)
         writer.writerow(["planner", "successes", "runs", "metric", "mean", "median", "p10", "p90"])
         for name, s in result.summary.items():
@@ -422,7 +435,7 @@ def _write(spec: TableSpec, result: TableResult, out: Path, plots: bool) -> list
                 )
     files.append(p)
     p = out / f"{spec.name}.md"
-    p.write_text(result.markdown)
+    write_text_atomically(p, result.markdown)
     files.append(p)
     if plots:
         from bpfps.experiments.plots import plot_boxplots, plot_trees

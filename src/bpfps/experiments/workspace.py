@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.errors import OptionError
+from bpfps.files import save_figure, write_text_atomically
 from bpfps.model import RobotModel, load_dual_arm
 from bpfps.urdf.dh import PUMA560_DH
 
@@ -145,7 +146,8 @@ def write_workspace(result: Overlap, out_dir: Path) -> list[Path]:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / "workspace.json", out_dir / "workspace.png"]
-    paths[0].write_text(
+    write_text_atomically(
+        paths[0],
         json.dumps(
             {
                 "volume_m3": result.volume_m3,
@@ -158,7 +160,6 @@ def write_workspace(result: Overlap, out_dir: Path) -> list[Path]:
             },
             indent=1,
         ),
-        encoding="utf-8",
     )
     fig = Figure(figsize=(11, 3.8), dpi=80, constrained_layout=True)
     axes = fig.subplots(1, 3)
@@ -174,5 +175,5 @@ def write_workspace(result: Overlap, out_dir: Path) -> list[Path]:
         ax.set_xlabel("xyz"[i] + " (m)")
         ax.set_ylabel("xyz"[j] + " (m)")
     fig.suptitle(result.summary().split(";")[0])
-    fig.savefig(paths[1])
+    save_figure(fig, paths[1])
     return paths

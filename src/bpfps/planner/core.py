@@ -24,8 +24,10 @@ def make_rng(rng: RngLike) -> np.random.Generator:
     """Normalise a seed or generator to a ``numpy.random.Generator`` (never global state)."""
     if isinstance(rng, np.random.Generator):
         return rng
-    if rng is not None and not isinstance(rng, int | np.integer):
-        raise OptionError("rng", rng, "a numpy.random.Generator, an int seed or None")
+    if rng is not None and (not isinstance(rng, int | np.integer) or isinstance(rng, bool)):
+        raise OptionError("rng", rng, "a numpy.random.Generator, an int seed >= 0 or None")
+    if rng is not None and rng < 0:
+        raise OptionError("rng", rng, "a seed >= 0 (numpy's seeds are non-negative)")
     return np.random.default_rng(rng)
 
 

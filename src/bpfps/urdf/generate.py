@@ -25,6 +25,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bpfps.files import write_text_atomically
 from bpfps.urdf.dh import (
     DEFAULT_LINK_RADII_M,
     DEFAULT_TOOL_LENGTH_M,
@@ -288,6 +289,6 @@ def write_model_files(out_dir: Path, collision: CollisionSpec | None = None) -> 
     written = []
     for name, text in model_files(collision).items():
         path = out_dir / name
-        path.write_text(text, encoding="utf-8")
+        write_text_atomically(path, text)
         written.append(path)
     return written

@@ -26,9 +26,7 @@ from __future__ import annotations
 import html
 import json
 import math
-import os
 import re
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from bpfps.errors import OptionError
+from bpfps.files import write_atomically
 from bpfps.viz._meshcat import Animation, mg, recording_visualizer, static_page
 from bpfps.viz.drawing import (
     ARM_COLORS,
@@ -434,15 +433,7 @@ def export_html(
         raise OptionError("recording size", len(data), f"at most {max_bytes} bytes")
     path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(
-            "wb", dir=path.parent, prefix=f".{path.name}.", delete=False
-        ) as handle:
-            handle.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(handle.name, 0o666 & ~umask)  # a temporary file starts private
-        Path(handle.name).replace(path)
+        write_atomically(path, data)
     except OSError as exc:
         raise OptionError("--out", str(path), f"a writable file ({exc.strerror})") from None
     return Export(
