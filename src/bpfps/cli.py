@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from bpfps.errors import BpfpsError
@@ -379,12 +381,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that every ``finally`` and ``with`` block
+    runs (staged files removed, child servers stopped) before the command exits 143."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``bpfps`` command; returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, or a bad command line (its one line is printed)
         return int(exc.code or 0)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _run(args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args))
     except BpfpsError as exc:
@@ -394,8 +416,11 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except KeyboardInterrupt:
-        print("bpfps: interrupted", file=sys.stderr)
+        print("bpfps: interrupted (SIGINT); nothing partial was left", file=sys.stderr)
         return 130
+    except Terminated:
+        print("bpfps: terminated (SIGTERM); nothing partial was left", file=sys.stderr)
+        return 143
     except OSError as exc:  # a file or folder that cannot be read or written
         where = f" {exc.filename}" if exc.filename else ""
         print(f"bpfps: error:{where}: {exc.strerror or exc}", file=sys.stderr)

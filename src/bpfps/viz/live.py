@@ -46,6 +46,7 @@ class LiveServer:
             stderr=subprocess.DEVNULL,
             stdin=subprocess.DEVNULL,
             start_new_session=True,
+            preexec_fn=_die_with_parent,
         )
         lines: dict[str, str] = {}
         deadline = time.monotonic() + timeout_s
@@ -77,15 +78,13 @@ class LiveServer:
         return self._visualizer
 
     def wait(self, seconds: float | None = None) -> None:
-        """Keep serving for ``seconds`` (None: until Ctrl-C)."""
-        try:
-            if seconds is None:
-                while self.process.poll() is None:
-                    time.sleep(0.5)
-            else:
-                time.sleep(seconds)
-        except KeyboardInterrupt:
-            pass
+        """Keep serving for ``seconds`` (None: until the server stops or Ctrl-C, which
+        raises ``KeyboardInterrupt`` here; the ``with`` block stops the server)."""
+        if seconds is None:
+            while self.process.poll() is None:
+                time.sleep(0.5)
+        else:
+            time.sleep(seconds)
 
     def close(self) -> None:
         """Stop the server (its whole process group) and wait for it."""
@@ -104,6 +103,18 @@ class LiveServer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _die_with_parent() -> None:
+    """In the child: be sent SIGTERM when the parent dies, even by SIGKILL (Linux), so
+    that no server outlives the command that started it."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: close() still stops it
+        pass
 
 
 def show(server: LiveServer, drawing: Drawing, visuals: bool = True) -> dict:
