@@ -9,6 +9,8 @@ is the library function the command runs, so that both surfaces are pinned.
 
 from __future__ import annotations
 
+import json
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -303,6 +305,26 @@ def _cli_cases() -> dict[str, Case]:
         "unwritable --out (bench table4)": cli(
             ["bench", "table4", "--runs", "1", "--out", "/proc/bpfps/t4", "--quiet"], "/proc"
         ),
+        "plan --out D where D/joints.png is a folder": Case(
+            lambda tmp: (
+                (tmp / "out" / "joints.png").mkdir(parents=True),
+                ["plan", "paper-table5", "--out", str(tmp / "out")],
+                None,
+            )[1:],
+            2,
+            "joints.png",
+            None,
+        ),
+        "replay --out an existing folder": Case(
+            lambda tmp: (
+                (tmp / "r.html").mkdir(),
+                ["replay", "PLAN", "--out", str(tmp / "r.html")],
+                None,
+            )[1:],
+            2,
+            "r.html",
+            None,
+        ),
         "unwritable --out (replay)": Case(
             lambda tmp: (["replay", "PLAN", "--out", "/proc/bpfps/r.html"], None),
             2,
@@ -312,22 +334,341 @@ def _cli_cases() -> dict[str, Case]:
     }
 
 
-CATALOGUE = {**_file_cases(), **_scene_cases(), **_cli_cases()}
+def _fifo(path: Path) -> Path:
+    os.mkfifo(path)
+    return path
 
 
-def test_the_catalogue_has_at_least_30_cases():
-    assert len(CATALOGUE) >= 30
+def _dev_zero(path: Path) -> Path:
+    path.symlink_to("/dev/zero")
+    return path
+
+
+def _edge_cases() -> dict[str, Case]:
+    """Scenario fields of the wrong type, magnitudes out of bounds, special files."""
+    cases = {}
+
+    def scen(body, fragment, error=errors.ModelFileError):
+        def build(tmp):
+            path = _scenario(tmp, body)
+            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+        return Case(build, 2, fragment, error)
+
+    def special(make, fragment, name="s.toml"):
+        def build(tmp):
+            path = make(tmp / name)
+            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+        return Case(build, 2, fragment, errors.ModelFileError)
+
+    cases["scenario: groups is a number"] = scen(
+        'name = "x"\ngroups = 5\n', "groups must be a table"
+    )
+    cases["scenario: limits_deg is a list"] = scen(
+        'name = "x"\nlimits_deg = [1, 2]\n', "limits_deg must be a table"
+    )
+    cases["scenario: step_rad is a string"] = scen('name = "x"\nstep_rad = "big"\n', "step_rad")
+    cases["scenario: step_rad negative"] = scen('name = "x"\nstep_rad = -1.0\n', "step_rad")
+    cases["scenario: step_rad a bool"] = scen('name = "x"\nstep_rad = true\n', "step_rad")
+    cases["scenario: margin is a string"] = scen(
+        'name = "x"\nsafety_margin_m = "5 mm"\n', "safety_margin_m"
+    )
+    cases["scenario: margin of 5 m"] = scen(
+        'name = "x"\nsafety_margin_m = 5.0\n', "safety_margin_m", errors.OptionError
+    )
+    cases["scenario: name is a number"] = scen("name = 5\n", "name must be a string")
+    cases["scenario: obstacles is a number"] = scen('name = "x"\nobstacles = 5\n', "obstacles")
+    cases["scenario: sphere is a number"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "s"\nsphere = 5\n', "must be a table"
+    )
+    cases["scenario: obstacle name is a number"] = scen(
+        'name = "x"\n[[obstacles]]\nname = 3\nsphere = { centre = [0, 0, 0], radius = 0.1 }\n',
+        "obstacle name",
+    )
+    cases["scenario: a sphere of 1e300 m enclosing the robot"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "s"\n'
+        "sphere = { centre = [1e300, 0, 0], radius = 1.1e300 }\n",
+        "±1000 m",
+        errors.OptionError,
+    )
+    cases["scenario: a capsule from -1e300 to 1e300"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "c"\n'
+        "capsule = { start = [-1e300, 0, 0], end = [1e300, 0, 0], radius = 0.1 }\n",
+        "±1000 m",
+        errors.OptionError,
+    )
+    cases["scenario: a sphere radius of 1e9 m"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "s"\nsphere = { centre = [0, 0, 9], radius = 1e9 }\n',
+        "≤ 1000",
+        errors.OptionError,
+    )
+    cases["scenario: a box centre of strings"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "b"\nbox = { centre = ["a", 0, 0], size = [1, 1, 1] }\n',
+        "box centre",
+        errors.OptionError,
+    )
+    cases["scenario: a box rotation that is not one"] = scen(
+        'name = "x"\n[[obstacles]]\nname = "b"\n'
+        'box = { centre = [0, 0, 9], size = [1, 1, 1], rotation = [[1, 0], ["x"]] }\n',
+        "rotation",
+        errors.OptionError,
+    )
+    cases["scenario: 1001 obstacles"] = scen(
+        'name = "x"\n'
+        + "".join(
+            f'[[obstacles]]\nname = "o{i}"\nsphere = {{ centre = [{i}, 0, 20], radius = 0.1 }}\n'
+            for i in range(1001)
+        ),
+        "at most 1000",
+        errors.OptionError,
+    )
+    cases["scenario: a start as a nested list"] = scen(
+        GOOD_HEAD + "[groups.main]\nstart_deg = [[0, 0], 0, 0, 0, 0]\n", "list of numbers"
+    )
+    cases["scenario: problems is a table"] = scen(
+        'name = "x"\n[problems]\na = 1\n', "problems must be an array"
+    )
+    cases["scenario: limits lower > upper"] = scen(
+        'name = "x"\n[limits_deg]\nmain_joint2 = [45, -230]\n', "lower < upper", errors.OptionError
+    )
+    cases["scenario: limits of 1e300 deg"] = scen(
+        'name = "x"\n[limits_deg]\nmain_joint2 = [-1e300, 1e300]\n', "±1000", errors.OptionError
+    )
+    cases["scenario: limits that are bools"] = scen(
+        'name = "x"\n[limits_deg]\nmain_joint2 = [true, false]\n', "two numbers"
+    )
+    cases["scenario: a FIFO"] = special(_fifo, "FIFO")
+    cases["scenario: a symlink to /dev/zero"] = special(_dev_zero, "a device")
+    cases["scenario: a folder"] = special(lambda p: (p.mkdir(), p)[1], "a folder")
+    return cases
+
+
+def _urdf_cases() -> dict[str, Case]:
+    """URDF content that urdfdom accepts wrongly or refuses only in C++ log lines."""
+
+    def robot(urdf_text, fragment, srdf_text=None):
+        def build(tmp):
+            path = _robot_scenario(tmp, urdf_text, srdf_text)
+            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+        return Case(build, 2, fragment, errors.ModelFileError)
+
+    def joint(
+        attrs="", inner="<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>"
+    ):
+        return (
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            f"<joint name='j' type='revolute' {attrs}><parent link='a'/><child link='b'/>"
+            f"{inner}</joint></robot>"
+        )
+
+    def shape(geometry):
+        return MINIMAL_URDF.replace(
+            "<link name='b'/>",
+            f"<link name='b'><collision><geometry>{geometry}</geometry></collision></link>",
+        )
+
+    def special_file(make, fragment, which):
+        def build(tmp):
+            if which == "urdf":
+                path = _robot_scenario(tmp, MINIMAL_URDF)
+                (tmp / "r.urdf").unlink()
+                make(tmp / "r.urdf")
+            elif which == "srdf":
+                path = _robot_scenario(tmp, MINIMAL_URDF, "<robot name='r'/>")
+                (tmp / "r.srdf").unlink()
+                make(tmp / "r.srdf")
+            else:  # a mesh
+                make(tmp / "m.stl")
+                path = _robot_scenario(tmp, shape(f"<mesh filename='file://{tmp / 'm.stl'}'/>"))
+            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+        return Case(build, 2, fragment, errors.ModelFileError)
+
+    chain = "".join(f"<link name='l{i}'/>" for i in range(1001)) + "".join(
+        f"<joint name='j{i}' type='revolute'><parent link='l{i}'/><child link='l{i + 1}'/>"
+        "<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint>"
+        for i in range(1000)
+    )
+    return {
+        "urdf: lower > upper": robot(
+            joint(inner="<axis xyz='0 0 1'/><limit lower='1' upper='-1' effort='1' velocity='1'/>"),
+            "lower 1.0 > upper -1.0",
+        ),
+        "urdf: a zero joint axis": robot(
+            joint(inner="<axis xyz='0 0 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/>"),
+            "zero length",
+        ),
+        "urdf: a NaN axis": robot(
+            joint(
+                inner="<axis xyz='nan 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>"
+            ),
+            "finite",
+        ),
+        "urdf: a joint limit of 1e300": robot(
+            joint(
+                inner="<axis xyz='0 0 1'/><limit lower='-1e300' upper='1' effort='1' velocity='1'/>"
+            ),
+            "±1000",
+        ),
+        "urdf: an origin at inf": robot(
+            joint(inner="<origin xyz='inf 0 0'/><axis xyz='0 0 1'/>"), "finite"
+        ),
+        "urdf: an origin of 1e300 m": robot(
+            joint(inner="<origin xyz='1e300 0 0'/><axis xyz='0 0 1'/>"), "±1000"
+        ),
+        "urdf: a NaN box size": robot(shape("<box size='nan 1 1'/>"), "finite"),
+        "urdf: a negative sphere radius": robot(shape("<sphere radius='-0.1'/>"), "must be > 0"),
+        "urdf: a zero cylinder length": robot(
+            shape("<cylinder radius='0.1' length='0'/>"), "must be > 0"
+        ),
+        "urdf: a box of 1e9 m": robot(shape("<box size='1e9 1 1'/>"), "≤ 1000"),
+        "urdf: two shapes in one geometry": robot(
+            shape("<box size='1 1 1'/><sphere radius='1'/>"), "exactly one shape"
+        ),
+        "urdf: zero links": robot("<robot name='r'/>", "no <link>"),
+        "urdf: a loop": robot(
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+            "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>",
+            "one tree",
+        ),
+        "urdf: a duplicate joint": robot(
+            "<robot name='r'><link name='a'/><link name='b'/><link name='c'/>"
+            "<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>"
+            "<joint name='j' type='fixed'><parent link='b'/><child link='c'/></joint></robot>",
+            "used twice",
+        ),
+        "urdf: a duplicate link": robot(
+            "<robot name='r'><link name='a'/><link name='a'/></robot>", "link name 'a'"
+        ),
+        "urdf: a joint to a missing link": robot(
+            "<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/>"
+            "<child link='ghost'/></joint></robot>",
+            "'ghost'",
+        ),
+        "urdf: a link with two parents": robot(
+            "<robot name='r'><link name='a'/><link name='b'/><link name='c'/>"
+            "<joint name='j1' type='fixed'><parent link='a'/><child link='c'/></joint>"
+            "<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint></robot>",
+            "child of two joints",
+        ),
+        "urdf: a 1000-joint chain": robot(f"<robot name='c'>{chain}</robot>", "at most 100"),
+        "urdf: a FIFO": special_file(_fifo, "FIFO", "urdf"),
+        "urdf: a symlink to /dev/zero": special_file(_dev_zero, "a device", "urdf"),
+        "srdf: a FIFO": special_file(_fifo, "FIFO", "srdf"),
+        "mesh: a FIFO": special_file(_fifo, "FIFO", "mesh"),
+        "mesh: a symlink to /dev/zero": special_file(_dev_zero, "a device", "mesh"),
+        "mesh: garbage bytes": special_file(
+            lambda p: (p.write_bytes(b"not a mesh\n"), p)[1], "Could not load resource", "mesh"
+        ),
+    }
+
+
+#: The saved plan of the module's fixture (the plan-file cases edit a copy of it).
+_SAVED: dict[str, Path] = {}
+
+
+def _plan_file_cases() -> dict[str, Case]:
+    """``plan.json`` files that are not what ``bpfps replay`` may trust."""
+    from bpfps.dualarm.io import load_plan
+
+    def edited(edit, fragment):
+        def build(tmp):
+            data = json.loads(_SAVED["plan"].read_text())
+            edit(data)
+            path = tmp / "plan.json"
+            path.write_text(json.dumps(data))
+            return ["replay", str(path), "--out", str(tmp / "r.html")], lambda: load_plan(path)
+
+        return Case(build, 2, fragment, errors.ModelFileError)
+
+    def special(make, fragment):
+        def build(tmp):
+            path = make(tmp / "plan.json")
+            return ["replay", str(path), "--out", str(tmp / "r.html")], lambda: load_plan(path)
+
+        return Case(build, 2, fragment, errors.ModelFileError)
+
+    def traj(field, value):
+        def edit(data):
+            data["trajectories"]["main"][field] = value
+
+        return edit
+
+    def put(key, value):
+        def edit(data):
+            data[key] = value
+
+        return edit
+
+    def main_arm(key, value):
+        def edit(data):
+            data["arms"]["main"][key] = value
+
+        return edit
+
+    return {
+        "plan.json: version true": edited(put("version", True), "version True"),
+        "plan.json: version -7": edited(put("version", -7), "version -7"),
+        "plan.json: waypoints of 5 columns": edited(
+            traj("waypoints", [[0.0] * 5, [0.0] * 5]), "6 columns"
+        ),
+        "plan.json: a line index out of range": edited(
+            traj("line_of_phase", [99] * 10), "line_of_phase"
+        ),
+        "plan.json: a phase of 1e12 s": edited(traj("dt", [1e12] * 10), "follow each other"),
+        "plan.json: a trajectory with a NaN": edited(traj("u", [float("nan")] * 10), "u"),
+        "plan.json: a string for an array": edited(traj("t0", "soon"), "t0"),
+        "plan.json: trees that are strings": edited(main_arm("trees", "many"), "trees"),
+        "plan.json: a tree parent after its node": edited(
+            main_arm(
+                "trees", [{"nodes_rad": [[0.0] * 6, [0.0] * 6], "parents": [1, 0], "size": 2}]
+            ),
+            "parent must come before",
+        ),
+        "plan.json: raw waypoints of the wrong width": edited(
+            main_arm("raw_waypoints_rad", [[0.0, 1.0]]), "raw_waypoints_rad"
+        ),
+        "plan.json: a trajectory of a group the robot lacks": edited(
+            lambda d: d["trajectories"].update(left=d["trajectories"]["main"]), "no group 'left'"
+        ),
+        "plan.json: a joint far outside its range": edited(
+            traj("line_start", [[9.0] * 6] * 5), "outside"
+        ),
+        "plan.json: nested 100,000 deep": special(
+            lambda p: (p.write_text("[" * 100_000 + "]" * 100_000), p)[1], "nested"
+        ),
+        "plan.json: a FIFO": special(_fifo, "FIFO"),
+        "plan.json: a symlink to /dev/zero": special(_dev_zero, "a device"),
+    }
+
+
+CATALOGUE = {
+    **_file_cases(),
+    **_scene_cases(),
+    **_cli_cases(),
+    **_edge_cases(),
+    **_urdf_cases(),
+    **_plan_file_cases(),
+}
+
+
+def test_the_catalogue_has_at_least_90_cases():
+    assert len(CATALOGUE) >= 90
 
 
 @pytest.fixture(scope="module")
 def saved_plan(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("saved")
     assert main(["plan", "paper-table5", "--out", str(out)]) == 0
+    _SAVED["plan"] = out / "plan.json"
     return out / "plan.json"
 
 
 @pytest.mark.parametrize("name", list(CATALOGUE))
-def test_bad_input(name, tmp_path, capsys, saved_plan):
+def test_bad_input(name, tmp_path, capfd, saved_plan):
     case = CATALOGUE[name]
     argv, api = case.build(tmp_path)
     argv = [a.replace("PLAN", str(saved_plan)) for a in argv]
@@ -338,7 +679,7 @@ def test_bad_input(name, tmp_path, capsys, saved_plan):
     except SystemExit as exc:  # argparse's own exit, after its one line
         code = exc.code
     elapsed = time.perf_counter() - start
-    captured = capsys.readouterr()
+    captured = capfd.readouterr()  # file descriptors 1 and 2: C++ output too
     err = captured.err.strip()
     assert code == case.exit_code, (name, code, err)
     assert "Traceback" not in captured.err + captured.out
@@ -349,6 +690,7 @@ def test_bad_input(name, tmp_path, capsys, saved_plan):
         # nothing new but the inputs themselves: no partial output
         after = set(tmp_path.rglob("*"))
         assert not {p for p in after - before if "out" in p.parts or p.suffix == ".html"}
+        assert not [p for p in after - before if p.name.startswith(".")]  # no staging
     else:
         assert case.fragment in err
     if case.error is not None:

@@ -51,8 +51,8 @@ def screen_urdf(root: ET.Element, path: Path, package_dirs: list[str]) -> None:
     joints = root.findall("joint")
     shapes = [s for link in links for s in (*link.findall("collision"), *link.findall("visual"))]
     for what, items, cap in (
-        ("links", links, MAX_LINKS),
         ("joints", joints, MAX_JOINTS),
+        ("links", links, MAX_LINKS),
         ("collision and visual shapes", shapes, MAX_SHAPES),
     ):
         if len(items) > cap:
