@@ -257,3 +257,66 @@ def test_scene_is_valid_accepts_lists_and_raises_ConfigurationShapeError_if_leng
         scene.is_valid([0.0] * 6)
     with pytest.raises(NonFiniteConfigurationError):
         scene.is_valid([np.nan] * 12)
+
+
+def test_checker_queries_take_lists_and_refuse_wrong_lengths_with_the_projects_error(dual_arm):
+    scene = Scene(dual_arm)
+    checker = scene.checker("main")
+    assert checker.is_valid([0.0] * 6) == checker.is_valid(np.zeros(6))
+    assert checker.is_valid(np.zeros(6, dtype=int)) == checker.is_valid(np.zeros(6))
+    with pytest.raises(ConfigurationShapeError):
+        checker.is_valid([0.0] * 5)
+    with pytest.raises(ConfigurationShapeError):
+        checker.check_motion(np.zeros(6), np.zeros(7))
+    with pytest.raises(NonFiniteConfigurationError):
+        checker.is_valid([np.nan] + [0.0] * 5)
+    assert not checker.is_valid(np.full(6, np.nan))  # an array with NaN: simply not valid
+
+
+@pytest.mark.parametrize(
+    ("call", "fragment"),
+    [
+        (lambda s: s.add_sphere(5, [0, 0, 0], 0.1), "obstacle name"),
+        (lambda s: s.add_sphere("s", "here", 0.1), "sphere centre"),
+        (lambda s: s.add_sphere("s", [1e300, 0, 0], 1.1e300), "±1000 m"),
+        (lambda s: s.add_sphere("s", [0, 0, 0], True), "sphere radius"),
+        (lambda s: s.add_box("b", [0, 0, 0], [1, 1, 1], rotation="up"), "rotation"),
+        (lambda s: s.add_capsule("c", [-1e300, 0, 0], [1e300, 0, 0], 0.1), "±1000 m"),
+    ],
+)
+def test_scene_refuses_obstacles_it_could_not_check(dual_arm, call, fragment):
+    scene = Scene(dual_arm)
+    with pytest.raises(OptionError, match=fragment):
+        call(scene)
+    assert scene.obstacles == {}
+    scene.checker("main")  # the scene still works
+
+
+def test_plan_arm_and_plan_dual_refuse_bad_seeds_tables_and_arm_names(table5):
+    from bpfps.dualarm import plan_dual
+    from bpfps.jointspace import plan_arm
+
+    scene = table5.scene
+    start, goal = table5.starts["main"], table5.goals["main"]
+    for bad in (-1, True, 1.5, "0"):
+        with pytest.raises(OptionError, match="rng"):
+            plan_arm(scene, "main", start, goal, rng=bad)
+    with pytest.raises(OptionError, match="starts"):
+        plan_dual(scene, [start, table5.starts["slave"]], table5.goals)
+    with pytest.raises(UnknownNameError, match="left"):
+        plan_dual(scene, {**table5.starts, "left": start}, table5.goals)
+
+
+def test_a_prismatic_joints_range_error_is_in_metres(tmp_path):
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        "<robot name='r'><link name='a'/><link name='b'/><link name='c'/>"
+        "<joint name='r1' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+        "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint>"
+        "<joint name='p1' type='prismatic'><parent link='b'/><child link='c'/><axis xyz='1 0 0'/>"
+        "<limit lower='0' upper='0.04' effort='1' velocity='1'/></joint></robot>"
+    )
+    with pytest.raises(JointLimitError) as info:
+        load_robot(urdf, locked={"p1": 0.5})
+    assert info.value.unit == "m"
+    assert "0.5 m" in str(info.value) and "rad" not in str(info.value)

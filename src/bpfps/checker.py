@@ -183,11 +183,9 @@ class GroupChecker:
             self.fixed_clearance_m,
         )
         self.motion = CertifiedMotionValidator(self.backend, self.counter, self.fixed_valid)
-        if self._direct:  # planners call the validators' own bound methods
-            self.is_valid = self.state.is_valid
-            self.is_collision_free = self.state.is_collision_free
-            self.clearance = self.state.clearance
-            self.check_motion = self.motion.check_motion
+        if self._direct:  # planners call the validators' own bound methods (the public
+            # queries stay methods: they validate what is not a float vector, at no
+            # measurable cost)
             self.advance = self.motion.advance
             self.extend = self.motion.extend
         compiled = self._direct and hasattr(self.backend, "shorten") and self.fixed_valid
