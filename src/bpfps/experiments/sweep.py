@@ -21,23 +21,57 @@ is not run again, so an interrupted sweep resumes where it stopped. Tasks carry
 only names and numbers; each worker loads its scenarios once. ``workers=0`` runs them in
 this process; ``workers=N`` on a local Dask cluster of N single-threaded processes;
 ``scheduler="tcp://host:8786"`` on an existing cluster (every worker needs bpfps).
+
+At the edges: the grid file is read only if it is a regular file, at most
+``MAX_GRID_BYTES``; every field is type-checked (``runs = 1e11`` is a float, refused) and
+the count of tasks is checked against ``MAX_TASKS`` before a task is built. ``name`` is the
+folder ``<out>/<name>``: letters, digits, ``_``, ``-`` and ``.``, never ``.``, ``..`` or a
+path. ``results.jsonl`` is append-only, one whole line per record, locked while a sweep
+writes it; on resuming, a last line cut short is dropped (its task runs again) and any
+other line that is not a record is refused, naming the file and the line. A worker that
+dies mid-sweep loses nothing: its tasks run again and every task's record is written
+exactly once. ``results.csv`` and ``summary.md`` are replaced atomically.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import itertools
 import json
 import math
+import os
+import re
+import stat
+import tempfile
 import tomllib
+import uuid
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
-from bpfps.errors import ModelFileError, OptionError
+from bpfps.errors import ModelFileError, OptionError, UnknownNameError
+from bpfps.files import read_text
 
 _KEYS = {"name", "runs", "seed", "time_s", "problems", "planners"}
+
+#: At most this many tasks (problems × option combinations × runs) in one grid: the count
+#: is checked before a single task is built.
+MAX_TASKS = 1_000_000
+#: A grid file is a few lines; at most this many bytes are read.
+MAX_GRID_BYTES = 1_000_000
+#: ``results.jsonl`` is read up to this many bytes, each line up to ``MAX_LINE_BYTES``.
+MAX_RESULTS_BYTES = 1 << 30
+MAX_LINE_BYTES = 1 << 16
+#: A sweep's name is its folder under ``--out``: never ``.``, ``..`` or a path.
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,99}")
+_NAME_RULE = (
+    "1 to 100 ASCII letters, digits, '_', '-' or '.', not starting with '.' "
+    "(it names the folder <out>/<name>)"
+)
 
 
 @dataclass(frozen=True)
@@ -66,83 +100,150 @@ class Grid:
     tasks: tuple[Task, ...]
 
 
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 def load_grid(path: Path | str) -> Grid:
     """Read and validate a grid file.
 
+    The file must be a regular file of at most ``MAX_GRID_BYTES``; every field is
+    type-checked, and the number of tasks is checked against ``MAX_TASKS`` before any is
+    built.
+
     Raises:
-        ModelFileError: unreadable or malformed (unknown keys, bad values).
+        ModelFileError: unreadable, not a regular file, too long or malformed (unknown
+            keys, values of the wrong type, a name that is not a plain folder name, too
+            many tasks, duplicated problems or option values).
         UnknownNameError: an unknown scenario, group, planner or option.
+        OptionError: an option value its planner refuses.
     """
     from bpfps.jointspace import joint_space_planners
     from bpfps.scenario import load_scenario
 
-    path = Path(path)
     where = str(path)
+    text = read_text(path, MAX_GRID_BYTES)  # regular files only, the read itself capped
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelFileError(where, f"cannot read file ({exc.strerror})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(where, f"not valid TOML: {exc}") from None
     unknown = set(data) - _KEYS
     if unknown:
         raise ModelFileError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(_KEYS)}")
     name = data.get("name")
-    if not isinstance(name, str) or not name or "/" in name:
-        raise ModelFileError(where, "name must be a non-empty string without '/'")
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ModelFileError(where, f"name = {name!r} is not allowed: {_NAME_RULE}")
     runs, seed, time_s = data.get("runs", 20), data.get("seed", 0), data.get("time_s", 5.0)
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+    if not _is_int(runs) or runs < 1:
         raise ModelFileError(where, f"runs must be an integer >= 1, got {runs!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if not _is_int(seed) or seed < 0:
         raise ModelFileError(where, f"seed must be an integer >= 0, got {seed!r}")
-    if not isinstance(time_s, int | float) or not (0 < time_s < math.inf):
-        raise ModelFileError(where, f"time_s must be a number > 0, got {time_s!r}")
+    if not _is_number(time_s) or not (0 < time_s < math.inf):
+        raise ModelFileError(where, f"time_s must be a finite number > 0, got {time_s!r}")
     problems = data.get("problems", [])
     if not isinstance(problems, list) or not problems:
-        raise ModelFileError(where, "problems must be a list of 'scenario:group'")
+        raise ModelFileError(where, "problems must be a non-empty list of 'scenario:group'")
     for problem in problems:
-        scenario_name, _, group = str(problem).partition(":")
-        scenario = load_scenario(scenario_name)
-        scenario.endpoints(group or scenario.group)  # raises for an unknown group
+        if not isinstance(problem, str) or not problem.partition(":")[0]:
+            raise ModelFileError(
+                where, f"problems: {problem!r} is not a string 'scenario' or 'scenario:group'"
+            )
+    _no_duplicates(where, "problems", problems)
     planners = data.get("planners", {})
     if not isinstance(planners, dict) or not planners:
         raise ModelFileError(where, "[planners.NAME] tables are required")
     shipped = joint_space_planners()
-    cells = []
+    axes: dict[str, dict[str, list]] = {}
     for planner, grid in planners.items():
         if planner not in shipped:
-            from bpfps.errors import UnknownNameError
-
             raise UnknownNameError("planner", planner, shipped)
         if not isinstance(grid, dict):
             raise ModelFileError(where, f"[planners.{planner}] must be a table")
-        allowed = {f.name for f in fields(shipped[planner])}
+        defaults = {f.name: getattr(shipped[planner], f.name) for f in fields(shipped[planner])}
         for key, values in grid.items():
-            if key not in allowed:
-                from bpfps.errors import UnknownNameError
-
-                raise UnknownNameError(f"option of {planner}", key, sorted(allowed))
+            if key not in defaults:
+                raise UnknownNameError(f"option of {planner}", key, sorted(defaults))
             if not isinstance(values, list) or not values:
                 raise ModelFileError(where, f"{planner}.{key} must be a non-empty list")
+            for value in values:
+                _check_value(where, f"{planner}.{key}", value, defaults[key])
+            _no_duplicates(where, f"{planner}.{key}", [f"{v}" for v in values])
+        axes[planner] = grid
+    # the size first: nothing is built for a grid over the cap
+    cells = sum(math.prod(len(v) for v in grid.values()) for grid in axes.values())
+    count = len(problems) * cells * runs
+    if count > MAX_TASKS:
+        raise ModelFileError(
+            where,
+            f"the grid has {count:,} tasks ({len(problems)} problem(s) × {cells:,} option "
+            f"cell(s) × {runs:,} runs); at most {MAX_TASKS:,} allowed",
+        )
+    scenarios: dict[str, object] = {}
+    for problem in problems:
+        scenario_name, _, group = problem.partition(":")
+        if scenario_name not in scenarios:
+            scenarios[scenario_name] = load_scenario(scenario_name)
+        scenario = scenarios[scenario_name]
+        scenario.endpoints(group or scenario.group)  # raises for an unknown group
+    timed = joint_space_planners(max_time_s=time_s)
+    combos = []
+    for planner, grid in axes.items():
         keys = sorted(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
             options = tuple(zip(keys, combo, strict=True))
-            _options(planner, options, time_s)  # validates the values now
-            cells.append((planner, options))
+            _options(planner, options, time_s, timed)  # validates the values now
+            combos.append((planner, options))
     tasks = tuple(
-        Task(str(problem), planner, options, seed + i, float(time_s))
+        Task(problem, planner, options, seed + i, float(time_s))
         for problem in problems
-        for planner, options in cells
+        for planner, options in combos
         for i in range(runs)
     )
     return Grid(name, tasks)
 
 
-def _options(planner: str, options, time_s: float):
-    from bpfps.jointspace import joint_space_planners
+def _check_value(where: str, what: str, value: object, default: object) -> None:
+    """An option value is a TOML scalar; true/false only for on/off options (and only
+    there: ``step_size = [true]`` is not 1.0)."""
+    if not isinstance(value, bool | int | float | str):
+        raise ModelFileError(where, f"{what}: {value!r} is not a number, string or boolean")
+    if isinstance(default, bool) != isinstance(value, bool) and default is not None:
+        kind = "true or false" if isinstance(default, bool) else "not a boolean"
+        raise ModelFileError(where, f"{what}: {value!r} is not allowed ({kind})")
 
+
+def _no_duplicates(where: str, what: str, values: list[str]) -> None:
+    seen: set[str] = set()
+    for value in values:
+        if value in seen:
+            raise ModelFileError(where, f"{what}: {value!r} is listed twice")
+        seen.add(value)
+
+
+def check_name(name: object) -> str:
+    """``name`` if it is a plain folder name (never ``.``, ``..``, empty or a path).
+
+    Raises:
+        OptionError: any other name.
+    """
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise OptionError("sweep name", name, _NAME_RULE)
+    return name
+
+
+def _options(planner: str, options, time_s: float, planners: dict | None = None):
+    """The planner's options with ``options`` set (``planners``: ``joint_space_planners(
+    max_time_s=time_s)``, when the caller already has it)."""
+    if planners is None:
+        from bpfps.jointspace import joint_space_planners
+
+        planners = joint_space_planners(max_time_s=time_s)
     try:
-        return replace(joint_space_planners(max_time_s=time_s)[planner], **dict(options))
+        return replace(planners[planner], **dict(options))
     except TypeError as exc:
         raise OptionError(f"options of {planner}", dict(options), str(exc)) from None
 
@@ -192,52 +293,226 @@ def run_sweep(
     progress: bool | None = None,
 ) -> tuple[list[dict[str, object]], int]:
     """Run every task not yet in ``<out_dir>/<name>/results.jsonl``; return (all records,
-    tasks run now). Records are appended as they finish, so an interruption loses at most
-    the tasks in flight.
+    tasks run now). Records are appended as they finish, one whole line each, so an
+    interruption loses at most the tasks in flight (and a line cut short, dropped when the
+    sweep resumes). Each task's record is written exactly once, whatever the workers do.
+    ``results.csv`` and ``summary.md`` are replaced atomically at the end.
 
     Raises:
-        OptionError: ``workers`` < 0.
+        OptionError: ``workers`` < 0, or a grid name that is not a plain folder name.
+        ModelFileError: ``results.jsonl`` is not a regular file, is locked by another
+            sweep, is too long, or holds a complete line that is not one of this module's
+            records (the message names the line).
     """
     from bpfps.progress import bar as progress_bar
 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise OptionError("workers", workers, "an integer >= 0 (0: this process)")
-    folder = Path(out_dir) / grid.name
+    folder = Path(out_dir) / check_name(grid.name)
     folder.mkdir(parents=True, exist_ok=True)
+    if not stat.S_ISDIR(os.lstat(folder).st_mode):  # a symbolic link would lead elsewhere
+        raise ModelFileError(str(folder), "is not a folder (a link?); results stay in --out")
     results = folder / "results.jsonl"
-    done: dict[str, dict] = {}
-    if results.exists():
-        for line in results.read_text(encoding="utf-8").splitlines():
-            try:
-                record = json.loads(line)
-                done[record["key"]] = record
-            except (json.JSONDecodeError, KeyError):
-                continue  # a line cut short by an interruption: that task runs again
-    todo = [t for t in grid.tasks if t.key not in done]
-    bar = progress_bar(len(todo), f"sweep {grid.name}", progress, unit="plan")
-    with results.open("a", encoding="utf-8") as handle:
+    fd = _open_results(results)
+    try:
+        tasks = {t.key: t for t in grid.tasks}
+        done = _read_results(fd, str(results), tasks)
+        todo = [t for t in grid.tasks if t.key not in done]
+        bar = progress_bar(len(todo), f"sweep {grid.name}", progress, unit="plan")
 
         def keep(record: dict) -> None:
-            handle.write(json.dumps(record) + "\n")
-            handle.flush()
-            done[record["key"]] = record
+            key = record["key"]
+            if key in done:  # a task that ran twice (a worker lost after it finished)
+                return
+            _write_all(fd, (json.dumps(record) + "\n").encode("utf-8"))
+            done[key] = record
             bar.update()
 
-        if todo and (workers > 0 or scheduler):
-            _run_dask(todo, keep, workers, scheduler)
-        else:
-            for task in todo:
-                keep(run_task(task))
-    bar.close()
-    records = [done[t.key] for t in grid.tasks]
-    write_csv(records, folder / "results.csv")
-    (folder / "summary.md").write_text(summary_table(grid, records), encoding="utf-8")
+        try:
+            if todo and (workers > 0 or scheduler):
+                _run_dask(todo, keep, workers, scheduler)
+            else:
+                for task in todo:
+                    keep(run_task(task))
+        finally:
+            bar.close()
+            os.fsync(fd)
+        records = [done[t.key] for t in grid.tasks]
+        write_csv(records, folder / "results.csv")
+        _write_atomic(folder / "summary.md", summary_table(grid, records).encode("utf-8"))
+    finally:
+        os.close(fd)  # and with it the lock
     return records, len(todo)
 
 
-def _run_dask(tasks: list[Task], keep, workers: int, scheduler: str | None) -> None:
+def _open_results(path: Path) -> int:
+    """``results.jsonl`` opened for reading and appending (created if missing): a regular
+    file, not a link, locked against a second sweep writing into it."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NONBLOCK", 0)
+    flags |= getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        fd = os.open(path, flags, 0o644)
+    except OSError as exc:
+        if path.is_symlink():
+            raise ModelFileError(str(path), "is a symbolic link; results stay in --out") from None
+        raise ModelFileError(str(path), f"cannot open results ({exc.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise ModelFileError(str(path), "is not a regular file")
+        os.set_blocking(fd, True)
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no lock
+            return fd
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise ModelFileError(
+                str(path), "another sweep is writing to it; wait for it or choose another --out"
+            ) from None
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _read_results(fd: int, where: str, tasks: dict[str, Task]) -> dict[str, dict]:
+    """The records of ``tasks`` already in the results file (the first of each key).
+
+    A last line without its newline was cut short by an interruption: it is cut off the
+    file and its task runs again. Any complete line must be a record.
+    """
+    done: dict[str, dict] = {}
+    total = complete = 0
+    with open(fd, "rb", buffering=1 << 20, closefd=False) as handle:
+        for number in itertools.count(1):
+            line = handle.readline(MAX_LINE_BYTES + 1)
+            if not line:
+                break
+            total += len(line)
+            if total > MAX_RESULTS_BYTES:
+                raise ModelFileError(
+                    where, f"longer than {MAX_RESULTS_BYTES:,} bytes; at most that is read"
+                )
+            if not line.endswith(b"\n"):
+                if len(line) > MAX_LINE_BYTES:
+                    raise ModelFileError(
+                        where, f"line {number}: longer than {MAX_LINE_BYTES:,} bytes"
+                    )
+                break  # the last line, cut short
+            complete = total
+            if not line.strip():
+                continue
+            record = _record(line, f"line {number}", where, tasks)
+            if record is not None:
+                done.setdefault(str(record["key"]), record)
+    if complete < total:
+        os.ftruncate(fd, complete)
+    return done
+
+
+#: What a record holds: its fields and their JSON types.
+_RECORD = {
+    "key": str,
+    "cell": str,
+    "problem": str,
+    "planner": str,
+    "options": dict,
+    "seed": int,
+    "status": str,
+    "success": bool,
+    "time_ms": float,
+    "path_rad": float | None,
+    "flange_m": float | None,
+    "tree_nodes": int,
+    "queries": int,
+}
+
+
+def _record(line: bytes, at: str, where: str, tasks: dict[str, Task]) -> dict | None:
+    """One line of the results file as a record (None: a task of another grid)."""
+    try:
+        text = line.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(where, f"{at}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        record = json.loads(text)
+    except RecursionError:
+        raise ModelFileError(where, f"{at}: not a record (nested too deeply)") from None
+    except ValueError as exc:
+        msg = getattr(exc, "msg", str(exc))
+        raise ModelFileError(where, f"{at}: not valid JSON ({msg})") from None
+    if not isinstance(record, dict):
+        raise ModelFileError(
+            where, f"{at}: a JSON {type(record).__name__} where a record (an object) belongs"
+        )
+    missing = [k for k in _RECORD if k not in record]
+    if missing:
+        raise ModelFileError(where, f"{at}: a record without {missing}")
+    for field, kind in _RECORD.items():
+        value = record[field]
+        if kind is float:
+            ok = _is_number(value)
+        elif kind == float | None:
+            ok = value is None or _is_number(value)
+        elif kind is int:
+            ok = _is_int(value)
+        else:
+            ok = isinstance(value, kind)
+        if not ok:
+            raise ModelFileError(where, f"{at}: {field} = {value!r} is of the wrong type")
+    if not (math.isfinite(record["time_ms"]) and record["time_ms"] >= 0):
+        raise ModelFileError(where, f"{at}: time_ms = {record['time_ms']!r} is not a time")
+    if record["success"] and (record["path_rad"] is None or record["flange_m"] is None):
+        raise ModelFileError(where, f"{at}: a solved run without its path lengths")
+    task = tasks.get(record["key"])
+    if task is None:
+        return None
+    if (record["cell"], record["problem"], record["planner"], record["seed"]) != (
+        task.cell,
+        task.problem,
+        task.planner,
+        task.seed,
+    ):
+        raise ModelFileError(where, f"{at}: key {record['key']!r} does not match its fields")
+    return record
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """``data`` into ``path`` through a temporary file in the same folder and a rename."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with open(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        umask = os.umask(0o022)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's file is private; the results are not
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+#: A task lost with the client's connection (cancelled) is submitted again up to this many
+#: times; a task lost with its worker is re-run by the scheduler itself (up to Dask's
+#: ``distributed.scheduler.allowed-failures``, then ``KilledWorker`` is raised).
+_SUBMISSIONS = 3
+
+
+def _run_dask(
+    tasks: list[Task], keep: Callable[[dict], None], workers: int, scheduler: str | None
+) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster
     except ImportError:
         raise OptionError(
             "workers", workers, "0 without Dask (pip install 'bpfps[sweep]' for more)"
@@ -256,13 +531,65 @@ def _run_dask(tasks: list[Task], keep, workers: int, scheduler: str | None) -> N
         )
         client = Client(cluster)
     try:
-        futures = client.map(run_task, tasks, pure=False)
-        for future in as_completed(futures):
-            keep(future.result())
+        _drain(client, tasks, keep)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _drain(client, tasks: list[Task], keep: Callable[[dict], None]) -> None:
+    """Run ``tasks`` on ``client``'s cluster, a bounded number in flight, and ``keep``
+    each record once, keyed by its task (a future's Dask key names its task and attempt).
+
+    A worker that dies takes its running tasks and the results it holds with it; the
+    scheduler runs those tasks again elsewhere and ``result()`` waits for the new run. A
+    future cancelled under us (the connection to the scheduler lost) is submitted again.
+    """
+    from concurrent.futures import CancelledError
+
+    from dask.distributed import as_completed
+
+    run = uuid.uuid4().hex[:12]
+    live: dict[str, tuple[Task, object]] = {}  # Dask key -> (task, future)
+    submitted = dict.fromkeys((t.key for t in tasks), 0)
+    index = {t.key: i for i, t in enumerate(tasks)}
+
+    def submit(task: Task):
+        submitted[task.key] += 1
+        key = f"bpfps-sweep-{run}-{index[task.key]}-{submitted[task.key]}"
+        future = client.submit(run_task, task, key=key, pure=False)
+        live[key] = (task, future)
+        return future
+
+    window = max(256, 4 * sum(client.nthreads().values()))
+    waiting = iter(tasks)
+    flight = as_completed([submit(t) for t in itertools.islice(waiting, window)])
+    kept: set[str] = set()
+    try:
+        for future in flight:
+            task, _ = live.pop(future.key)
+            try:
+                record = future.result()
+            except CancelledError:
+                if submitted[task.key] >= _SUBMISSIONS:
+                    raise
+                flight.add(submit(task))
+                continue
+            finally:
+                future.release()
+            if record.get("key") != task.key:  # pragma: no cover - a worker of another bpfps
+                got = record.get("key")
+                raise RuntimeError(f"task {task.key!r} returned the record of {got!r}")
+            if task.key not in kept:
+                kept.add(task.key)
+                keep(record)
+            for more in itertools.islice(waiting, 1):
+                flight.add(submit(more))
+    finally:
+        if live:  # an error or an interruption: nothing keeps running for nobody
+            with contextlib.suppress(Exception):  # the error that got us here matters
+                client.cancel([future for _, future in live.values()])
 
 
 #: The columns of ``results.csv``: one row per run; ``options`` as ``name=value;...``.
@@ -283,14 +610,13 @@ CSV_COLUMNS = (
 
 def write_csv(records: list[dict[str, object]], path: Path) -> None:
     """The records as a CSV table (written to a temporary file, then renamed)."""
-    tmp = path.with_suffix(".csv.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, CSV_COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        for record in records:
-            options = ";".join(f"{k}={v}" for k, v in dict(record["options"]).items())
-            writer.writerow({**record, "options": options})
-    tmp.replace(path)
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, CSV_COLUMNS, extrasaction="ignore")
+    writer.writeheader()
+    for record in records:
+        options = ";".join(f"{k}={v}" for k, v in dict(record["options"]).items())
+        writer.writerow({**record, "options": options})
+    _write_atomic(Path(path), text.getvalue().encode("utf-8"))
 
 
 def summary_table(grid: Grid, records: list[dict[str, object]]) -> str:
