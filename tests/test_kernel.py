@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import coal
 import numpy as np
 import pinocchio as pin
@@ -182,3 +184,44 @@ def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
         assert kernel.drop_stale_march_cache() == []  # what import left is current
     finally:
         stale.unlink(missing_ok=True)
+
+
+def test_an_install_that_cannot_be_written_caches_the_kernels_per_user(tmp_path):
+    """Another user's install: the in-tree ``__pycache__`` is not writable, so the kernels
+    go to ``$XDG_CACHE_HOME/bpfps/numba`` (numba's CACHE_DIR), not nowhere."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from pathlib import Path\n"
+        "import bpfps.jit as jit\n"
+        "from numba import config\n"
+        "config.CACHE_DIR = ''\n"
+        "root = str(Path(jit.__file__).parent)\n"
+        "writable = jit._writable\n"
+        "jit._writable = lambda f: not str(f).startswith(root) and writable(f)\n"
+        "print(jit.choose_cache_dir()); print(config.CACHE_DIR)\n"
+    )
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    ).stdout.split()
+    assert out == [str(tmp_path / "bpfps" / "numba")] * 2
+
+
+def test_a_cold_cache_is_announced_once_in_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    proc = subprocess.run(
+        [sys.executable, "-c", "import bpfps.collision.kernel"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "compiling the collision kernels once" in lines[0], lines
+    assert str(tmp_path) in lines[0]

@@ -33,6 +33,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from bpfps import jit  # numba's cache folder, chosen before any decoration
 from bpfps.collision import march
 
 with warnings.catch_warnings():
@@ -947,7 +948,7 @@ def drop_stale_march_cache() -> list[str]:
     sources = [here / name for name in ("march.py", "kernel.py", "kernel_bounded.py")]
     newest = max(p.stat().st_mtime for p in sources if p.exists())
     dropped = []
-    for cached in (here / "__pycache__").glob("march.*.nb[ic]"):
+    for cached in jit.cache_path(here / "march.py").glob("march.*.nb[ic]"):
         try:
             if cached.stat().st_mtime < newest:
                 cached.unlink()

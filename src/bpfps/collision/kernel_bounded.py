@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bpfps import jit  # noqa: F401  (numba's cache folder, chosen before any decoration)
 from bpfps.collision import kernel, march
 
 with warnings.catch_warnings():

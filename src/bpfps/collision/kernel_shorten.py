@@ -30,6 +30,7 @@ import warnings
 
 import numpy as np
 
+from bpfps import jit  # noqa: F401  (numba's cache folder, chosen before any decoration)
 from bpfps.collision.kernel import certify_segment
 
 with warnings.catch_warnings():

@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 
+from bpfps import jit  # noqa: F401  (numba's cache folder, chosen before any decoration)
 from bpfps.planner.core import Tree
 
 with warnings.catch_warnings():

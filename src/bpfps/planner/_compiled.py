@@ -12,6 +12,8 @@ import warnings
 
 import numpy as np
 
+from bpfps import jit  # noqa: F401  (numba's cache folder, chosen before any decoration)
+
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import numba as nb

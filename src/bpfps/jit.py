@@ -1,0 +1,97 @@
+"""Where numba keeps the compiled kernels, and the one line said before a cold start.
+
+numba caches a compiled function next to its source (``__pycache__``) when that folder can
+be written. An install owned by another user cannot be: the kernels then go to a per-user
+folder, ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bpfps/numba`` (default
+``~/.cache/bpfps/numba``), else ``<tmp>/bpfps-<uid>/numba``, so that every user compiles
+once and loads from then on.
+
+The first run on a cold cache compiles for about a minute (2 cores) before planning
+starts; the toolkit says so once, in one line on stderr. ``make install`` warms the cache
+of the installing user (``bpfps plan`` on the kernel and on bounded Coal).
+
+Every module that compiles with ``cache=True`` imports this one first.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from numba import config
+    from numba.core.caching import UserProvidedCacheLocator
+
+#: The packages whose modules numba compiles and caches.
+_COMPILED = ("collision", "planner")
+#: The module whose cache index tells a warm cache from a cold one.
+_PROBE = Path(__file__).resolve().parent / "collision" / "kernel.py"
+#: About how long the kernels take to compile on this project's 2-core machines, s.
+COMPILE_ESTIMATE_S = 80
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError:
+        return False
+    return True
+
+
+def _user_cache() -> Path:
+    candidates = []
+    if os.environ.get("XDG_CACHE_HOME"):
+        candidates.append(Path(os.environ["XDG_CACHE_HOME"]) / "bpfps" / "numba")
+    candidates.append(Path.home() / ".cache" / "bpfps" / "numba")
+    candidates.append(Path(tempfile.gettempdir()) / f"bpfps-{os.getuid()}" / "numba")
+    for folder in candidates:
+        if _writable(folder):
+            return folder
+    return candidates[-1]
+
+
+def choose_cache_dir() -> Path:
+    """The folder numba caches in: in-tree when writable, else a per-user one (set as
+    numba's ``CACHE_DIR``, which it reads when a function is decorated)."""
+    if config.CACHE_DIR:
+        return Path(config.CACHE_DIR)
+    root = Path(__file__).resolve().parent
+    if all(_writable(root / package / "__pycache__") for package in _COMPILED):
+        return _PROBE.parent / "__pycache__"
+    folder = _user_cache()
+    config.CACHE_DIR = str(folder)
+    return folder
+
+
+def cache_path(source: Path) -> Path:
+    """Where numba keeps the cache of the functions compiled from ``source``."""
+    if config.CACHE_DIR:
+        return Path(config.CACHE_DIR) / UserProvidedCacheLocator.get_suitable_cache_subpath(
+            str(source)
+        )
+    return source.parent / "__pycache__"
+
+
+def announce_cold_start() -> bool:
+    """Say once, on stderr, that the kernels compile now (when their cache is empty)."""
+    folder = cache_path(_PROBE)
+    source_time = _PROBE.stat().st_mtime
+    if any(index.stat().st_mtime >= source_time for index in folder.glob(f"{_PROBE.stem}.*.nbi")):
+        return False  # numba rewrites an index when it saves: older ones are stale
+    print(
+        f"bpfps: compiling the collision kernels once (about {COMPILE_ESTIMATE_S} s on 2 "
+        f"cores); later runs load them from {folder}",
+        file=sys.stderr,
+        flush=True,
+    )
+    return True
+
+
+CACHE_DIR = choose_cache_dir()
+COLD_START = announce_cold_start()
