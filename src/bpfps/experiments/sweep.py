@@ -44,7 +44,6 @@ import math
 import os
 import re
 import stat
-import tempfile
 import tomllib
 import uuid
 from collections.abc import Callable
@@ -54,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.errors import ModelFileError, OptionError, UnknownNameError
-from bpfps.files import read_text
+from bpfps.files import read_text, write_atomically
 
 _KEYS = {"name", "runs", "seed", "time_s", "problems", "planners"}
 
@@ -339,7 +338,7 @@ def run_sweep(
             os.fsync(fd)
         records = [done[t.key] for t in grid.tasks]
         write_csv(records, folder / "results.csv")
-        _write_atomic(folder / "summary.md", summary_table(grid, records).encode("utf-8"))
+        write_atomically(folder / "summary.md", summary_table(grid, records).encode("utf-8"))
     finally:
         os.close(fd)  # and with it the lock
     return records, len(todo)
@@ -485,23 +484,6 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[os.write(fd, view) :]
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    """``data`` into ``path`` through a temporary file in the same folder and a rename."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with open(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's file is private; the results are not
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 #: A task lost with the client's connection (cancelled) is submitted again up to this many
 #: times; a task lost with its worker is re-run by the scheduler itself (up to Dask's
 #: ``distributed.scheduler.allowed-failures``, then ``KilledWorker`` is raised).
@@ -616,7 +598,7 @@ def write_csv(records: list[dict[str, object]], path: Path) -> None:
     for record in records:
         options = ";".join(f"{k}={v}" for k, v in dict(record["options"]).items())
         writer.writerow({**record, "options": options})
-    _write_atomic(Path(path), text.getvalue().encode("utf-8"))
+    write_atomically(Path(path), text.getvalue().encode("utf-8"))
 
 
 def summary_table(grid: Grid, records: list[dict[str, object]]) -> str:
