@@ -458,11 +458,18 @@ def ball_gap(bd, world, a, b):  # pragma: no cover - compiled
     ay = 0.5 * (world[a, 1] + world[a, 4])
     az = 0.5 * (world[a, 2] + world[a, 5])
     if bd[b, 1] == 1.0:
-        return point_box(ax, ay, az, bd, b) - ball
+        return finite_distance(point_box(ax, ay, az, bd, b) - ball)
     bx = 0.5 * (world[b, 0] + world[b, 3]) - ax
     by = 0.5 * (world[b, 1] + world[b, 4]) - ay
     bz = 0.5 * (world[b, 2] + world[b, 5]) - az
-    return math.sqrt(bx * bx + by * by + bz * bz) - ball - bd[b, 9] - bd[b, 2]
+    return finite_distance(math.sqrt(bx * bx + by * by + bz * bz) - ball - bd[b, 9] - bd[b, 2])
+
+
+@nb.njit(cache=True, inline="always")
+def finite_distance(dist):  # pragma: no cover - compiled
+    """``dist``, or NaN where it overflowed to +inf. No real distance is infinite (a
+    scene's magnitudes are bounded); NaN is what every caller takes as contact."""
+    return dist if dist < math.inf else math.nan
 
 
 @nb.njit(cache=True, inline="always")
@@ -474,12 +481,12 @@ def body_distance(bd, world, a, b):  # pragma: no cover - compiled
         dist = segment_box(
             world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
         )
-        return dist - bd[a, 2]
+        return finite_distance(dist - bd[a, 2])
     if bd[a, 9] == 0.0 and bd[b, 9] == 0.0:  # two spheres
         dx = world[a, 0] - world[b, 0]
         dy = world[a, 1] - world[b, 1]
         dz = world[a, 2] - world[b, 2]
-        return math.sqrt(dx * dx + dy * dy + dz * dz) - bd[a, 2] - bd[b, 2]
+        return finite_distance(math.sqrt(dx * dx + dy * dy + dz * dz) - bd[a, 2] - bd[b, 2])
     dist = segment_segment(
         world[a, 0],
         world[a, 1],
@@ -494,7 +501,7 @@ def body_distance(bd, world, a, b):  # pragma: no cover - compiled
         world[b, 4],
         world[b, 5],
     )
-    return dist - bd[a, 2] - bd[b, 2]
+    return finite_distance(dist - bd[a, 2] - bd[b, 2])
 
 
 @nb.njit(cache=True, inline="always")
@@ -620,11 +627,13 @@ def _balls(bd, world, balls, moving_only):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def _apart(balls, a, b, low):  # pragma: no cover - compiled
-    """True when the balls of rows a and b are at least ``low`` apart."""
+    """True when the balls of rows a and b are at least ``low`` apart (never where their
+    gap overflowed: that pair is measured, and fails closed)."""
     dx = balls[a, 0] - balls[b, 0]
     dy = balls[a, 1] - balls[b, 1]
     dz = balls[a, 2] - balls[b, 2]
-    return math.sqrt(dx * dx + dy * dy + dz * dz) - balls[a, 3] - balls[b, 3] >= low
+    gap = math.sqrt(dx * dx + dy * dy + dz * dz) - balls[a, 3] - balls[b, 3]
+    return gap >= low and gap < math.inf
 
 
 @nb.njit(cache=True)
@@ -870,7 +879,7 @@ def pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r):  # pr
 def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
     """The proven radius (in the segment's parameter) of a pair at clearance ``dist``, with
     static rate ``rate`` and lever sums ``lin``, ``quad`` (see :func:`_radii`)."""
-    if not dist > 0.0:  # within the margin, or not a number: nothing proven
+    if not 0.0 < dist < math.inf:  # within the margin, not a number, or an overflow
         return 0.0
     if not (rate >= 0.0 and lin >= 0.0 and quad >= 0.0):  # a bound that is not a number
         return 0.0

@@ -202,7 +202,7 @@ def _face_gap(bd, pr, rot, pos, points, span, face, p):  # pragma: no cover - co
             nearest = v_low if above > 0.0 else v_high
             out = max(above, below)
             gap += out * out
-    gap = math.sqrt(gap)
+    gap = kernel.finite_distance(math.sqrt(gap))
     if clear_count != 1 or span[i, 2] == 0:
         return gap, False
     # is the nearest point over the face: within the box along the other two axes?
