@@ -217,7 +217,8 @@ def dh_frames_batch(qs: np.ndarray, base_y: float, mirror: bool) -> list[np.ndar
     return frames
 
 
-def _capsules_batch(qs, base_y, mirror):
+def capsules_batch(qs, base_y, mirror):
+    """World capsules {link: (ends (n, 3), (n, 3), radius)} for configurations (n, 6)."""
     frames = dh_frames_batch(qs, base_y, mirror)
     caps = {
         link: (frames[link - 1][:, :3, 3], frames[link][:, :3, 3], r)
@@ -284,8 +285,8 @@ def clearance_batch(q_main, q_slave, obstacles, margin):
     and segments exactly, segment–segment and segment–box by golden-section search of a
     convex function (no bpfps code, no Coal). Overlapping bodies give a value <= −radii."""
     arms = {
-        "main": _capsules_batch(q_main, 0.5, False),
-        "slave": _capsules_batch(q_slave, -0.5, True),
+        "main": capsules_batch(q_main, 0.5, False),
+        "slave": capsules_batch(q_slave, -0.5, True),
     }
     worst = np.full(q_main.shape[0], np.inf)
     for _name, caps in arms.items():

@@ -23,7 +23,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-from dh_reference import LINK_RADII, TOOL_LENGTH, TOOL_RADIUS, dh_frames_batch
+from dh_reference import LINK_RADII, TOOL_RADIUS, capsules_batch
 
 #: Where the generated dual URDF puts each arm's base: (y of the base, mirrored?).
 BASES = {"main": (0.5, False), "slave": (-0.5, True)}
@@ -38,14 +38,7 @@ _BODY = re.compile(r"^(main|slave)_link([1-6])_0$")
 def arm_capsules(qs: np.ndarray, arm: str) -> dict[int, tuple[np.ndarray, np.ndarray, float]]:
     """World capsules (ends (n, 3), (n, 3), radius) of one arm for configurations (n, 6)."""
     base_y, mirror = BASES[arm]
-    frames = dh_frames_batch(np.atleast_2d(qs), base_y, mirror)
-    caps = {
-        link: (frames[link - 1][:, :3, 3], frames[link][:, :3, 3], r)
-        for link, r in LINK_RADII.items()
-    }
-    wrist = frames[6][:, :3, 3]
-    caps[6] = (wrist, wrist + TOOL_LENGTH * frames[6][:, :3, 2], TOOL_RADIUS)
-    return caps
+    return capsules_batch(np.atleast_2d(qs), base_y, mirror)
 
 
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -87,22 +87,29 @@ class Case:
     error: type[Exception] | None
 
 
+def _scenario_case(body: str, fragment: str, error=errors.ModelFileError) -> Case:
+    """``bpfps plan`` of a scenario file with ``body``; the API: loading it."""
+
+    def build(tmp):
+        path = _scenario(tmp, body)
+        return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+    return Case(build, 2, fragment, error)
+
+
+def _robot_case(urdf_text: str, fragment: str, srdf_text=None, error=errors.ModelFileError):
+    """``bpfps plan`` of a scenario whose robot is ``urdf_text`` (and ``srdf_text``)."""
+
+    def build(tmp):
+        path = _robot_scenario(tmp, urdf_text, srdf_text)
+        return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
+
+    return Case(build, 2, fragment, error)
+
+
 def _file_cases() -> dict[str, Case]:
     cases = {}
-
-    def scen(body, fragment, error=errors.ModelFileError):
-        def build(tmp):
-            path = _scenario(tmp, body)
-            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
-
-        return Case(build, 2, fragment, error)
-
-    def robot(urdf_text, fragment, srdf_text=None, error=errors.ModelFileError):
-        def build(tmp):
-            path = _robot_scenario(tmp, urdf_text, srdf_text)
-            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
-
-        return Case(build, 2, fragment, error)
+    scen, robot = _scenario_case, _robot_case
 
     cases["scenario: malformed TOML"] = scen('name = "x\n', "not valid TOML")
     cases["scenario: huge file"] = scen("# " + "x" * 1_100_000 + "\nname = 'x'\n", "bytes")
@@ -347,13 +354,7 @@ def _dev_zero(path: Path) -> Path:
 def _edge_cases() -> dict[str, Case]:
     """Scenario fields of the wrong type, magnitudes out of bounds, special files."""
     cases = {}
-
-    def scen(body, fragment, error=errors.ModelFileError):
-        def build(tmp):
-            path = _scenario(tmp, body)
-            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
-
-        return Case(build, 2, fragment, error)
+    scen = _scenario_case
 
     def special(make, fragment, name="s.toml"):
         def build(tmp):
@@ -446,13 +447,7 @@ def _edge_cases() -> dict[str, Case]:
 
 def _urdf_cases() -> dict[str, Case]:
     """URDF content that urdfdom accepts wrongly or refuses only in C++ log lines."""
-
-    def robot(urdf_text, fragment, srdf_text=None):
-        def build(tmp):
-            path = _robot_scenario(tmp, urdf_text, srdf_text)
-            return ["plan", str(path), "--out", str(tmp / "out")], _load(path)
-
-        return Case(build, 2, fragment, errors.ModelFileError)
+    robot = _robot_case
 
     def joint(
         attrs="", inner="<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>"

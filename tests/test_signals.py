@@ -130,42 +130,32 @@ def test_sigterm_during_plan_leaves_whole_files_or_none(tmp_path, delay_s):
     assert not _leftovers(tmp_path)
 
 
-def _limit_file_size(limit: int):
+def _with_a_small_disk(argv: list[str], limit: int) -> str:
+    """Run ``bpfps`` with files capped at ``limit`` bytes (RLIMIT_FSIZE: writes past it
+    fail as on a full disk); its exit must be 2 with one line, returned."""
+
     def set_limit() -> None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
-    return set_limit
-
-
-def test_a_full_disk_is_a_clear_error_and_nothing_half_written(tmp_path):
-    """RLIMIT_FSIZE below plan.json's size: the write fails as a full disk would."""
-    out = tmp_path / "out"
     proc = subprocess.run(
-        [*BPFPS, "plan", "paper-table5", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        preexec_fn=_limit_file_size(50_000),
-        timeout=300,
+        [*BPFPS, *argv], capture_output=True, text=True, preexec_fn=set_limit, timeout=300
     )
     err = proc.stderr.strip()
     assert proc.returncode == 2, err
-    assert len(err.splitlines()) == 1 and "File too large" in err, err
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_a_full_disk_is_a_clear_error_and_nothing_half_written(tmp_path):
+    out = tmp_path / "out"  # plan.json is about 340 kB
+    err = _with_a_small_disk(["plan", "paper-table5", "--out", str(out)], 50_000)
+    assert "File too large" in err, err
     assert not out.exists() or not list(out.iterdir())
     assert not _leftovers(tmp_path)
 
 
 def test_a_full_disk_during_replay_export_leaves_no_staging_file(plan_file, tmp_path):
-    target = tmp_path / "r.html"
-    proc = subprocess.run(
-        [*BPFPS, "replay", str(plan_file), "--out", str(target)],
-        capture_output=True,
-        text=True,
-        preexec_fn=_limit_file_size(200_000),
-        timeout=300,
-    )
-    err = proc.stderr.strip()
-    assert proc.returncode == 2, err
-    assert len(err.splitlines()) == 1, err
+    _with_a_small_disk(["replay", str(plan_file), "--out", str(tmp_path / "r.html")], 200_000)
     assert list(tmp_path.iterdir()) == []
 
 

@@ -314,6 +314,9 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
             self.inner = kernel.body_rows(inner[0])
             self.inner[~np.asarray(inner[1], dtype=bool), 2] = -math.inf
         self._placed = np.empty((self.bd.shape[0], 6))
+        present = self.inner[:, 2] > -math.inf
+        #: The pairs whose two bodies both have an inner body (the others never prove).
+        self._inner_pairs = present[self.geo.pr[:, 0]] & present[self.geo.pr[:, 1]]
         self.hulls = _hull_tables(hulls, geometry_model, pairs.bodies)
         super().__init__(model, geometry_model, pairs, margin)
         self.exact_below = float(exact_below)
@@ -351,13 +354,14 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         """Every pair's clearance at ``q`` on the inner bodies, m: at least its real
         clearance where the bodies are apart, and at most 0 only where they touch (+inf
         for a body without one; a buffer, overwritten by the next call)."""
+        self._out[:] = math.inf
         kernel.pair_clearances(
             self.jt,
             self.inner,
             self.geo.pr,
             self.margin,
             writable(q),
-            self._mask,
+            self._inner_pairs,
             self._out,
             self._rot,
             self._pos,

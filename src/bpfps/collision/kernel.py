@@ -583,10 +583,13 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
 
 @nb.njit(cache=True)
 def pair_clearances(jt, bd, pr, margin, q, mask, out, rot, pos, world):  # pragma: no cover
-    """``out[p]`` = distance − margin of every pair ``p`` with ``mask[p]``, at ``q``."""
+    """``out[p]`` = distance − margin of every pair ``p`` with ``mask[p]``, at ``q`` (NaN
+    where it overflowed: the pairs after it are measured too)."""
     forward(jt, q, rot, pos)
     place_bodies(bd, rot, pos, world)
-    pair_distances(bd, world, pr, margin, mask, out, -math.inf, 0, math.inf)
+    p = pair_distances(bd, world, pr, margin, mask, out, -math.inf, 0, math.inf)
+    while p >= 0:
+        p = pair_distances(bd, world, pr, margin, mask, out, -math.inf, p + 1, math.inf)
 
 
 @nb.njit(cache=True)
@@ -595,7 +598,9 @@ def class_clearances(geo, q, mask, out, rot, pos, world):  # pragma: no cover - 
     ``mask[c]``, at ``q``."""
     forward(geo.jt, q, rot, pos)
     place_bodies(geo.bd, rot, pos, world)
-    class_distances(geo, world, mask, out, -math.inf, 0, math.inf)
+    c = class_distances(geo, world, mask, out, -math.inf, 0, math.inf)
+    while c >= 0:  # a class that is not a number: the classes after it are measured too
+        c = class_distances(geo, world, mask, out, -math.inf, c + 1, math.inf)
 
 
 @nb.njit(cache=True)

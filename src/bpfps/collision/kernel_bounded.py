@@ -224,6 +224,8 @@ def _inner_clearance(pr, margin, rot, pos, inner, placed, p):  # pragma: no cove
     bound on the real clearance; +inf where a body has none) at the joint placements
     ``rot``, ``pos``; ``placed`` is their scratch table."""
     i, k = pr[p, 0], pr[p, 1]
+    if inner[i, 2] == -math.inf or inner[k, 2] == -math.inf:
+        return math.inf  # a body without an inner body proves nothing
     kernel.place_body(inner, rot, pos, placed, i)
     kernel.place_body(inner, rot, pos, placed, k)
     clearance = kernel.body_distance(inner, placed, i, k) - margin
