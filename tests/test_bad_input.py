@@ -718,3 +718,24 @@ def test_repulsion_of_a_stale_checker_raises(table5):
         field.repulsion(q)
     with pytest.raises(errors.StaleCheckerError):
         field.clearance(q)
+
+
+def test_replay_does_not_trust_the_files_verdict(saved_plan, tmp_path):
+    """A plan.json whose motion was swapped for the straight one through the obstacles and
+    whose validation still says "free": the replay checks the motion again."""
+    from bpfps.dualarm.io import load_plan, trajectory_to_dict
+    from bpfps.dualarm.plan import straight_motion
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    straight = straight_motion(scenario.scene, scenario.starts, scenario.goals)
+    data = json.loads(saved_plan.read_text())
+    assert data["validation"]["free"] is True
+    data["trajectories"] = {k: trajectory_to_dict(t) for k, t in straight.trajectories.items()}
+    data["arms"] = {}
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(data))
+    loaded, _, _ = load_plan(path)
+    assert loaded["validation_in_file"]["free"] is True
+    assert loaded["validation"]["free"] is False
+    assert loaded["validation"]["first_contact"] is not None

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from bpfps.dualarm.plan import DualArmOptions, DualPlan
-from bpfps.dualarm.replay import Motion, Replay
+from bpfps.dualarm.replay import Motion, Replay, replay
 from bpfps.errors import ModelFileError
 from bpfps.files import read_text, write_atomically
 from bpfps.jointspace import ArmPlan
@@ -241,7 +241,9 @@ def load_plan(path: Path | str) -> tuple[dict, Scenario, Motion | None]:
     Nothing in the file is trusted: it must be a regular file of at most
     :data:`MAX_PLAN_BYTES`, valid against :func:`plan_schema`, and every trajectory must
     fit its joint group (shapes, finite values, phase times, line indices, joint ranges,
-    a duration of at most :data:`MAX_DURATION_S`).
+    a duration of at most :data:`MAX_DURATION_S`). The motion is replayed again: the
+    returned ``data["validation"]`` is this replay's, the file's own is kept as
+    ``data["validation_in_file"]``.
 
     Raises:
         ModelFileError: not a bpfps plan, a newer version, or malformed (naming the field).
@@ -280,6 +282,9 @@ def load_plan(path: Path | str) -> tuple[dict, Scenario, Motion | None]:
             trajectories[name] = _checked_trajectory(entry, scenario.robot.group(name), where)
         if ("main" in trajectories) == ("slave" in trajectories) or "both" in trajectories:
             motion = Motion(scenario.scene, trajectories, scenario.full_configuration("start"))
+    if motion is not None:  # the file's verdict is not trusted: the motion is replayed
+        data["validation_in_file"] = data.get("validation")
+        data["validation"] = _replay(replay(motion))
     for arm, info in (data.get("arms") or {}).items():
         _check_arm(arm, info, scenario, where)
     return data, scenario, motion
