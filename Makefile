@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean urdf bench results notebooks screenshot
+.PHONY: demo test install clean urdf bench results docs screenshot
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,11 +49,12 @@ results: $(STAMP)
 	$(BIN)/bpfps bench arm --runs 20 --out docs/results/arm --quiet > /dev/null
 	$(BIN)/bpfps bench repulsion-sweep --runs 20 --quiet > docs/results/repulsion_sweep.md
 
-notebooks: $(STAMP)
-	$(BIN)/python scripts/run_notebooks.py
+docs: $(STAMP)
+	# the site, offline, warnings as errors (the notebooks execute as its tutorials)
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
 screenshot: demo
 	$(BIN)/python scripts/screenshot.py out/demo/replay.html docs/replay.png
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info
+	rm -rf $(VENV) build src/*.egg-info docs/_build docs/api/generated

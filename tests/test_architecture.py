@@ -128,3 +128,27 @@ def test_every_module_imports_only_what_the_architecture_table_allows():
                 )
                 assert ok, f"{path.relative_to(SRC)} imports bpfps.{target}; allowed: {allowed}"
     assert checked > 20
+
+
+def test_import_bpfps_gives_the_starting_names_lazily():
+    """``import bpfps`` loads none of the heavy modules; each public name resolves to the
+    object its module defines."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, bpfps\n"
+        "heavy = [m for m in ('pinocchio', 'numba', 'coal', 'bpfps.scene') if m in sys.modules]\n"
+        "print(heavy)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
+    import importlib
+
+    import bpfps
+
+    for name in bpfps.__all__:
+        value = getattr(bpfps, name)
+        if name in bpfps._NAMES:
+            assert value is getattr(importlib.import_module(bpfps._NAMES[name]), name)
+    assert set(dir(bpfps)) >= set(bpfps.__all__)

@@ -308,11 +308,13 @@ class GroupChecker:
 
     @contextmanager
     def counting(self) -> Iterator[Count]:
-        """Count the queries made inside a ``with`` block::
+        """Count the queries made inside a ``with`` block.
 
-        with checker.counting() as count:
-            checker.check_motion(a, b)
-        count.queries
+        Example::
+
+            with checker.counting() as count:
+                checker.check_motion(a, b)
+            count.queries
         """
         with counting(self.counter) as count:
             yield count

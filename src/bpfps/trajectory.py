@@ -22,7 +22,7 @@ Structure of a trajectory (for evaluation and for the space-time certificate)::
                 s(tau)  = s0_i + v0_i*tau + u_i*tau**2/2        (constant path acceleration u_i)
                 q = A + s D,   qd = (v0 + u tau) D,   qdd = u D
 
-Position, velocity and acceleration are closed-form at any t; the largest |qd_j| of a phase
+Position, velocity and acceleration are closed-form at any t; the largest ``|qd_j|`` of a phase
 is at one of its ends, so limits are checked exactly (:meth:`Trajectory.peak_ratios`).
 Outside [0, T] the motion rests at its first or last waypoint.
 
@@ -87,7 +87,8 @@ def group_limits(robot, group: str) -> tuple[np.ndarray, np.ndarray]:
 class Trajectory:
     """Piecewise constant-path-acceleration motion along straight joint-space lines.
 
-    Attributes (all numpy arrays, read-only by convention):
+    Attributes (all numpy arrays, read-only by convention)::
+
       waypoints      (n, dof) the input waypoints
       waypoint_times (n,)     time at which each input waypoint is passed (stops at corners)
       line_start     (L, dof) A[k], line_delta (L, dof) D[k]
@@ -192,7 +193,7 @@ class Trajectory:
 
     # ---------------------------------------------------------------- exact limit check
     def peak_abs_velocity(self) -> np.ndarray:
-        """(dof,) exact max over the whole motion of |qd_j| (attained at phase ends)."""
+        """(dof,) exact max over the whole motion of ``|qd_j|`` (attained at phase ends)."""
         if len(self.dt) == 0:
             return np.zeros(self.dof)
         v1 = self.v0 + self.u * self.dt
@@ -200,13 +201,13 @@ class Trajectory:
         return np.max(vmax_phase[:, None] * np.abs(self.line_delta[self.line_of_phase]), axis=0)
 
     def peak_abs_acceleration(self) -> np.ndarray:
-        """(dof,) exact max of |qdd_j| (piecewise constant)."""
+        """(dof,) exact max of ``|qdd_j|`` (piecewise constant)."""
         if len(self.dt) == 0:
             return np.zeros(self.dof)
         return np.max(np.abs(self.u)[:, None] * np.abs(self.line_delta[self.line_of_phase]), axis=0)
 
     def speed_bound(self, t_start: float, t_end: float) -> np.ndarray:
-        """(dof,) an upper bound of |qd_j| over [t_start, t_end]: the exact peak of every
+        """(dof,) an upper bound of ``|qd_j|`` over [t_start, t_end]: the exact peak of every
         phase that overlaps the window (a phase's peak is at one of its ends)."""
         if len(self.dt) == 0:
             return np.zeros(self.dof)
@@ -218,7 +219,7 @@ class Trajectory:
         return np.max(peak[:, None] * np.abs(self.line_delta[self.line_of_phase[overlap]]), axis=0)
 
     def peak_ratios(self, vmax, amax):
-        """(max_j |qd_j|/vmax_j, max_j |qdd_j|/amax_j) over the motion, exactly."""
+        """``(max_j |qd_j|/vmax_j, max_j |qdd_j|/amax_j)`` over the motion, exactly."""
         return (
             float(np.max(self.peak_abs_velocity() / np.asarray(vmax, float))),
             float(np.max(self.peak_abs_acceleration() / np.asarray(amax, float))),

@@ -1120,7 +1120,7 @@ def trajectory_at(t, t0, dt, line, s0, v0, acc, line_start, line_delta, out):  #
 
 @nb.njit(cache=True)
 def trajectory_speed(t_start, t_end, t0, dt, line, v0, acc, line_delta, out):  # pragma: no cover
-    """``out[c]``: the largest |velocity| of value c over [t_start, t_end] (phase peaks)."""
+    """``out[c]``: the largest ``|velocity|`` of value c over [t_start, t_end] (phase peaks)."""
     for c in range(out.shape[0]):
         out[c] = 0.0
     for i in range(t0.shape[0]):

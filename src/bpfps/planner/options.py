@@ -348,7 +348,7 @@ class BPFPSOptions:
         angle_selection: part B: θ = angle(Qrand - Qnear, Qgoal - Qnear); step
             S = δ(2 - γ) when θ <= π/2, S = δγ otherwise. Off: S = δ. Default True.
         potential_field: part C: Qnew = Qnear + S·kg·unit(Qgoal - Qnear)
-            + S·kr·unit(Qrand - Qnear), the step capped at |Qgoal - Qnear|. Off: a plain step
+            + S·kr·unit(Qrand - Qnear), the step capped at ``|Qgoal - Qnear|``. Off: a plain step
             of S toward the sample. Default True.
         optimize: part D, greedy path optimisation (eqs. 18-22) inside the timed run.
             Default True.

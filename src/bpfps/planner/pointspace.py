@@ -174,7 +174,7 @@ class PointSphereChecker:
 
     def advance(self, a: np.ndarray, b: np.ndarray, forward: bool = True) -> float:
         """Largest s with a → a + s(b − a) free: just short of the first sphere it enters
-        (exact: the smallest root of |a + s(b − a) − c|² = (r + margin)²), 1.0 if none."""
+        (exact: the smallest root of ``|a + s(b − a) − c|² = (r + margin)²``), 1.0 if none."""
         self.queries += 1
         ab = b - a
         len2 = float(ab @ ab)
@@ -197,7 +197,7 @@ class PointSphereChecker:
         return max(0.0, hit - 1e-9)
 
     def clearance(self, q: np.ndarray) -> float:
-        """min over spheres of |q - c| - r - margin, in mm (negative inside a sphere)."""
+        """min over spheres of ``|q - c| - r - margin``, in mm (negative inside a sphere)."""
         self.queries += 1
         if self._fast:
             x, y, z = q.tolist()

@@ -915,7 +915,7 @@ def plan_bpfps(
       S = δ(2 - γ) if θ <= π/2, else S = δγ (SPEC §4 reading of the paper's "δ·2γ");
     * C (``potential_field``): Qnew = Qnear + S·kg·unit(Qgoal - Qnear)
       + S·kr·unit(Qrand - Qnear) [+ optional obstacle repulsion], the step length capped
-      at |Qgoal - Qnear|; without C a plain step of S toward Qrand;
+      at ``|Qgoal - Qnear|``; without C a plain step of S toward Qrand;
     * completeness (``completeness="fallback"``, default): a refused field step is replaced
       by a plain step of δ toward Qrand, which keeps the planner probabilistically complete;
       beyond the paper, ``stall_iterations`` and ``node_failures`` fade the heuristics out
