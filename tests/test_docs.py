@@ -97,7 +97,7 @@ def test_the_embedded_replay_loads_nothing_from_the_network(site):
 def test_every_internal_link_resolves(site):
     broken = []
     for page in site.rglob("*.html"):
-        for target in re.findall(r'href="([^"#]+)(?:#[^"]*)?"', page.read_text()):
+        for target in re.findall(r'href="([^"#?]+)[^"]*"', page.read_text()):
             if re.match(r"[a-z]+:", target) or target.startswith("//"):
                 continue
             if not (page.parent / html.unescape(target)).exists():
