@@ -34,9 +34,10 @@ def site(tmp_path_factory) -> Path:
         timeout=1800,
         env={**os.environ, "PYDEVD_DISABLE_FILE_VALIDATION": "1"},
     )
-    warnings = [line for line in proc.stderr.splitlines() if "WARNING" in line or "ERROR" in line]
-    warnings = [w for w in warnings if "IPKernelApp" not in w]  # a kernel's own log line
-    assert proc.returncode == 0 and not warnings, proc.stderr[-5000:]
+    # Sphinx's own messages ("file:line: WARNING: ..."); the notebook kernels' log lines
+    # (ipykernel, tornado) are theirs, and -W already turns any warning into a failure
+    warnings = re.findall(r"^(?:\S+: )?(?:WARNING|ERROR|CRITICAL): .*$", proc.stderr, re.M)
+    assert proc.returncode == 0 and not warnings, (warnings, proc.stderr[-3000:])
     return out
 
 

@@ -1,0 +1,111 @@
+"""Inverse kinematics: goal sets that reach a pose, ranked, free, and reasons when empty.
+
+Poses are made by forward kinematics of random valid configurations (the tests' own DH
+product for the PUMA, tests/dh_reference.py, and Pinocchio's for the Panda), so every target
+is reachable; each returned configuration is checked by that forward kinematics, in range,
+and free in the scene.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from dh_reference import dh_frames, translation
+
+from bpfps import errors
+from bpfps.ik import PoseTarget, solve_ik
+from bpfps.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def table5():
+    return load_scenario("paper-table5")
+
+
+def _main_flange(q):
+    """The main flange's pose from the tests' own DH product (base at y = +0.5)."""
+    return dh_frames(q, translation(0.0, 0.5, 0.0))[-1]
+
+
+def test_a_reachable_pose_is_reached_and_ranked_by_joint_distance(table5):
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    checker = scene.checker("main", fixed=fixed)
+    rng = np.random.default_rng(3)
+    group = checker.group
+    solved = 0
+    for _ in range(10):
+        while True:
+            q = rng.uniform(group.lower, group.upper)
+            if checker.is_valid(q):
+                break
+        pose = _main_flange(q)
+        target = PoseTarget("main_flange", pose[:3, 3], pose[:3, :3])
+        start = table5.starts["main"]
+        goals = solve_ik(scene, "main", target, start=start, fixed=fixed, rng=1)
+        if not goals:
+            continue
+        solved += 1
+        distances = [np.linalg.norm(c - start) for c in goals.configurations]
+        assert distances == sorted(distances)
+        for c in goals.configurations:
+            reached = _main_flange(c)
+            assert np.allclose(reached[:3, 3], pose[:3, 3], atol=1e-6)
+            assert np.allclose(reached[:3, :3], pose[:3, :3], atol=1e-6)
+            assert np.all(c >= group.lower) and np.all(c <= group.upper)
+            assert checker.is_valid(c)
+    assert solved >= 9
+
+
+def test_a_free_tool_axis_leaves_the_spin_free(table5):
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    q = table5.goals["main"]
+    pose = _main_flange(q)
+    spun = pose[:3, :3] @ np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    strict = PoseTarget("main_flange", pose[:3, 3], spun)
+    free = PoseTarget("main_flange", pose[:3, 3], spun, free_axis="z")
+    goals = solve_ik(scene, "main", free, start=q, fixed=fixed, rng=0)
+    assert goals
+    reached = _main_flange(goals.configurations[0])
+    assert np.allclose(reached[:3, 3], pose[:3, 3], atol=1e-6)
+    assert np.allclose(reached[:3, 2], spun[:, 2], atol=1e-6)  # the tool axis is kept
+    assert strict.error(pin_se3(reached)).any()  # the spin differs from the strict target
+
+
+def pin_se3(matrix):
+    import pinocchio as pin
+
+    return pin.SE3(matrix[:3, :3].copy(), matrix[:3, 3].copy())
+
+
+def test_an_empty_goal_set_says_why(table5):
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    far = solve_ik(scene, "main", PoseTarget("main_flange", [5.0, 0.5, 0.0]), fixed=fixed, rng=0)
+    assert not far and far.reason == "unreachable" and "converged" in far.detail
+    # the centre of one of the paper's spheres: reachable by the flange, always in contact
+    sphere = scene.obstacles["sphere1"]
+    inside = solve_ik(
+        scene, "main", PoseTarget("main_flange", sphere.centre), fixed=fixed, rng=0, seeds=16
+    )
+    assert not inside and inside.reason == "in collision" and "sphere1" in inside.detail
+
+
+def test_the_same_seed_gives_the_same_goal_set(table5):
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    pose = _main_flange(table5.goals["main"])
+    target = PoseTarget("main_flange", pose[:3, 3], pose[:3, :3])
+    a = solve_ik(scene, "main", target, fixed=fixed, rng=5, seeds=8)
+    b = solve_ik(scene, "main", target, fixed=fixed, rng=5, seeds=8)
+    assert np.array_equal(a.configurations, b.configurations)
+
+
+def test_bad_targets_raise_the_projects_errors(table5):
+    with pytest.raises(errors.OptionError):
+        PoseTarget("main_flange", [0, 0])
+    with pytest.raises(errors.OptionError):
+        PoseTarget("main_flange", [0, 0, 0], np.eye(3) * 2)
+    with pytest.raises(errors.OptionError):
+        PoseTarget("main_flange", [0, 0, 0], free_axis="w")
+    with pytest.raises(errors.UnknownNameError):
+        solve_ik(table5.scene, "main", PoseTarget("nowhere", [0, 0, 0]))
+    with pytest.raises(errors.OptionError):
+        solve_ik(table5.scene, "main", PoseTarget("main_flange", [0, 0, 0]), seeds=0)
