@@ -109,3 +109,46 @@ def test_bad_targets_raise_the_projects_errors(table5):
         solve_ik(table5.scene, "main", PoseTarget("nowhere", [0, 0, 0]))
     with pytest.raises(errors.OptionError):
         solve_ik(table5.scene, "main", PoseTarget("main_flange", [0, 0, 0]), seeds=0)
+
+
+def test_the_puma_closed_form_gives_every_branch_exactly():
+    """Random angles → the tests' own DH product → puma560_ik: every branch reproduces the
+    pose to 1e-9, and one of them is the angles themselves."""
+    from bpfps.ik import puma560_ik
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        pose = dh_frames(q, np.eye(4))[-1]
+        branches = [b for b in puma560_ik(pose) if not np.isnan(b).any()]
+        assert len(branches) >= 2
+        for b in branches:
+            assert np.abs(dh_frames(b, np.eye(4))[-1] - pose).max() < 1e-9
+        wrapped = [np.abs(np.angle(np.exp(1j * (b - q)))).max() for b in branches]
+        assert min(wrapped) < 1e-7
+
+
+@pytest.mark.parametrize("arm", ["main", "slave"])
+def test_both_pumas_solve_in_closed_form_through_solve_ik(table5, arm):
+    import pinocchio as pin
+
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    robot = scene.robot
+    checker = scene.checker(arm, fixed=fixed)
+    rng = np.random.default_rng(11)
+    data = robot.model.createData()
+    frame = robot.model.getFrameId(f"{arm}_flange")
+    for _ in range(10):
+        while True:
+            q = rng.uniform(checker.group.lower, checker.group.upper)
+            if checker.is_valid(q):
+                break
+        x = fixed.copy()
+        x[checker.group.q_indices] = q
+        pin.framesForwardKinematics(robot.model, data, x)
+        placement = data.oMf[frame]
+        target = PoseTarget(f"{arm}_flange", placement.translation, placement.rotation)
+        goals = solve_ik(scene, arm, target, start=q, fixed=fixed)
+        assert goals, goals.detail
+        assert np.abs(goals.configurations[0] - q).max() < 1e-7  # the start itself, first
+        assert np.abs(goals.errors).max() < 1e-9

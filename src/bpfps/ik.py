@@ -14,6 +14,8 @@ is given), ``"outside the limits"`` (solutions exist only beyond the joint range
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -169,10 +171,17 @@ def solve_ik(
     model, data = robot.model, robot.model.createData()
     frame_id = model.getFrameId(target.frame)
     checker = scene.checker(group, fixed=full)
-    inits = [q0, *gen.uniform(g.lower, g.upper, size=(seeds - 1, g.size))]
+    analytic = _puma_candidates(robot, g, target, full)
+    if analytic is not None:  # the closed form: every branch, no seeds
+        inits = list(analytic)
+        found = [_placed(model, data, frame_id, full, g, q) for q in inits]
+    else:
+        inits = [q0, *gen.uniform(g.lower, g.upper, size=(seeds - 1, g.size))]
+        found = [
+            _descend(model, data, frame_id, full, g, target, init, max_iterations) for init in inits
+        ]
     solutions, errors, outside, collided, best = [], [], [], [], np.inf
-    for init in inits:
-        q, placement = _descend(model, data, frame_id, full, g, target, init, max_iterations)
+    for q, placement in found:
         err = target.error(placement)
         best = min(best, float(np.abs(err).max()))
         if not target.reached(placement):
@@ -215,6 +224,14 @@ def solve_ik(
     return result
 
 
+def _placed(model, data, frame_id, full, group, q):
+    """(q, the frame's placement at q)."""
+    x = full.copy()
+    x[group.q_indices] = q
+    pin.framesForwardKinematics(model, data, x)
+    return q, data.oMf[frame_id].copy()
+
+
 def _descend(model, data, frame_id, full, group, target, q, iterations):
     """Damped least squares on the weighted frame error from ``q``; steps that leave the
     joint box are projected back onto it (a solution beyond it is reported as such only
@@ -245,3 +262,113 @@ def _descend(model, data, frame_id, full, group, target, q, iterations):
     x[group.q_indices] = q
     pin.framesForwardKinematics(model, data, x)
     return q, data.oMf[frame_id].copy()
+
+
+# --------------------------------------------------------------------------- the PUMA560
+
+_TAU = 2.0 * math.pi
+_UNREACHED = [math.nan] * 6
+
+
+def puma560_ik(pose: np.ndarray) -> np.ndarray:
+    """Every branch of the PUMA560's inverse kinematics, closed form, from its DH table.
+
+    Args:
+        pose: (4, 4) the flange (DH frame 6) in the arm's base frame (DH frame 0).
+
+    Returns:
+        (8, 6) joint angles in [−π, π]: shoulder left/right × elbow up/down × wrist
+        flip/no flip (Paul and Zhang's solution, as in Corke's ``ikine6s``). A branch the
+        pose lies beyond (out of reach) is a row of NaN.
+    """
+    from bpfps.urdf.dh import PUMA560_DH
+
+    a2, a3 = PUMA560_DH[1].a, PUMA560_DH[2].a
+    d3, d4 = PUMA560_DH[2].d, PUMA560_DH[3].d
+    px, py, pz = float(pose[0, 3]), float(pose[1, 3]), float(pose[2, 3])
+    ox, oy, oz = float(pose[0, 1]), float(pose[1, 1]), float(pose[2, 1])
+    ax, ay, az = float(pose[0, 2]), float(pose[1, 2]), float(pose[2, 2])
+    rows = [_UNREACHED] * 8
+    row = 0
+    reach = math.hypot(px, py)
+    for left in (True, False):
+        if reach < abs(d3):
+            row += 4
+            continue
+        shoulder = math.asin(d3 / reach)
+        t1 = math.atan2(py, px) + (shoulder if left else math.pi - shoulder)
+        c1, s1 = math.cos(t1), math.sin(t1)
+        v114 = px * c1 + py * s1
+        r = math.hypot(v114, pz)
+        cos_psi = (a2 * a2 - d4 * d4 - a3 * a3 + v114 * v114 + pz * pz) / (2.0 * a2 * r)
+        if not -1.0 <= cos_psi <= 1.0:
+            row += 4
+            continue
+        psi = math.acos(cos_psi)
+        for elbow in (1.0, -1.0):
+            t2 = math.atan2(pz, v114) + elbow * psi
+            c2, s2 = math.cos(t2), math.sin(t2)
+            t3 = math.atan2(a3, d4) - math.atan2(c2 * v114 + s2 * pz - a2, c2 * pz - s2 * v114)
+            c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+            v113 = c1 * ax + s1 * ay
+            v323 = c1 * ay - s1 * ax
+            v313 = c23 * v113 + s23 * az
+            v112 = c1 * ox + s1 * oy
+            v132 = s1 * ox - c1 * oy
+            v312 = v112 * c23 + oz * s23
+            v322 = -v112 * s23 + oz * c23
+            for wrist in (1.0, -1.0):
+                t4 = math.atan2(wrist * v323, wrist * v313)
+                c4, s4 = math.cos(t4), math.sin(t4)
+                t5 = math.atan2(-c4 * v313 - v323 * s4, -v113 * s23 + az * c23)
+                v412 = v312 * c4 - v132 * s4
+                v432 = v312 * s4 + v132 * c4
+                t6 = math.atan2(-v412 * math.cos(t5) - v322 * math.sin(t5), -v432)
+                rows[row] = [math.remainder(t, _TAU) for t in (t1, t2, t3, t4, t5, t6)]
+                row += 1
+    return np.array(rows)
+
+
+#: The reflection across the world's y = 0 plane: the slave PUMA is the main one mirrored.
+_MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
+
+
+def _puma_candidates(robot, group, target, full) -> list[np.ndarray] | None:
+    """The PUMA560's closed-form solutions of ``target`` (every branch, and every 2π alias
+    within the joint ranges), or None where the closed form does not apply (another robot
+    or frame, or a target with a free or unconstrained orientation)."""
+    from bpfps.urdf.dh import PUMA560_DH, dh_transform
+    from bpfps.urdf.generate import DUAL_ARM_NAME, SINGLE_ARM_NAME
+
+    frames = {DUAL_ARM_NAME: {"main": "main_flange", "slave": "slave_flange"}}
+    frames[SINGLE_ARM_NAME] = {"arm": "flange"}
+    if frames.get(robot.name, {}).get(group.name) != target.frame:
+        return None
+    if target.rotation is None or target.free_axis is not None:
+        return None
+    mirrored = group.name == "slave"
+    model, data = robot.model, robot.model.createData()
+    x = full.copy()
+    x[group.q_indices] = 0.0
+    pin.framesForwardKinematics(model, data, x)
+    at_zero = data.oMf[model.getFrameId(target.frame)].homogeneous
+    chain = np.eye(4)
+    for row in PUMA560_DH:
+        chain = chain @ dh_transform(0.0, row)
+    if mirrored:
+        at_zero = _MIRROR @ at_zero @ _MIRROR
+    base = at_zero @ np.linalg.inv(chain)
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = target.rotation, target.position
+    if mirrored:
+        pose = _MIRROR @ pose @ _MIRROR
+    out = []
+    for q in puma560_ik(np.linalg.inv(base) @ pose):
+        if np.isnan(q).any():
+            continue
+        aliases = [
+            [v + k * _TAU for k in (-1, 0, 1) if lo <= v + k * _TAU <= hi] or [v]
+            for v, lo, hi in zip(q, group.lower, group.upper, strict=True)
+        ]
+        out.extend(np.array(c) for c in itertools.product(*aliases))
+    return out
