@@ -152,3 +152,40 @@ def test_both_pumas_solve_in_closed_form_through_solve_ik(table5, arm):
         assert goals, goals.detail
         assert np.abs(goals.configurations[0] - q).max() < 1e-7  # the start itself, first
         assert np.abs(goals.errors).max() < 1e-9
+
+
+def test_the_ik_command_prints_the_goal_set_or_why_there_is_none(capsys):
+    from bpfps.cli import main
+
+    position = ["--position", "0.4892", "0.2229", "-0.0113", "--rpy", "-3.54", "-3.533", "0.109"]
+    assert main(["ik", "paper-table5", "--group", "main", *position]) == 0
+    out = capsys.readouterr().out
+    assert "solutions" in out and "main_joint6" in out
+    assert main(["ik", "paper-table5", "--group", "main", "--position", "5", "0.5", "0"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "unreachable" in err
+    assert main(["ik", "paper-table5", "--position", "nan", "0", "0"]) == 2
+
+
+def test_a_plan_to_a_pose_ends_at_the_pose_and_passes_the_recheck(table5):
+    """The main arm to the pose of its scenario goal's flange (not the goal itself): the
+    path ends where the tests' own DH product puts the flange at that pose."""
+    from bpfps.ik import plan_to_pose
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD
+
+    scene, fixed = table5.scene, table5.full_configuration("start")
+    pose = _main_flange(table5.goals["main"])
+    target = PoseTarget("main_flange", pose[:3, 3], pose[:3, :3])
+    result = plan_to_pose(
+        scene,
+        "main",
+        table5.starts["main"],
+        target,
+        fixed=fixed,
+        rng=0,
+        recheck_resolution=RECHECK_RESOLUTION_RAD,
+    )
+    assert result.success and result.plan.recheck.free
+    end = _main_flange(result.plan.result.path[-1])
+    assert np.allclose(end, pose, atol=1e-6)
+    assert np.abs(result.pose_error).max() < 1e-9

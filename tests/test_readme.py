@@ -21,6 +21,7 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     assert namespace["straight"].first_contact.pair == ("main_link4_0", "sphere1")
     assert (tmp_path / "replay.html").stat().st_size > 500_000
     assert namespace["arm"].result.success and namespace["arm"].recheck.free
+    assert namespace["goals"] and namespace["to_pose"].success
     assert namespace["checker"].group.name == "arm"  # the Panda's
     assert namespace["spheres"].collision_model.ngeoms == 59
     assert namespace["in_bin"].result.success

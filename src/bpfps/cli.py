@@ -69,6 +69,41 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return status
 
 
+def _cmd_ik(args: argparse.Namespace) -> int:
+    import numpy as np
+    import pinocchio as pin
+
+    from bpfps.ik import PoseTarget, solve_ik
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    group = args.group or scenario.group
+    robot = scenario.robot
+    frame = args.frame or dict(robot.tip_frames(group)).popitem()[1]
+    rotation = None
+    if args.rpy is not None:
+        rotation = pin.rpy.rpyToMatrix(*np.radians(args.rpy))
+    target = PoseTarget(frame, args.position, rotation, free_axis=args.free_axis)
+    fixed = scenario.full_configuration("start")
+    start = scenario.starts.get(group)
+    goals = solve_ik(
+        scenario.scene, group, target, start=start, fixed=fixed, seeds=args.seeds, rng=args.seed
+    )
+    what = f"bpfps ik {scenario.name} {group} {frame}"
+    if not goals:
+        print(f"{what}: no solution -- {goals.reason}: {goals.detail}", file=sys.stderr)
+        return 3
+    print(f"{what}: {len(goals)} solutions from {goals.seeds} candidates, nearest the start first")
+    names = robot.group(group).joints
+    print("| # | " + " | ".join(names) + " | pose error |")
+    print("|---" * (len(names) + 2) + "|")
+    for k, (q, err) in enumerate(zip(goals.configurations, goals.errors, strict=True)):
+        cells = " | ".join(f"{v:.2f}" for v in np.degrees(q))
+        print(f"| {k} | {cells} | {np.abs(err).max():.1e} |")
+    print("(degrees; pose error: the largest of m and rad)")
+    return 0
+
+
 def _cmd_robot(args: argparse.Namespace) -> int:
     from bpfps.robotcheck import check_robot, load
 
@@ -179,6 +214,16 @@ def _positive(value: str) -> float:
     return number
 
 
+def _finite(value: str) -> float:
+    try:
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {value!r}") from None
+    if not abs(number) < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {value!r}")
+    return number
+
+
 def _cmd_bench_sweep(args: argparse.Namespace) -> int:
     from bpfps.experiments.sweep import load_grid, run_sweep, summary_table
 
@@ -253,6 +298,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-trees", action="store_true", help="leave the search trees out")
     p.add_argument("--no-visuals", action="store_true", help="hide visual meshes at first")
     p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser("ik", help="joint configurations that put a frame at a pose, and why not")
+    p.add_argument("scenario", help="shipped scenario name or .toml path")
+    p.add_argument("--group", default=None, help="joint group (the scenario's)")
+    p.add_argument("--frame", default=None, help="frame to place (the group's tip)")
+    p.add_argument(
+        "--position", type=_finite, nargs=3, required=True, metavar=("X", "Y", "Z"), help="m"
+    )
+    p.add_argument(
+        "--rpy",
+        type=_finite,
+        nargs=3,
+        default=None,
+        metavar=("R", "P", "Y"),
+        help="orientation, roll-pitch-yaw in degrees (default: any)",
+    )
+    p.add_argument("--free-axis", choices=("x", "y", "z"), default=None, help="free spin axis")
+    p.add_argument("--seeds", type=_runs, default=32, help="seeds of the numeric solver (32)")
+    p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the seeds (0)")
+    p.set_defaults(func=_cmd_ik)
 
     p = sub.add_parser("plan", help="plan both arms of a scenario, validate, write plan.json")
     p.add_argument("scenario", help="shipped scenario name or .toml path")

@@ -267,6 +267,8 @@ def _descend(model, data, frame_id, full, group, target, q, iterations):
 # --------------------------------------------------------------------------- the PUMA560
 
 _TAU = 2.0 * math.pi
+#: A closed-form angle this close beyond a joint's range (rad) is taken as on it.
+_ON_LIMIT = 1e-9
 _UNREACHED = [math.nan] * 6
 
 
@@ -366,9 +368,89 @@ def _puma_candidates(robot, group, target, full) -> list[np.ndarray] | None:
     for q in puma560_ik(np.linalg.inv(base) @ pose):
         if np.isnan(q).any():
             continue
-        aliases = [
-            [v + k * _TAU for k in (-1, 0, 1) if lo <= v + k * _TAU <= hi] or [v]
+        aliases = [  # a value a rounding error beyond its range is at the range's end
+            [
+                min(max(v + k * _TAU, lo), hi)
+                for k in (-1, 0, 1)
+                if lo - _ON_LIMIT <= v + k * _TAU <= hi + _ON_LIMIT
+            ]
+            or [v]
             for v, lo, hi in zip(q, group.lower, group.upper, strict=True)
         ]
         out.extend(np.array(c) for c in itertools.product(*aliases))
     return out
+
+
+# --------------------------------------------------------------------------- planning to a pose
+
+
+@dataclass
+class PosePlan:
+    """A plan of one group to a pose target.
+
+    Attributes:
+        plan: the :class:`~bpfps.jointspace.ArmPlan` to the goal reached (the last one
+            tried when none was).
+        goals: the goal set the target gave.
+        goal_index: which of ``goals.configurations`` the plan reaches (-1: none).
+        pose_error: (6,) the reached goal's pose error (see :meth:`PoseTarget.error`).
+        tried: how many goals were planned to.
+    """
+
+    plan: object
+    goals: GoalSet
+    goal_index: int = -1
+    pose_error: np.ndarray | None = None
+    tried: int = 0
+
+    @property
+    def success(self) -> bool:
+        return self.goal_index >= 0
+
+
+def plan_to_pose(
+    scene: Scene,
+    group: str,
+    start: object,
+    target: PoseTarget,
+    fixed: object = None,
+    rng: RngLike = None,
+    options=None,
+    max_goals: int = 4,
+    seeds: int = 32,
+    recheck_resolution: float | None = None,
+) -> PosePlan:
+    """Plan ``group`` from ``start`` to any configuration that puts ``target.frame`` at the
+    target: the goal set of :func:`solve_ik`, tried nearest first, up to ``max_goals`` of
+    them, each a whole :func:`~bpfps.jointspace.plan_arm` call (its own time cap).
+
+    This plans to the goals one after the other; it is not yet a goal tree rooted at them
+    all at once.
+
+    Raises:
+        OptionError: ``max_goals`` below 1; see :func:`solve_ik` and ``plan_arm``.
+    """
+    from bpfps.jointspace import plan_arm
+
+    if not isinstance(max_goals, int) or isinstance(max_goals, bool) or max_goals < 1:
+        raise OptionError("max_goals", max_goals, "an int >= 1")
+    gen = make_rng(rng)
+    goals = solve_ik(scene, group, target, start=start, fixed=fixed, seeds=seeds, rng=gen)
+    result = PosePlan(plan=None, goals=goals)
+    for k, goal in enumerate(goals.configurations[:max_goals]):
+        result.plan = plan_arm(
+            scene,
+            group,
+            start,
+            goal,
+            options,
+            rng=gen,
+            fixed=fixed,
+            recheck_resolution=recheck_resolution,
+        )
+        result.tried = k + 1
+        if result.plan.result.success:
+            result.goal_index = k
+            result.pose_error = goals.errors[k]
+            break
+    return result
