@@ -105,7 +105,7 @@ def test_sigkill_of_the_command_takes_the_server_down(plan_file):
     assert not [pid for pid in servers if _alive(pid)]
 
 
-@pytest.mark.parametrize("delay_s", [0.8, 1.6, 2.4, 3.2])
+@pytest.mark.parametrize("delay_s", [0.8, 1.6, 2.2, 2.4, 2.6, 2.8, 3.2])
 def test_sigterm_during_plan_leaves_whole_files_or_none(tmp_path, delay_s):
     """SIGTERM at several moments of ``bpfps plan --out``: exit 143 (or 0 when it was done)
     and the folder holds either nothing or a whole plan (plan.json reads), never a part."""

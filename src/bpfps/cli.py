@@ -468,7 +468,10 @@ def main(argv: list[str] | None = None) -> int:
         return _run(args)
     finally:
         if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+            # the command's work is done and its files are whole: as the process's entry
+            # point, a SIGTERM during the interpreter's shutdown is ignored (it would end
+            # the process as killed, -15); called from Python, the old handler comes back
+            signal.signal(signal.SIGTERM, signal.SIG_IGN if argv is None else previous)
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -26,7 +26,7 @@ from bpfps.dualarm.plan import (
 )
 from bpfps.dualarm.replay import replay
 from bpfps.errors import OptionError, UnknownNameError
-from bpfps.files import publish
+from bpfps.files import publish, signals_deferred
 from bpfps.jointspace import flange_path_length, joint_space_planners
 from bpfps.scenario import load_scenario
 
@@ -136,21 +136,23 @@ def _flange_lengths(scenario, plan) -> dict[str, float]:
 
 
 def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
-    """plan.json and joints.png in ``out_dir``, both or neither."""
+    """plan.json and joints.png in ``out_dir``, both or neither (SIGINT and SIGTERM wait
+    until they are, a fraction of a second)."""
     from bpfps.dualarm.figure import plot_joint_angles
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".bpfps-plan-", dir=out_dir.parent))
-    try:
-        names = [write_plan(staging / "plan.json", data).name]
-        if plan.motion is not None:
-            scenario = data["scenario"]["name"]
-            title = f"{scenario}: {data['mode']}, {data['planner']}, seed {data['seed']}"
-            plot_joint_angles(plan.motion, staging / "joints.png", title)
-            names.append("joints.png")
-        return publish(staging, out_dir, names)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    with signals_deferred():
+        staging = Path(tempfile.mkdtemp(prefix=".bpfps-plan-", dir=out_dir.parent))
+        try:
+            names = [write_plan(staging / "plan.json", data).name]
+            if plan.motion is not None:
+                scenario = data["scenario"]["name"]
+                title = f"{scenario}: {data['mode']}, {data['planner']}, seed {data['seed']}"
+                plot_joint_angles(plan.motion, staging / "joints.png", title)
+                names.append("joints.png")
+            return publish(staging, out_dir, names)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 def _summary(scenario, plan, planner, seed, straight, flange, written) -> str:
