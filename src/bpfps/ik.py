@@ -8,8 +8,9 @@ the start configuration, the others are drawn from the given generator), within 
 limits, and keeps those the scene's checker finds free. It returns a :class:`GoalSet`:
 distinct solutions ranked by joint distance from the start, each with its pose error. When
 none is kept, the goal set says why: ``"unreachable"`` (no seed converged; the best residual
-is given), ``"outside the limits"`` (solutions exist only beyond the joint ranges) or
-``"in collision"`` (every solution is, and the closest pair of the first is named).
+is given), ``"outside the limits"`` (the closed form finds solutions only beyond the joint
+ranges) or ``"in collision"`` (every solution is, and the closest pair of the first is
+named).
 """
 
 from __future__ import annotations
@@ -171,7 +172,7 @@ def solve_ik(
     model, data = robot.model, robot.model.createData()
     frame_id = model.getFrameId(target.frame)
     checker = scene.checker(group, fixed=full)
-    analytic = _puma_candidates(robot, g, target, full)
+    analytic = _puma_candidates(robot, data, g, target, full)
     if analytic is not None:  # the closed form: every branch, no seeds
         inits = list(analytic)
         found = [_placed(model, data, frame_id, full, g, q) for q in inits]
@@ -234,13 +235,12 @@ def _placed(model, data, frame_id, full, group, q):
 
 def _descend(model, data, frame_id, full, group, target, q, iterations):
     """Damped least squares on the weighted frame error from ``q``; steps that leave the
-    joint box are projected back onto it (a solution beyond it is reported as such only
-    where the box itself holds none near)."""
+    joint box are projected back onto it, so what it returns is always within the limits
+    (only the closed form finds solutions beyond them)."""
     q = np.array(q, dtype=np.float64)
     x = full.copy()
     weights = target._weights
     columns = [model.joints[j].idx_v for j in group.joint_ids]
-    placement = None
     for _ in range(iterations):
         x[group.q_indices] = q
         pin.framesForwardKinematics(model, data, x)
@@ -259,9 +259,7 @@ def _descend(model, data, frame_id, full, group, target, q, iterations):
         jac *= weights[:, None]
         step = -jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(6), err)
         q = np.clip(q + step, group.lower, group.upper)
-    x[group.q_indices] = q
-    pin.framesForwardKinematics(model, data, x)
-    return q, data.oMf[frame_id].copy()
+    return _placed(model, data, frame_id, full, group, q)
 
 
 # --------------------------------------------------------------------------- the PUMA560
@@ -335,7 +333,7 @@ def puma560_ik(pose: np.ndarray) -> np.ndarray:
 _MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
 
 
-def _puma_candidates(robot, group, target, full) -> list[np.ndarray] | None:
+def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | None:
     """The PUMA560's closed-form solutions of ``target`` (every branch, and every 2π alias
     within the joint ranges), or None where the closed form does not apply (another robot
     or frame, or a target with a free or unconstrained orientation)."""
@@ -349,11 +347,9 @@ def _puma_candidates(robot, group, target, full) -> list[np.ndarray] | None:
     if target.rotation is None or target.free_axis is not None:
         return None
     mirrored = group.name == "slave"
-    model, data = robot.model, robot.model.createData()
-    x = full.copy()
-    x[group.q_indices] = 0.0
-    pin.framesForwardKinematics(model, data, x)
-    at_zero = data.oMf[model.getFrameId(target.frame)].homogeneous
+    frame_id = robot.model.getFrameId(target.frame)
+    at_zero = _placed(robot.model, data, frame_id, full, group, np.zeros(group.size))[1]
+    at_zero = at_zero.homogeneous
     chain = np.eye(4)
     for row in PUMA560_DH:
         chain = chain @ dh_transform(0.0, row)
