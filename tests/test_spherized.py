@@ -177,6 +177,28 @@ def test_the_spherized_panda_plans_its_problems_at_the_defaults_and_passes_the_r
         assert plan.recheck is not None and plan.recheck.free
 
 
+def test_one_arm_of_the_spherized_baxter_plans_with_the_other_held_still(bookshelf):
+    # its URDF names four fixed joints like links (left_hand ...): Pinocchio could not
+    # reduce the model to one arm until the loader renamed them
+    robot = bookshelf.robot
+    assert robot.renamed_joints["left_hand"] == "left_hand_joint"
+    assert not {"left_hand", "right_hand"} & {robot.model.names[j] for j in range(robot.model.njoints)}
+    start, goal, fixed = bookshelf.endpoints("both_arms", 1)
+    both = robot.group("both_arms").q_indices.tolist()
+    left = [both.index(i) for i in robot.group("left_arm").q_indices]
+    plan = plan_arm(
+        bookshelf.scene,
+        "left_arm",
+        start[left],
+        goal[left],
+        rng=1,
+        fixed=fixed,
+        recheck_resolution=RECHECK_RESOLUTION_RAD,
+    )
+    assert plan.result.success, plan.result.status
+    assert plan.recheck is not None and plan.recheck.free
+
+
 def test_a_new_scene_of_the_same_robot_reuses_the_robots_range_culled_pairs(bin_scenario):
     robot = bin_scenario.robot
     bin_scenario.scene.checker("panda_arm")

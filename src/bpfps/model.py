@@ -177,6 +177,8 @@ class RobotModel:
         locked: joint name → the value it is locked at.
         continuous_joints: the URDF's continuous joints (planned within
             ``continuous_range``).
+        renamed_joints: fixed joints renamed ``<name>_joint`` because a link has their
+            name (Pinocchio cannot hold the other joints still otherwise), old → new.
         named_configurations: the SRDF's group states as full configurations.
         urdf_path, srdf_path, package_dirs: where it was loaded from.
     """
@@ -205,9 +207,12 @@ class RobotModel:
         dirs = [str(Path(d)) for d in package_dirs] + _default_package_dirs()
         screen_urdf(urdf_root, urdf_path, dirs)
         self.continuous_joints = _bound_continuous(urdf_root, urdf_path, continuous_range)
-        self._urdf_text = (
-            ET.tostring(urdf_root, encoding="unicode") if self.continuous_joints else None
-        )
+        #: Fixed joints renamed because a link has the same name (old → new name).
+        self.renamed_joints = _rename_shadowing_fixed_joints(urdf_root)
+        edited = self.continuous_joints or self.renamed_joints
+        if edited:
+            _absolute_meshes(urdf_root, urdf_path)
+        self._urdf_text = ET.tostring(urdf_root, encoding="unicode") if edited else None
         self.package_dirs = tuple(dirs)
         full, collision = self._build(pin.GeometryType.COLLISION, urdf_path)
         lock = _locked_values(full, urdf_path, dict(locked or {}))
@@ -892,12 +897,41 @@ def _bound_continuous(
             limit = ET.SubElement(joint, "limit", {"effort": "0", "velocity": "0"})
         limit.set("lower", repr(lo))
         limit.set("upper", repr(hi))
-    if joints:
-        for mesh in root.iter("mesh"):
-            name = mesh.get("filename", "")
-            if name and "://" not in name and not Path(name).is_absolute():
-                mesh.set("filename", str((urdf_path.parent / name).resolve()))
     return tuple(j.get("name", "") for j in joints)
+
+
+def _absolute_meshes(root: ET.Element, urdf_path: Path) -> None:
+    """Make relative mesh paths of the parsed URDF absolute (in place): the edited text
+    that Pinocchio then reads has no folder."""
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name and "://" not in name and not Path(name).is_absolute():
+            mesh.set("filename", str((urdf_path.parent / name).resolve()))
+
+
+def _rename_shadowing_fixed_joints(root: ET.Element) -> dict[str, str]:
+    """Rename (in place) every fixed joint that has a link's name to ``<name>_joint`` (with
+    a number when that is taken too); return old → new names.
+
+    URDF allows a joint and a link to share a name (VAMP's spherized Baxter has
+    ``left_hand`` for both), but Pinocchio then has two frames of that name, and
+    ``buildReducedModel`` -- how a checker holds the other joints still -- refuses to pick
+    one. A fixed joint is never planned, so only its frame's name changes."""
+    links = {link.get("name") for link in root.iter("link")}
+    taken = links | {joint.get("name") for joint in root.iter("joint")}
+    renamed: dict[str, str] = {}
+    for joint in root.iter("joint"):
+        name = joint.get("name")
+        if joint.get("type") != "fixed" or name not in links:
+            continue
+        new, k = f"{name}_joint", 1
+        while new in taken:
+            k += 1
+            new = f"{name}_joint{k}"
+        taken.add(new)
+        joint.set("name", new)
+        renamed[name] = new
+    return renamed
 
 
 #: Random configurations sampled by :func:`default_disabled_pairs` (seeded, fixed).
