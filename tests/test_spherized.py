@@ -182,7 +182,8 @@ def test_one_arm_of_the_spherized_baxter_plans_with_the_other_held_still(bookshe
     # reduce the model to one arm until the loader renamed them
     robot = bookshelf.robot
     assert robot.renamed_joints["left_hand"] == "left_hand_joint"
-    assert not {"left_hand", "right_hand"} & {robot.model.names[j] for j in range(robot.model.njoints)}
+    joints = {robot.model.names[j] for j in range(robot.model.njoints)}
+    assert not {"left_hand", "right_hand"} & joints
     start, goal, fixed = bookshelf.endpoints("both_arms", 1)
     both = robot.group("both_arms").q_indices.tolist()
     left = [both.index(i) for i in robot.group("left_arm").q_indices]
