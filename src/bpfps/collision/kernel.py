@@ -392,7 +392,8 @@ class KernelGeometry(NamedTuple):
 
 
 class Segment(NamedTuple):
-    """The march's context for the straight motion a → b (scratch and bounds)."""
+    """The march's context for the straight motion a → b (scratch and bounds; ``rows`` and
+    ``seen``: the body rows whose levers a query needs, see :func:`needed_rows`)."""
 
     geo: KernelGeometry
     a: np.ndarray
@@ -406,6 +407,8 @@ class Segment(NamedTuple):
     growth: np.ndarray
     lever: np.ndarray
     terms: np.ndarray
+    rows: np.ndarray
+    seen: np.ndarray
 
 
 class SpaceTime(NamedTuple):
@@ -423,6 +426,8 @@ class SpaceTime(NamedTuple):
     growth: np.ndarray
     lever: np.ndarray
     terms: np.ndarray
+    rows: np.ndarray
+    seen: np.ndarray
     qa: np.ndarray
     dq: np.ndarray
     ta: float
@@ -569,7 +574,13 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
                 if gap > coarse:
                     best = gap
                     continue
-            dist = body_distance(bd, world, a, b) - margin
+                # two spheres: their balls are themselves, the gap is their distance
+                sphere_pair = bd[a, 9] == 0.0 and bd[b, 9] == 0.0
+                dist = gap if sphere_pair and bd[a, 1] == 0.0 and bd[b, 1] == 0.0 else (
+                    body_distance(bd, world, a, b) - margin
+                )
+            else:
+                dist = body_distance(bd, world, a, b) - margin
             if not dist >= best:  # smaller, or not a number: kept
                 best = dist
                 if not best > stop:
@@ -783,14 +794,15 @@ RATE_INFLATION = 1e-6
 
 
 @nb.njit(cache=True, inline="always")
-def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - compiled
+def levers(jt, bd, reach, rot, pos, world, delta, lever, rows, n):  # pragma: no cover
     """``lever[b, c]``: the largest distance (m) of body b from the axis of the joint with
     configuration column c, at the configuration of the last :func:`forward` (1 for a
-    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint).
+    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint), and
+    only for the body rows ``rows[:n]`` (the others keep what they had).
     The last column, ``lever[b, nq]``, is the body's sum ``Σ_c delta[c]·lever[b, c]``."""
     nq = delta.shape[0]
-    for b in range(bd.shape[0]):
-        lever[b, nq] = 0.0
+    for k in range(n):
+        lever[rows[k], nq] = 0.0
     for j in range(jt.shape[0]):
         c = int(jt[j, 2])
         prismatic = jt[j, 0] == 1.0
@@ -798,7 +810,8 @@ def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - 
         uy = rot[j, 1, 0] * jt[j, 3] + rot[j, 1, 1] * jt[j, 4] + rot[j, 1, 2] * jt[j, 5]
         uz = rot[j, 2, 0] * jt[j, 3] + rot[j, 2, 1] * jt[j, 4] + rot[j, 2, 2] * jt[j, 5]
         ox, oy, oz = pos[j, 0], pos[j, 1], pos[j, 2]
-        for b in range(bd.shape[0]):
+        for k in range(n):
+            b = rows[k]
             if reach[b, c] <= 0.0:
                 continue
             if prismatic:
@@ -818,8 +831,26 @@ def levers(jt, bd, reach, rot, pos, world, delta, lever):  # pragma: no cover - 
 
 
 @nb.njit(cache=True, inline="always")
+def needed_rows(bound, mask, seen, rows):  # pragma: no cover - compiled
+    """The body rows of every masked row of ``bound`` (pairs of body rows), each once, into
+    ``rows[:n]``; returns n. ``seen`` is (B,) scratch, all False before and after."""
+    n = 0
+    for c in range(bound.shape[0]):
+        if mask[c]:
+            for side in range(2):
+                b = bound[c, side]
+                if not seen[b]:
+                    seen[b] = True
+                    rows[n] = b
+                    n += 1
+    for k in range(n):
+        seen[rows[k]] = False
+    return n
+
+
+@nb.njit(cache=True, inline="always")
 def _radii(
-    geo, q, rot, pos, world, delta, rates, growth, lever, terms, mask, d, r
+    geo, q, rot, pos, world, delta, rates, growth, lever, terms, rows, seen, mask, d, r
 ):  # pragma: no cover
     """Clearance ``d`` and proven radius ``r`` of every masked class at configuration ``q``.
 
@@ -843,7 +874,8 @@ def _radii(
     hit = class_distances(geo, world, mask, d, 0.0, 0, COARSE_M)
     if hit >= 0:
         return hit
-    levers(geo.jt, geo.bd, geo.reach, rot, pos, world, delta, lever)
+    n = needed_rows(geo.bound, mask, seen, rows)
+    levers(geo.jt, geo.bd, geo.reach, rot, pos, world, delta, lever, rows, n)
     pair_radii(geo.bound, delta, rates, geo.owner, growth, lever, terms, mask, d, r)
     return -1
 
@@ -880,7 +912,7 @@ def pair_radii(pr, delta, rates, owner, growth, lever, terms, mask, d, r):  # pr
         r[p] = radius_of(dist, rates[p], lin, quad)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def radius_of(dist, rate, lin, quad):  # pragma: no cover - compiled
     """The proven radius (in the segment's parameter) of a pair at clearance ``dist``, with
     static rate ``rate`` and lever sums ``lin``, ``quad`` (see :func:`_radii`)."""
@@ -914,6 +946,8 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         ctx.growth,
         ctx.lever,
         ctx.terms,
+        ctx.rows,
+        ctx.seen,
         mask,
         d,
         r,
@@ -1028,6 +1062,8 @@ def segment_context(geo, a, b):  # pragma: no cover - compiled
         growth,
         np.zeros((n_bodies, nq + 1)),
         np.empty((geo.cls.shape[0], 2)),
+        np.empty(n_bodies, dtype=np.int64),
+        np.zeros(n_bodies, dtype=np.bool_),
     )
 
 
@@ -1171,6 +1207,8 @@ def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
         ctx.growth,
         ctx.lever,
         ctx.terms,
+        ctx.rows,
+        ctx.seen,
         mask,
         d,
         r,
@@ -1215,6 +1253,8 @@ def _spacetime_context(
         growth,
         np.zeros((n_bodies, nq + 1)),
         np.empty((geo.cls.shape[0], 2)),
+        np.empty(n_bodies, dtype=np.int64),
+        np.zeros(n_bodies, dtype=np.bool_),
         qa,
         dq,
         ta,

@@ -105,7 +105,8 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     kernel.place_bodies(bd, rot, pos, world)
     if _inner_contact(bd, world, pr, margin, mask, d, rot, pos, ctx.inner, ctx.placed) >= 0:
         return  # d holds the contact's inner clearance: the march refuses here
-    kernel.levers(geo.jt, bd, geo.reach, rot, pos, world, seg.delta, seg.lever)
+    n = kernel.needed_rows(pr, mask, seg.seen, seg.rows)
+    kernel.levers(geo.jt, bd, geo.reach, rot, pos, world, seg.delta, seg.lever, seg.rows, n)
     below = ctx.exact_below
     _, rows = _face_rows(
         _rows_at_most(d, mask, below), bd, pr, rot, pos, ctx.hulls, margin, d, below
