@@ -11,6 +11,7 @@ from bpfps.jointspace import (
     RECHECK_RESOLUTION_RAD,
     densify,
     flange_path_length,
+    member_blocks,
     paper_planners,
     plan_arm,
 )
@@ -192,3 +193,48 @@ def test_plan_arm_plans_both_arms_as_one_12_dof_group_with_independently_free_pa
         plan = plan_arm(table5.scene, "both", start, goal, rng=seed)
         assert plan.success and plan.path.shape[1] == 12
         assert independent_clearance(table5, plan.path, group="both", resolution=0.01) > 0.0
+
+
+def test_both_arms_planned_one_at_a_time_are_free_reproducible_and_end_at_the_goal(table5):
+    both = table5.robot.group("both").q_indices
+    start = table5.full_configuration("start")[both]
+    goal = table5.full_configuration("goal")[both]
+    for seed in range(3):
+        plan = plan_arm(table5.scene, "both", start, goal, rng=seed, staged=True)
+        assert plan.success and plan.result.planner == "BPFPS-RRT (staged)"
+        np.testing.assert_array_equal(plan.path[0], start)
+        np.testing.assert_array_equal(plan.path[-1], goal)
+        assert independent_clearance(table5, plan.path, group="both", resolution=0.01) > 0.0
+        again = plan_arm(table5.scene, "both", start, goal, rng=seed, staged=True)
+        np.testing.assert_array_equal(again.path, plan.path)
+    # the 12-joint pair is planned whole unless asked (a tie in the sweep, docs/planners.md)
+    assert plan_arm(table5.scene, "both", start, goal, rng=0).result.planner == "BPFPS-RRT"
+
+
+def test_member_blocks_are_the_groups_that_make_up_a_group(table5):
+    main, slave = member_blocks(table5.robot, "both")
+    assert main.tolist() == list(range(6)) and slave.tolist() == list(range(6, 12))
+    assert member_blocks(table5.robot, "main") is None
+
+
+def test_staged_planning_falls_back_to_the_whole_group_when_no_stage_order_solves(table5):
+    from bpfps.jointspace import arm_problem, default_options
+    from bpfps.planner.staged import plan_staged
+
+    fixed = table5.full_configuration("start")
+    both = table5.robot.group("both").q_indices
+    problem = arm_problem(
+        table5.scene, "both", fixed[both], table5.full_configuration("goal")[both]
+    )
+    options = default_options(joints=12)
+    blocks = member_blocks(table5.robot, "both")
+    # stages of a billionth of the cap end at once: the whole group is planned instead
+    result = plan_staged(problem, options, blocks, 0, share=1e-9)
+    assert result.success and result.planner == "BPFPS-RRT"
+    assert result.iterations >= 1 and result.collision_queries > 0
+    with pytest.raises(OptionError, match="blocks"):
+        plan_staged(problem, options, [blocks[0], blocks[0]], 0)
+    with pytest.raises(OptionError, match="share"):
+        plan_staged(problem, options, blocks, 0, share=0.0)
+    with pytest.raises(OptionError, match="staged"):
+        plan_arm(table5.scene, "both", problem.start, problem.goal, staged="yes")

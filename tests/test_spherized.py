@@ -200,6 +200,23 @@ def test_one_arm_of_the_spherized_baxter_plans_with_the_other_held_still(bookshe
     assert plan.recheck is not None and plan.recheck.free
 
 
+def test_baxters_two_arms_are_planned_one_at_a_time_by_default_and_pass_the_recheck(bookshelf):
+    for k in (1, 3):
+        start, goal, fixed = bookshelf.endpoints("both_arms", k)
+        plan = plan_arm(
+            bookshelf.scene,
+            "both_arms",
+            start,
+            goal,
+            rng=k,
+            fixed=fixed,
+            recheck_resolution=RECHECK_RESOLUTION_RAD,
+        )
+        assert plan.result.success, (k, plan.result.status)
+        assert plan.result.planner == "BPFPS-RRT (staged)"
+        assert plan.recheck is not None and plan.recheck.free
+
+
 def test_a_new_scene_of_the_same_robot_reuses_the_robots_range_culled_pairs(bin_scenario):
     robot = bin_scenario.robot
     bin_scenario.scene.checker("panda_arm")

@@ -29,6 +29,8 @@ Example::
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -40,6 +42,7 @@ from bpfps.collision.kernel import batch_frames, path_frames_length
 from bpfps.collision.validators import check_resolution, densify
 from bpfps.errors import OptionError
 from bpfps.field import WitnessRepulsion
+from bpfps.model import RobotModel
 from bpfps.planner import (
     BoxSpace,
     BPFPSOptions,
@@ -52,8 +55,10 @@ from bpfps.planner import (
     RngLike,
     RRTConnectOptions,
     VTRRTOptions,
+    make_rng,
     plan,
 )
+from bpfps.planner.staged import plan_staged
 from bpfps.recheck import PathRecheck, Recheck
 from bpfps.scene import Scene
 
@@ -69,6 +74,7 @@ __all__ = [
     "flange_positions",
     "joint_space",
     "joint_space_planners",
+    "member_blocks",
     "paper_planners",
     "plan_arm",
     "recheck_path",
@@ -280,6 +286,50 @@ def arm_problem(
     return Problem(joint_space(checker), checker, start, goal, field=WitnessRepulsion(checker))
 
 
+def member_blocks(robot: RobotModel, group: str) -> list[np.ndarray] | None:
+    """The coordinates (indices into ``group``'s configuration) of the robot's groups that
+    make up ``group`` -- two or more disjoint groups covering it, such as ``left_arm`` and
+    ``right_arm`` of ``both_arms``, or ``main`` and ``slave`` of ``both`` -- or None.
+
+    The largest member groups are taken first; ``all`` is never a member."""
+    own = robot.group(group).q_indices.tolist()
+    members = sorted(
+        (
+            g
+            for name, g in robot.groups.items()
+            if name not in (group, "all") and set(g.q_indices.tolist()) < set(own)
+        ),
+        key=lambda g: (-g.size, g.name),
+    )
+    taken: set[int] = set()
+    blocks = []
+    for g in members:
+        indices = set(g.q_indices.tolist())
+        if not indices & taken:
+            taken |= indices
+            blocks.append(np.array([own.index(i) for i in g.q_indices], dtype=np.intp))
+    return blocks if len(blocks) >= 2 and taken == set(own) else None
+
+
+def _plan_in_stages(
+    problem: Problem, options: PlannerOptions, blocks: list[np.ndarray], gen: np.random.Generator
+) -> PlanResult:
+    """:func:`~bpfps.planner.staged.plan_staged` (the whole group with the time left when
+    the stages fail). A stage moves one arm: with the toolkit's defaults it takes the
+    defaults of its own size (:func:`default_step`); other options are the stages' own."""
+    size = problem.space.dim
+    defaults = options == default_options(options.max_time_s, options.max_iterations, size)
+
+    def stage_options(joints: int, cap: float) -> PlannerOptions:
+        if defaults:
+            return dataclasses.replace(
+                default_options(cap, options.max_iterations, joints), optimize=False
+            )
+        return dataclasses.replace(options, max_time_s=cap, optimize=False)
+
+    return plan_staged(problem, options, blocks, gen, stage_options)
+
+
 def recheck_path(
     scene: Scene,
     group: str,
@@ -375,6 +425,7 @@ def plan_arm(
     recheck_resolution: float | None = None,
     backend: Backend = "auto",
     ignore: tuple[str, ...] = (),
+    staged: bool | str = "auto",
 ) -> ArmPlan:
     """Plan ``group`` of ``scene`` from ``start`` to ``goal`` with any planner.
 
@@ -392,6 +443,11 @@ def plan_arm(
             reported with status ``REJECTED_PATH``. None (default): no re-check.
         backend: the checker's geometry back-end (``"auto"``, ``"kernel"``, ``"coal"``).
         ignore: joint groups whose bodies are left out (the other arm, "not there").
+        staged: plan the arms of a group made of several (Baxter's ``both_arms``) one at a
+            time first (:func:`bpfps.planner.staged.plan_staged`; the whole group with the
+            time left when that fails). ``"auto"``: for groups of more than
+            :data:`MANY_JOINTS` joints made of member groups (docs/planners.md, "Staged
+            arms"); True: whenever the group is made of member groups; False: never.
 
     Returns:
         An :class:`ArmPlan`.
@@ -399,21 +455,27 @@ def plan_arm(
     Raises:
         UnknownNameError, ConfigurationShapeError, NonFiniteConfigurationError,
         JointLimitError: bad group, start, goal or fixed configuration.
-        OptionError: bad ``recheck_resolution`` or back-end.
+        OptionError: bad ``recheck_resolution``, back-end or ``staged``.
     """
-    import time
 
     t0 = time.perf_counter()
     if recheck_resolution is not None and not (
         isinstance(recheck_resolution, int | float) and 0 < recheck_resolution < np.inf
     ):
         raise OptionError("recheck_resolution", recheck_resolution, "None or a step > 0 rad")
+    if staged not in ("auto", True, False):
+        raise OptionError("staged", staged, "'auto', True or False")
     problem = arm_problem(scene, group, start, goal, fixed, backend, ignore)
     checker = problem.checker
     assert isinstance(checker, GroupChecker)
+    size = checker.group.size
     if options is None:
-        options = default_options(joints=checker.group.size)
-    result = plan(problem, options, rng)
+        options = default_options(joints=size)
+    blocks = member_blocks(scene.robot, checker.group.name)
+    if blocks is not None and (staged is True or (staged == "auto" and size > MANY_JOINTS)):
+        result = _plan_in_stages(problem, options, blocks, make_rng(rng))
+    else:
+        result = plan(problem, options, rng)
     recheck = None
     length = 0.0
     if result.success:
