@@ -29,7 +29,6 @@ Example::
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -55,7 +54,6 @@ from bpfps.planner import (
     RngLike,
     RRTConnectOptions,
     VTRRTOptions,
-    make_rng,
     plan,
 )
 from bpfps.planner.staged import plan_staged
@@ -311,25 +309,6 @@ def member_blocks(robot: RobotModel, group: str) -> list[np.ndarray] | None:
     return blocks if len(blocks) >= 2 and taken == set(own) else None
 
 
-def _plan_in_stages(
-    problem: Problem, options: PlannerOptions, blocks: list[np.ndarray], gen: np.random.Generator
-) -> PlanResult:
-    """:func:`~bpfps.planner.staged.plan_staged` (the whole group with the time left when
-    the stages fail). A stage moves one arm: with the toolkit's defaults it takes the
-    defaults of its own size (:func:`default_step`); other options are the stages' own."""
-    size = problem.space.dim
-    defaults = options == default_options(options.max_time_s, options.max_iterations, size)
-
-    def stage_options(joints: int, cap: float) -> PlannerOptions:
-        if defaults:
-            return dataclasses.replace(
-                default_options(cap, options.max_iterations, joints), optimize=False
-            )
-        return dataclasses.replace(options, max_time_s=cap, optimize=False)
-
-    return plan_staged(problem, options, blocks, gen, stage_options)
-
-
 def recheck_path(
     scene: Scene,
     group: str,
@@ -473,7 +452,7 @@ def plan_arm(
         options = default_options(joints=size)
     blocks = member_blocks(scene.robot, checker.group.name)
     if blocks is not None and (staged is True or (staged == "auto" and size > MANY_JOINTS)):
-        result = _plan_in_stages(problem, options, blocks, make_rng(rng))
+        result = plan_staged(problem, options, blocks, rng)
     else:
         result = plan(problem, options, rng)
     recheck = None
