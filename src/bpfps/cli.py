@@ -108,6 +108,8 @@ def _cmd_robot(args: argparse.Namespace) -> int:
     from bpfps.robotcheck import check_robot, load
 
     options = {"convex": args.convex, "capsules": args.capsules}
+    if args.spheres is not None:
+        options["spheres"] = args.spheres
     if args.package_dir:
         options["package_dirs"] = args.package_dir
     robot = load(args.robot, args.srdf, **options)
@@ -339,6 +341,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--group", default=None, help="group to plan (default: the arm-sized one)")
     p.add_argument("--convex", action="store_true", help="mesh bodies as convex hulls")
     p.add_argument("--capsules", action="store_true", help="every body in a capsule (kernel)")
+    p.add_argument(
+        "--spheres",
+        type=int,
+        default=None,
+        help="every body in about N spheres that contain it (kernel; 1..64)",
+    )
     p.add_argument("--plans", type=int, default=3, help="test plans (3)")
     p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the states and plans (0)")
     p.set_defaults(func=_cmd_robot)

@@ -153,6 +153,15 @@ class RobotModel:
             capsule contains its body, so plans stay safe for the real geometry; they are
             more conservative still than hulls (a capsule fills the corners of a box or the
             concave side of a link), which can close narrow passages. Not with ``convex``.
+        spheres: replace every moving robot body that is not a capsule or sphere by about
+            this many spheres that together contain it (:func:`fitted_spheres`; a mesh's
+            triangles, or a hull's or primitive's solid, each inside one sphere), and every
+            fixed one by a box that contains it; pairs on a joint and its child are then
+            not checked. The compiled kernel covers the robot, plans stay safe for the
+            real geometry (containment), and the spheres' bulge beyond the bodies is the
+            price (``docs/robots.md``, "Fitted spheres"). None (default): bodies as they
+            are. With ``convex`` the hulls are fitted, else the meshes. Not with
+            ``capsules``.
         groups: extra joint groups, name → joint names (added to the SRDF's).
         name: the robot's name (default: the URDF's).
         self_collisions: which robot pairs are checked. ``"auto"`` (default): the SRDF's
@@ -192,6 +201,7 @@ class RobotModel:
         locked: dict[str, float] | None = None,
         convex: bool = False,
         capsules: bool = False,
+        spheres: int | None = None,
         groups: dict[str, list[str]] | None = None,
         name: str | None = None,
         self_collisions: str = "auto",
@@ -201,6 +211,12 @@ class RobotModel:
             raise OptionError("self_collisions", self_collisions, f"one of {SELF_COLLISION_RULES}")
         if convex and capsules:
             raise OptionError("capsules", capsules, "False when convex is True (one of them)")
+        if spheres is not None and (
+            isinstance(spheres, bool) or not isinstance(spheres, int) or not 1 <= spheres <= 64
+        ):
+            raise OptionError("spheres", spheres, "None or an int in 1..64 (spheres per body)")
+        if spheres is not None and capsules:
+            raise OptionError("spheres", spheres, "None when capsules is True (one of them)")
         urdf_path = Path(urdf_path)
         _, urdf_root = read_xml(urdf_path, "robot")
         srdf_root = read_xml(srdf_path, "robot")[1] if srdf_path is not None else None
@@ -246,6 +262,8 @@ class RobotModel:
             collision = _convex_hulls(collision)
         if capsules:
             collision = bounding_capsules(collision)
+        if spheres is not None:
+            collision = fitted_spheres(collision, spheres)
         collision.addAllCollisionPairs()
         if srdf_path is not None:
             log = NativeStderr()
@@ -266,7 +284,7 @@ class RobotModel:
                 f"{len(collision.collisionPairs)} self-collision pairs to check; at most "
                 f"{MAX_SELF_PAIRS} allowed (disable pairs in an SRDF, or use fewer shapes)",
             )
-        if capsules:
+        if capsules or spheres is not None:
             _drop_adjacent_pairs(model, collision)
         #: Pairs left unchecked by :func:`default_disabled_pairs` (name pair → rule).
         self.disabled_pairs: dict[tuple[str, str], str] = {}
@@ -285,6 +303,8 @@ class RobotModel:
         self.srdf_path = Path(srdf_path) if srdf_path is not None else None
         self.convex = bool(convex)
         self.capsules = bool(capsules)
+        #: Spheres fitted per body (None: the bodies as loaded), see :func:`fitted_spheres`.
+        self.spheres = spheres
         self._visual_model: pin.GeometryModel | None = None
         self._scenes: weakref.WeakSet = weakref.WeakSet()  # told when the limits change
         #: Robot-side results of checker set-up, reused by every scene of this robot (the
@@ -619,6 +639,128 @@ def bounding_capsules(collision: pin.GeometryModel) -> pin.GeometryModel:
     import coal
 
     return _bounded(collision, (coal.Capsule, coal.Sphere), (coal.Box,))
+
+
+def fitted_spheres(collision: pin.GeometryModel, per_body: int, seed: int = 0) -> pin.GeometryModel:
+    """The collision model with every moving body that is not a capsule or sphere replaced
+    by spheres that together contain it -- ``per_body`` a body on average, shared out by
+    surface area (a link gets more than a finger, at least one each) -- and every fixed
+    one (a base) that is not a box by a box that contains it (along the frame's axes or
+    the body's principal axes, the smaller); joints kept, sphere ``k`` of body ``b`` named
+    ``b_s<k>``.
+
+    A mesh is covered by its triangles (Coal collides a mesh's surface), a convex hull, box
+    or cylinder by the faces of the convex hull of :func:`_shape_points` (which contains
+    it). Each triangle lies inside one sphere (:func:`bpfps.collision.spheres.sphere_cover`:
+    long triangles split, k-means from ``numpy.random.default_rng(seed)``, then a ball
+    around each cluster's vertices, centred as deep as pays), so the spheres contain the
+    body's surface (what that means for solids: :mod:`bpfps.collision.spheres`).
+
+    Raises:
+        OptionError: bad ``per_body``, or a body whose extent is not finite.
+    """
+    import coal
+
+    from bpfps.collision.spheres import sphere_cover
+
+    gen = np.random.default_rng(seed)
+    out: list[pin.GeometryObject | None] = []
+    covered: list[tuple[int, np.ndarray, Callable]] = []  # (slot, triangles, depth)
+    for gobj in collision.geometryObjects:
+        fixed = gobj.parentJoint == 0
+        shape = gobj.geometry
+        if isinstance(shape, coal.Capsule | coal.Sphere) or (fixed and isinstance(shape, coal.Box)):
+            out.append(gobj.copy())
+            continue
+        points = _shape_points(shape)
+        if not np.all(np.isfinite(points)):
+            raise OptionError("body", gobj.name, "a body of finite extent to cover")
+        rotation, translation = gobj.placement.rotation, gobj.placement.translation
+        if fixed:  # a body that never moves (a base plate): the smaller of two boxes
+            in_frame = points @ rotation.T + translation
+            low, high = in_frame.min(axis=0), in_frame.max(axis=0)  # along the frame's axes
+            half_sides = 0.5 * (high - low) + 1e-9
+            placement = pin.SE3(np.eye(3), 0.5 * (low + high))
+            principal = bounding_box(in_frame)
+            if np.prod(principal[0]) < np.prod(half_sides):
+                half_sides, placement = principal
+            copy = gobj.copy()
+            copy.geometry = coal.Box(*(2.0 * half_sides))
+            copy.placement = placement
+            copy.meshScale = np.ones(3)
+            out.append(copy)
+            continue
+        triangles, depth = _elements(shape, points)
+        covered.append((len(out), triangles, depth))
+        out.append(None)
+    areas = np.array([_area(t) for _, t, _ in covered])
+    budget = per_body * len(covered)
+    shares = np.maximum(1, np.round(budget * areas / max(areas.sum(), 1e-300))).astype(int)
+    for (slot, triangles, depth), count in zip(covered, shares, strict=True):
+        gobj = collision.geometryObjects[slot]
+        centres, radii = sphere_cover(triangles, int(count), gen, depth)
+        rotation, translation = gobj.placement.rotation, gobj.placement.translation
+        spheres = []
+        for k, (centre, radius) in enumerate(zip(centres, radii, strict=True)):
+            copy = gobj.copy()
+            copy.name = f"{gobj.name}_s{k}"
+            copy.geometry = coal.Sphere(float(radius))
+            copy.placement = pin.SE3(np.eye(3), rotation @ centre + translation)
+            copy.meshScale = np.ones(3)
+            spheres.append(copy)
+        out[slot] = spheres  # type: ignore[call-overload]
+    model = pin.GeometryModel()
+    for item in out:
+        for gobj in item if isinstance(item, list) else [item]:
+            model.addGeometryObject(gobj)
+    return model
+
+
+def _area(triangles: np.ndarray) -> float:
+    """Total area of (m, 3, 3) triangles, m²."""
+    t = triangles
+    return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
+
+
+def _elements(shape, points: np.ndarray) -> tuple[np.ndarray, Callable]:
+    """What a sphere cover must contain -- a mesh's triangles, or the faces of the convex
+    hull of ``points`` (a solid: hull, box, cylinder...), (m, 3, 3) in the shape's own
+    frame -- and how deep inside it points lie (m; for a mesh its distance to the
+    surface, which Coal measures, taken as depth: the centres are tried inward only)."""
+    import coal
+    from scipy.spatial import ConvexHull
+
+    if isinstance(shape, coal.BVHModelBase):
+        vertices = np.asarray(shape.vertices(), dtype=np.float64)
+        faces = np.array(
+            [[shape.tri_indices(i)[k] for k in range(3)] for i in range(shape.num_tris)],
+            dtype=np.intp,
+        ).reshape(-1, 3)
+        if faces.size:
+            point = coal.Sphere(0.0)
+            request, identity = coal.DistanceRequest(), coal.Transform3s()
+
+            def mesh_depth(p: np.ndarray) -> np.ndarray:
+                out = np.empty(p.shape[0])
+                for k, x in enumerate(p):
+                    where = coal.Transform3s(np.eye(3), x)
+                    result = coal.DistanceResult()
+                    out[k] = coal.distance(point, where, shape, identity, request, result)
+                return np.maximum(out, 0.0)
+
+            return vertices[faces], mesh_depth
+    hull = ConvexHull(np.asarray(points, dtype=np.float64))
+    normals, offsets = hull.equations[:, :3], hull.equations[:, 3]  # n·x + o <= 0 inside
+
+    def hull_depth(p: np.ndarray) -> np.ndarray:
+        return np.maximum(-(p @ normals.T + offsets).max(axis=1), 0.0)
+
+    faces = hull.points[hull.simplices]
+    facing = np.einsum(
+        "ij,ij->i", np.cross(faces[:, 1] - faces[:, 0], faces[:, 2] - faces[:, 0]), normals
+    )
+    faces[facing < 0.0] = faces[facing < 0.0][:, ::-1]  # wound outward, as a mesh's are
+    return faces, hull_depth
 
 
 def bounding_geometry(collision: pin.GeometryModel) -> pin.GeometryModel:

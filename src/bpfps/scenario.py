@@ -31,6 +31,7 @@ The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherw
     package_dirs = ["meshes"]    # where package:// URIs resolve
     convex = true                # convex hulls for mesh bodies (faster, conservative)
     capsules = true              # or: a capsule around every body (kernel speed; not with convex)
+    spheres = 16                 # or: about 16 spheres containing each body (kernel speed)
     locked = { head_pan = 0.0 }  # joints held at fixed values (prismatic ones: at 0)
     self_collisions = "auto"     # or "srdf": only the SRDF's disabled pairs (see RobotModel)
     group = "arm"                # the group to plan (default: main, or the only one)
@@ -72,6 +73,7 @@ _ROBOT_KEYS = {
     "package_dirs",
     "convex",
     "capsules",
+    "spheres",
     "locked",
     "self_collisions",
     "group",
@@ -218,6 +220,13 @@ def _robot(section: object, path: Path) -> RobotModel:
             options[key] = section[key]
     if options.get("convex") and options.get("capsules"):
         raise ModelFileError(where, "[robot]: convex and capsules exclude each other")
+    if "spheres" in section:
+        count = section["spheres"]
+        if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 64:
+            raise ModelFileError(where, f"[robot] spheres must be an int in 1..64, not {count!r}")
+        if options.get("capsules"):
+            raise ModelFileError(where, "[robot]: capsules and spheres exclude each other")
+        options["spheres"] = count
     if "self_collisions" in section:
         from bpfps.model import SELF_COLLISION_RULES
 

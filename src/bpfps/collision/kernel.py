@@ -576,8 +576,10 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
                     continue
                 # two spheres: their balls are themselves, the gap is their distance
                 sphere_pair = bd[a, 9] == 0.0 and bd[b, 9] == 0.0
-                dist = gap if sphere_pair and bd[a, 1] == 0.0 and bd[b, 1] == 0.0 else (
-                    body_distance(bd, world, a, b) - margin
+                dist = (
+                    gap
+                    if sphere_pair and bd[a, 1] == 0.0 and bd[b, 1] == 0.0
+                    else (body_distance(bd, world, a, b) - margin)
                 )
             else:
                 dist = body_distance(bd, world, a, b) - margin
