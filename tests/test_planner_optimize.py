@@ -238,3 +238,20 @@ def test_the_compiled_stages_stop_at_the_deadline_with_the_path_as_it_is():
     assert np.array_equal(shorten(zigzag, draws, None, 2, deadline=0.0), zigzag)
     done = shorten(zigzag, draws, None, 2, deadline=float("inf"))
     assert len(done) <= len(zigzag) and np.array_equal(done[[0, -1]], zigzag[[0, -1]])
+
+
+def test_the_compiled_clock_reads_time_perf_counter():
+    import time
+
+    from bpfps.collision.kernel_shorten import _now
+
+    for _ in range(3):
+        before = time.perf_counter()
+        now = _now()
+        after = time.perf_counter()
+        assert before <= now <= after
+    # a deadline a moment ahead is passed by the compiled clock when it is past
+    deadline = time.perf_counter() + 0.01
+    while time.perf_counter() < deadline:
+        pass
+    assert _now() > deadline

@@ -17,9 +17,10 @@ check (:func:`bpfps.collision.kernel.certify_segment`) called directly:
    the greedy pass.
 
 Each stage is the Python one step for step (:mod:`bpfps.planner.optimize` documents the
-rules; the tests compare the two). The deadline is a ``time.perf_counter`` value read from
-compiled code (an object-mode block, well under a microsecond) before every check, as in
-Python; what is left when it passes is kept as it is (every segment of it already checked).
+rules; the tests compare the two). The deadline is a ``time.perf_counter`` value, and the
+clock is read from compiled code (``clock_gettime(CLOCK_MONOTONIC)``, perf_counter's own
+clock on Linux, about 30 ns) before every check, as in Python; what is left when it passes
+is kept as it is (every segment of it already checked).
 """
 
 from __future__ import annotations
@@ -36,13 +37,45 @@ from bpfps.collision.kernel import certify_segment
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import numba as nb
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+
+@intrinsic
+def _monotonic(typingctx):  # pragma: no cover - compiled
+    """``clock_gettime(CLOCK_MONOTONIC)`` in seconds, called by its symbol from compiled
+    code (no object mode, so the shortening stays cacheable and a reading costs ~30 ns):
+    on Linux the clock of ``time.perf_counter``, so the deadline compares with it."""
+
+    def codegen(context, builder, signature, args):
+        i64, i32, f64 = ir.IntType(64), ir.IntType(32), ir.DoubleType()
+        timespec = ir.LiteralStructType([i64, i64])
+        fnty = ir.FunctionType(i32, [i32, timespec.as_pointer()])
+        clock = cgutils.get_or_insert_function(builder.module, fnty, "clock_gettime")
+        out = cgutils.alloca_once(builder, timespec)
+        builder.call(clock, [ir.Constant(i32, CLOCK_MONOTONIC), out])
+        sec = builder.sitofp(builder.load(cgutils.gep_inbounds(builder, out, 0, 0)), f64)
+        nsec = builder.sitofp(builder.load(cgutils.gep_inbounds(builder, out, 0, 1)), f64)
+        return builder.fadd(sec, builder.fmul(nsec, ir.Constant(f64, 1e-9)))
+
+    return types.float64(), codegen
+
+
+#: ``CLOCK_MONOTONIC`` of Linux's ``<time.h>``.
+CLOCK_MONOTONIC = 1
+if time.get_clock_info("perf_counter").implementation != "clock_gettime(CLOCK_MONOTONIC)":
+    raise ImportError(  # the deadline and the compiled clock would not compare
+        "bpfps.collision.kernel_shorten needs time.perf_counter on CLOCK_MONOTONIC (Linux), "
+        f"not {time.get_clock_info('perf_counter').implementation}"
+    )
 
 
 @nb.njit(cache=True)
 def _now():  # pragma: no cover - compiled
-    with nb.objmode(t="float64"):
-        t = time.perf_counter()
-    return t
+    """``time.perf_counter()``, read in compiled code."""
+    return _monotonic()
 
 
 @nb.njit(cache=True)
