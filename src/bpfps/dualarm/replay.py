@@ -220,8 +220,11 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     the samples in order of their bound until the bound reaches the smallest exact value
     found (so the smallest clearance, its time and pair are Coal's), and, where bounds say
     contact, the samples in time order until one is in contact by Coal (so the first
-    contact is Coal's). Other samples keep their bound (at least the smallest clearance, or
-    a contact that a sample before them already shows).
+    contact is Coal's). Within a sample Coal measures only the pairs whose own bound is
+    below what could still change the answer, nearest first (a pair whose bound is above
+    the smallest exact value cannot hold it; a pair whose bound is above zero is not in
+    contact). Other samples keep their bound (at least the smallest clearance, or a contact
+    that a sample before them already shows).
 
     Raises:
         KernelUnsupported: the scene's bodies cannot be bounded by the kernel's shapes.
@@ -234,19 +237,43 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     tables = scene_geometry(
         robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pairs_of=gm
     )
-    lower, rows = kernel.batch_min_clearance(tables.geo, np.ascontiguousarray(qs))
+    geo = tables.geo
+    lower, rows = kernel.batch_min_clearance(geo, np.ascontiguousarray(qs))
     values = lower.copy()
     which = tables.pair_rows[np.maximum(rows, 0)]
     exact = np.zeros(len(qs), dtype=bool)
     model = robot.model
     data, gd = model.createData(), gm.createData()
     margin = scene.safety_margin_m
+    n_pairs = geo.pr.shape[0]
+    every = np.ones(n_pairs, dtype=np.bool_)
+    per_pair = np.empty(n_pairs)
+    rot = np.empty((geo.jt.shape[0], 3, 3))
+    pos = np.empty((geo.jt.shape[0], 3))
+    world = np.empty((geo.bd.shape[0], 6))
 
-    def measure(n: int) -> float:
-        k = pin.computeDistances(model, data, gm, gd, qs[n])
-        values[n] = gd.distanceResults[k].min_distance - margin
-        which[n] = k
-        exact[n] = True
+    def measure(n: int, above: float) -> float:
+        """Sample n's smallest clearance where it is below ``above`` (Coal on the pairs
+        whose bound is below it, nearest first), else a lower bound that is not."""
+        q = qs[n]
+        kernel.pair_clearances(geo.jt, geo.bd, geo.pr, margin, q, every, per_pair, rot, pos, world)
+        pin.updateGeometryPlacements(model, data, gm, gd, q)
+        best, arg = math.inf, -1
+        order = np.argsort(per_pair, kind="stable")
+        rest = math.inf
+        for row in order.tolist():
+            bound = per_pair[row]
+            if bound >= min(best, above):  # NaN sorts last: measured, never skipped
+                rest = float(bound)
+                break
+            k = int(tables.pair_rows[row])
+            dist = pin.computeDistance(gm, gd, k).min_distance - margin
+            if not dist >= best:  # smaller, or not a number: kept (fails closed)
+                best, arg = dist, k
+        if best <= rest or not best == best:
+            values[n], which[n], exact[n] = best, arg, True
+        else:  # nothing measured below the rest's bounds: keep the smallest bound
+            values[n] = rest
         return float(values[n])
 
     best = math.inf
@@ -254,9 +281,9 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
         if not lower[n] < best:  # not a number sorts last and is measured here
             if lower[n] == lower[n]:
                 break
-        best = min(best, measure(n))
+        best = min(best, measure(n, best))
     for n in np.flatnonzero(~(values > 0.0)).tolist():  # time order: the first contact
-        if exact[n] or not measure(n) > 0.0:
+        if exact[n] or not measure(n, 1e-300) > 0.0:
             if not values[n] > 0.0:
                 break
     return values, which
