@@ -855,13 +855,12 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
     placement with the capsule's axis as the placement's z), or None when the hull is
     flat.
 
-    The hull's faces are half-spaces ``n·x + o <= 0``. From the centre of the largest ball
-    inside them (a linear programme), along each principal axis of the points, a capsule
+    The hull's faces are half-spaces ``n·x + o <= 0``. From the centre of a large ball
+    inside them (:func:`_deep_point`), along each principal axis of the points, a capsule
     of radius ρ fits from ``lo(ρ)`` to ``hi(ρ)`` (the ends' balls inside every face, so the
     whole capsule is); over a grid of ρ the largest volume is kept. A tiny slack (1e-9 m)
     is taken off the radius for rounding.
     """
-    from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, QhullError
 
     points = np.asarray(points, dtype=np.float64)
@@ -870,17 +869,10 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
     except QhullError:
         return None
     normals, offsets = faces[:, :3], faces[:, 3]
-    # the largest ball: maximise ρ subject to n·c + ρ <= −o
-    ball = linprog(
-        [0.0, 0.0, 0.0, -1.0],
-        A_ub=np.c_[normals, np.ones(len(faces))],
-        b_ub=-offsets,
-        bounds=[(None, None)] * 3 + [(0.0, None)],
-    )
-    if not ball.success or ball.x[3] <= 1e-9:
+    centre = _deep_point(normals, offsets, points.mean(axis=0))
+    room = -(normals @ centre + offsets)  # each face's distance from the centre
+    if not room.min() > 1e-9:
         return None
-    centre = ball.x[:3]
-    room = -(normals @ centre + offsets)  # each face's distance from the centre, >= ρ_ball
     rel = points - points.mean(axis=0)
     _, vectors = np.linalg.eigh(rel.T @ rel + 1e-18 * np.eye(3))
     best = None
@@ -899,6 +891,25 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
     _, radius, lo, hi, axis = best
     middle = centre + 0.5 * (lo + hi) * axis
     return float(radius) - 1e-9, 0.5 * float(hi - lo), pin.SE3(_frame_with_z(axis), middle)
+
+
+def _deep_point(normals: np.ndarray, offsets: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """A point deep inside the half-spaces ``normals·x + offsets <= 0`` (unit normals): the
+    centre of the largest inner ball, approached by subgradient ascent on the distance to
+    the nearest face from ``start`` (inside), steps shrinking as 1/k; the best point seen.
+    Any inside point serves (the capsule is then smaller, never outside); no solver needed.
+    """
+    point = np.asarray(start, dtype=np.float64).copy()
+    room = -(normals @ point + offsets)
+    best, depth = point.copy(), float(room.min())
+    step = 0.25 * float(np.abs(offsets).max() + 1e-12)
+    for k in range(1, 301):
+        nearest = int(np.argmin(room))
+        point = point - (step / k) * normals[nearest]
+        room = -(normals @ point + offsets)
+        if room.min() > depth:
+            best, depth = point.copy(), float(room.min())
+    return best
 
 
 def _bounded(collision: pin.GeometryModel, moving_keep: tuple, fixed_keep: tuple):
