@@ -189,3 +189,93 @@ def test_a_plan_to_a_pose_ends_at_the_pose_and_passes_the_recheck(table5):
     end = _main_flange(result.plan.result.path[-1])
     assert np.allclose(end, pose, atol=1e-6)
     assert np.abs(result.pose_error).max() < 1e-9
+
+
+def _slave_flange(q):
+    """The slave flange's pose from the tests' own DH product (base at y = −0.5, mirrored)."""
+    return dh_frames(q, translation(0.0, -0.5, 0.0), mirror=True)[-1]
+
+
+@pytest.fixture(scope="module")
+def poses():
+    return load_scenario("paper-table5-poses")
+
+
+def test_a_target_relative_to_the_other_flange_is_placed_where_that_flange_is(poses):
+    from bpfps.errors import OptionError
+
+    target = poses.goal_poses["slave"]
+    assert target.relative_to == "main_flange" and "slave" not in poses.goals
+    fixed = poses.full_configuration("start")
+    main_goal = load_scenario("paper-table5").goals["main"]
+    fixed[poses.robot.group("main").q_indices] = main_goal
+    goals = solve_ik(poses.scene, "slave", target, fixed=fixed)
+    assert goals, goals.detail
+    reference = _main_flange(main_goal)
+    for q in goals.configurations:
+        relative = np.linalg.inv(reference) @ _slave_flange(q)
+        assert np.allclose(relative[:3, 3], target.position, atol=1e-6)
+        assert np.allclose(relative[:3, :3], target.rotation, atol=1e-6)
+    with pytest.raises(OptionError, match="relative_to"):  # a frame the slave itself moves
+        solve_ik(
+            poses.scene, "slave", PoseTarget("slave_flange", [0, 0, 0.1], relative_to="slave_link3")
+        )
+
+
+def test_both_arms_planned_to_pose_goals_end_at_them_and_record_them(poses, tmp_path):
+    from bpfps.dualarm.io import plan_schema, plan_to_dict
+    from bpfps.dualarm.plan import plan_dual
+
+    goals = {"main": poses.goal_poses["main"], "slave": poses.goal_poses["slave"]}
+    for seed in range(3):
+        plan = plan_dual(poses.scene, poses.starts, goals, rng=seed)
+        assert plan.success, plan.message
+        assert plan.replay.free
+        end = plan.motion.configurations(np.array([plan.duration_s]))[0]
+        q_main = end[poses.robot.group("main").q_indices]
+        q_slave = end[poses.robot.group("slave").q_indices]
+        main, slave = _main_flange(q_main), _slave_flange(q_slave)
+        assert np.allclose(main[:3, 3], goals["main"].position, atol=1e-6)
+        assert np.allclose(main[:3, :3], goals["main"].rotation, atol=1e-6)
+        relative = np.linalg.inv(main) @ slave
+        assert np.allclose(relative[:3, 3], goals["slave"].position, atol=1e-6)
+        assert np.allclose(relative[:3, :3], goals["slave"].rotation, atol=1e-6)
+        assert set(plan.goals) == {"main", "slave"}
+        for arm, q in (("main", q_main), ("slave", q_slave)):
+            assert np.allclose(plan.goals[arm]["configuration_rad"], q, atol=1e-9)
+            assert np.abs(plan.goals[arm]["pose_error"]).max() < 1e-9
+        data = plan_to_dict(plan, poses, "BPFPS-RRT", seed)
+        import jsonschema
+
+        jsonschema.validate(data, plan_schema())
+        assert data["goals"]["slave"]["relative_to"] == "main_flange"
+
+
+def test_bpfps_plan_runs_a_scenario_with_pose_goals(tmp_path, capsys):
+    import json
+
+    from bpfps.cli import main
+
+    assert main(["plan", "paper-table5-poses", "--out", str(tmp_path / "p")]) == 0
+    data = json.loads((tmp_path / "p" / "plan.json").read_text())
+    assert data["solved"] and set(data["goals"]) == {"main", "slave"}
+
+
+def test_a_goal_pose_in_a_scenario_is_checked(tmp_path):
+    text = load_scenario("paper-table5-poses").path.read_text()
+    for bad, match in (
+        ("position = [0.489215, 0.222917, -0.011288]", "position = [0.4, 0.2]"),
+        ('relative_to = "main_flange"', 'relative_to = "no_such_frame"'),
+        ("rpy_deg = [-3.540025, -3.533287, 0.109222] }", "rpy_deg = [1, 2, 3], colour = 1 }"),
+    ):
+        path = tmp_path / "bad.toml"
+        path.write_text(text.replace(bad, match, 1))
+        with pytest.raises(errors.ModelFileError, match="goal_pose"):
+            load_scenario(str(path))
+    path.write_text(
+        text.replace(
+            "goal_pose = { position", "goal_deg = [0, 0, 0, 0, 0, 0]\ngoal_pose = { position", 1
+        )
+    )
+    with pytest.raises(errors.ModelFileError, match="not both"):
+        load_scenario(str(path))

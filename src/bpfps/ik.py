@@ -47,6 +47,9 @@ class PoseTarget:
         rotation_tolerance_rad: per axis of the frame, rad (a scalar for all three).
         free_axis: ``"x"``, ``"y"`` or ``"z"``: the rotation about this axis of the frame
             is free (a tool's spin), or None.
+        relative_to: a frame of another group (e.g. ``main_flange``): ``position`` and
+            ``rotation`` are then in that frame, and the target moves with it (the slave's
+            flange held in the main's: :meth:`in_world` places it). None: the world.
     """
 
     frame: str
@@ -55,6 +58,7 @@ class PoseTarget:
     position_tolerance_m: float | np.ndarray = 1e-6
     rotation_tolerance_rad: float | np.ndarray = 1e-6
     free_axis: str | None = None
+    relative_to: str | None = None
     _weights: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -76,12 +80,29 @@ class PoseTarget:
             object.__setattr__(self, name, value.copy())
         if self.free_axis not in (None, "x", "y", "z"):
             raise OptionError("free_axis", self.free_axis, "'x', 'y', 'z' or None")
+        if self.relative_to is not None and not isinstance(self.relative_to, str):
+            raise OptionError("relative_to", self.relative_to, "a frame name or None")
         weights = np.ones(6)
         if self.rotation is None:
             weights[3:] = 0.0
         elif self.free_axis is not None:
             weights[3 + "xyz".index(self.free_axis)] = 0.0
         object.__setattr__(self, "_weights", weights)
+
+    def in_world(self, reference: pin.SE3) -> PoseTarget:
+        """The target in the world, ``relative_to``'s frame being at ``reference`` (the
+        target itself when it is in the world already)."""
+        if self.relative_to is None:
+            return self
+        rotation = None if self.rotation is None else reference.rotation @ self.rotation
+        return PoseTarget(
+            self.frame,
+            reference.rotation @ self.position + reference.translation,
+            rotation,
+            self.position_tolerance_m,
+            self.rotation_tolerance_rad,
+            self.free_axis,
+        )
 
     def error(self, placement: pin.SE3) -> np.ndarray:
         """(6,) the frame's error: position (world axes, m), then rotation (the frame's
@@ -149,20 +170,23 @@ def solve_ik(
         group: the joint group that moves (the other joints stay at ``fixed``).
         target: the pose to reach.
         start: the group's start configuration (first seed; ranking), default: ``fixed``'s.
-        fixed: full configuration giving the other joints (default: the neutral one).
+        fixed: full configuration giving the other joints (default: the neutral one); a
+            target ``relative_to`` a frame is placed where ``fixed`` puts that frame.
         seeds: how many starting points (the start, then random ones within the limits).
         rng: generator or seed of the random seeds.
         max_iterations: damped least-squares steps per seed.
 
     Raises:
         UnknownNameError: no such group or frame.
-        OptionError: ``seeds`` or ``max_iterations`` below 1.
+        OptionError: ``seeds`` or ``max_iterations`` below 1; a target relative to a frame
+            that the group itself moves.
     """
     robot = scene.robot
     g = robot.group(group)
-    if not robot.model.existFrame(target.frame):
-        frames = [f.name for f in robot.model.frames]
-        raise UnknownNameError("frame", target.frame, frames)
+    for name in (target.frame, target.relative_to):
+        if name is not None and not robot.model.existFrame(name):
+            frames = [f.name for f in robot.model.frames]
+            raise UnknownNameError("frame", name, frames)
     for name, value in (("seeds", seeds), ("max_iterations", max_iterations)):
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise OptionError(name, value, "an int >= 1")
@@ -170,6 +194,8 @@ def solve_ik(
     full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
     q0 = full[g.q_indices] if start is None else as_configuration(start, g.size, "start")
     model, data = robot.model, robot.model.createData()
+    if target.relative_to is not None:
+        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
     frame_id = model.getFrameId(target.frame)
     checker = scene.checker(group, fixed=full)
     analytic = _puma_candidates(robot, data, g, target, full)
@@ -223,6 +249,17 @@ def solve_ik(
             f"no seed of {len(inits)} converged; the best came within {best:.3g} (m or rad)"
         )
     return result
+
+
+def _reference(robot, data, group, frame: str, full: np.ndarray) -> pin.SE3:
+    """Where ``full`` puts ``frame``, which ``group`` must not move (a relative target)."""
+    model = robot.model
+    frame_id = model.getFrameId(frame)
+    moved = model.supports[model.frames[frame_id].parentJoint]
+    if set(moved) & set(group.joint_ids):
+        raise OptionError("relative_to", frame, f"a frame that group {group.name!r} does not move")
+    pin.framesForwardKinematics(model, data, full)
+    return pin.SE3(data.oMf[frame_id])
 
 
 def _placed(model, data, frame_id, full, group, q):

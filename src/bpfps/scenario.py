@@ -16,6 +16,13 @@ reproduces). Format::
     [groups.main]                # start and goal per joint group, degrees
     start_deg = [...]
     goal_deg = [...]
+    [groups.slave]               # or a pose goal: where the group's flange must be
+    start_deg = [...]
+    goal_pose = { position = [0.4, 0.1, 0.3], rpy_deg = [180, 0, 0] }
+    # goal_pose keys: position (m), rpy_deg (optional: any orientation without it),
+    # frame (default: the group's tip frame), free_axis ("x", "y" or "z": free spin),
+    # relative_to (a frame of another group: position and rotation in it, e.g.
+    # "main_flange"), position_tolerance_m, rotation_tolerance_deg
     [[problems]]                 # optional: more start/goal pairs of the planned group,
     start_deg = [...]            # degrees (a benchmark's problem set; the first is the
     goal_deg = [...]             # group's start and goal when [groups] gives none)
@@ -41,6 +48,7 @@ The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherw
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -48,10 +56,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bpfps.errors import BpfpsError, ModelFileError, UnknownNameError
+from bpfps.errors import BpfpsError, ModelFileError, OptionError, UnknownNameError
 from bpfps.files import read_text
+from bpfps.ik import PoseTarget
 from bpfps.model import RobotModel, load_dual_arm
-from bpfps.scene import Box, Capsule, Obstacle, Scene, Sphere
+from bpfps.scene import MAX_EXTENT_M, Box, Capsule, Obstacle, Scene, Sphere
 
 _TOP_KEYS = {
     "robot",
@@ -98,6 +107,8 @@ class Scenario:
         name, description: from the file.
         scene: the scene (robot with the scenario's limits, obstacles, margin).
         starts, goals: group name → configuration, rad.
+        goal_poses: group name → :class:`~bpfps.ik.PoseTarget` (``goal_pose``), for
+            groups given a pose instead of a goal configuration.
         step_rad: the scenario's planning step, rad (None when not given).
         limits_deg: joints whose range the scenario widened, degrees.
         path: the file it came from.
@@ -111,6 +122,7 @@ class Scenario:
     scene: Scene
     starts: dict[str, np.ndarray] = field(default_factory=dict)
     goals: dict[str, np.ndarray] = field(default_factory=dict)
+    goal_poses: dict[str, PoseTarget] = field(default_factory=dict)
     step_rad: float | None = None
     limits_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
     path: Path | None = None
@@ -324,14 +336,20 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
         group = robot.group(group_name)
         if not isinstance(entry, dict):
             raise ModelFileError(where, f"groups.{group_name} must be a table")
-        extra = set(entry) - {"start_deg", "goal_deg"}
+        extra = set(entry) - {"start_deg", "goal_deg", "goal_pose"}
         if extra:
             raise ModelFileError(where, f"groups.{group_name}: unknown keys {sorted(extra)}")
+        if "goal_deg" in entry and "goal_pose" in entry:
+            raise ModelFileError(where, f"groups.{group_name}: goal_deg or goal_pose, not both")
         for key, table in (("start_deg", scenario.starts), ("goal_deg", scenario.goals)):
             if key in entry:
                 q = _degrees(entry[key], where, f"groups.{group_name}.{key}")
                 table[group_name] = group.check(q, f"{scenario.name} {group_name} {key[:-4]}")
-    planned = [g for g in scenario.starts if g in scenario.goals]
+        if "goal_pose" in entry:
+            scenario.goal_poses[group_name] = _goal_pose(
+                entry["goal_pose"], robot, group_name, where
+            )
+    planned = [g for g in scenario.starts if g in scenario.goals or g in scenario.goal_poses]
     if isinstance(section, dict) and "group" in section:
         scenario.group = robot.group(str(section["group"])).name
     elif "main" not in planned and len(planned) == 1:
@@ -355,6 +373,67 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
         scenario.starts[scenario.group] = scenario.problems[0][0]
         scenario.goals[scenario.group] = scenario.problems[0][1]
     return scenario
+
+
+_POSE_KEYS = {
+    "frame",
+    "position",
+    "rpy_deg",
+    "free_axis",
+    "relative_to",
+    "position_tolerance_m",
+    "rotation_tolerance_deg",
+}
+
+
+def _goal_pose(entry: object, robot: RobotModel, group: str, where: str) -> PoseTarget:
+    """A ``goal_pose`` table as a :class:`~bpfps.ik.PoseTarget`."""
+    import pinocchio as pin
+
+    what = f"groups.{group}.goal_pose"
+    if not isinstance(entry, dict):
+        raise ModelFileError(where, f"{what} must be a table {{ position = [x, y, z], ... }}")
+    extra = set(entry) - _POSE_KEYS
+    if extra:
+        raise ModelFileError(
+            where, f"{what}: unknown keys {sorted(extra)}; allowed: {sorted(_POSE_KEYS)}"
+        )
+    position = entry.get("position")
+    if not (isinstance(position, list) and len(position) == 3 and all(map(_is_number, position))):
+        raise ModelFileError(where, f"{what}.position must be three numbers (m), got {position!r}")
+    if any(abs(v) > MAX_EXTENT_M for v in position):
+        raise ModelFileError(where, f"{what}.position must lie within ±{MAX_EXTENT_M:g} m")
+    rotation = None
+    if "rpy_deg" in entry:
+        rpy = entry["rpy_deg"]
+        if not (isinstance(rpy, list) and len(rpy) == 3 and all(map(_is_number, rpy))):
+            raise ModelFileError(where, f"{what}.rpy_deg must be three numbers (deg), got {rpy!r}")
+        rotation = pin.rpy.rpyToMatrix(*np.radians(np.asarray(rpy, dtype=np.float64)))
+    frame = entry.get("frame")
+    if frame is None:
+        frame = robot.tip_frames(group)[0][1]
+    for key in ("frame", "relative_to"):
+        value = frame if key == "frame" else entry.get(key)
+        if value is not None and (not isinstance(value, str) or not robot.model.existFrame(value)):
+            raise ModelFileError(where, f"{what}.{key}: no frame {value!r} on the robot")
+    tolerances = {}
+    for key, scale in (("position_tolerance_m", 1.0), ("rotation_tolerance_deg", math.pi / 180)):
+        if key in entry:
+            value = entry[key]
+            if not (_is_number(value) and value > 0):
+                raise ModelFileError(where, f"{what}.{key} must be a number > 0, got {value!r}")
+            tolerances[key.replace("_deg", "_rad")] = float(value) * scale
+    try:
+        return PoseTarget(
+            frame,
+            np.asarray(position, dtype=np.float64),
+            rotation,
+            free_axis=entry.get("free_axis"),
+            relative_to=entry.get("relative_to"),
+            **tolerances,
+        )
+    except OptionError as exc:
+        raise ModelFileError(where, f"{what}: {exc}") from None
 
 
 def _is_number(value: object) -> bool:

@@ -14,6 +14,8 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from bpfps.dualarm.io import plan_to_dict, write_plan
 from bpfps.dualarm.plan import (
     DualArmOptions,
@@ -71,9 +73,10 @@ def run(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise OptionError("seed", seed, "an int >= 0")
     scenario = load_scenario(scenario_name)
-    dual = all(arm in scenario.starts and arm in scenario.goals for arm in ("main", "slave"))
+    goals = {**scenario.goals, **scenario.goal_poses}  # a pose goal: a PoseTarget
+    dual = all(arm in scenario.starts and arm in goals for arm in ("main", "slave"))
     group = scenario.group
-    if not dual and not (group in scenario.starts and group in scenario.goals):
+    if not dual and not (group in scenario.starts and group in goals):
         raise OptionError(
             f"scenario {scenario.name!r}",
             f"no start and goal for {group!r}",
@@ -84,15 +87,20 @@ def run(
     out_dir = Path(out)
     _check_writable(out_dir)
     if dual:
-        plan = plan_dual(scenario.scene, scenario.starts, scenario.goals, options, seed)
+        plan = plan_dual(scenario.scene, scenario.starts, goals, options, seed)
     else:
-        start, goal, fixed = scenario.endpoints(group)
+        fixed = scenario.full_configuration("start")
+        start = scenario.starts[group]
+        goal = goals[group] if group in scenario.goal_poses else scenario.endpoints(group)[1]
         plan = plan_group(scenario.scene, group, start, goal, fixed, options.main, seed)
     if plan.status in (DualStatus.INVALID_START, DualStatus.INVALID_GOAL):
         return EXIT_INPUT, f"bpfps: error: {scenario.name}: {plan.message}"
+    reached = {arm: np.array(g["configuration_rad"]) for arm, g in plan.goals.items()}
     if dual:
-        straight_motion_ = straight_motion(scenario.scene, scenario.starts, scenario.goals, options)
+        ends = {**scenario.goals, **reached}
+        straight_motion_ = straight_motion(scenario.scene, scenario.starts, ends, options)
     else:
+        goal = reached.get(group, goal)
         straight_motion_ = straight_group_motion(scenario.scene, group, start, goal, fixed)
     straight = replay(straight_motion_)
     flange = _flange_lengths(scenario, plan)

@@ -196,6 +196,8 @@ def plan_to_dict(
         "no_planning": _replay(no_planning),
         "options": _options(plan.options),
     }
+    if plan.goals:  # pose goals: the goal each arm reached, and its pose error
+        data["goals"] = plan.goals
     slave = plan.arms.get("slave")
     if isinstance(slave, PlanResult) and slave.success and plan.options is not None:
         data["arms"]["slave"]["waypoint_times_s"] = (

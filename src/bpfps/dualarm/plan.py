@@ -176,6 +176,10 @@ class DualPlan:
             ``total`` (:func:`plan_group` also ``setup``: building the scene's checkers).
         horizon_s: the slave's arrival time (prioritised), s.
         options: the options used.
+        goals: for arms given a pose goal (:class:`~bpfps.ik.PoseTarget`), what was
+            reached: arm → ``{"frame", "relative_to", "configuration_rad", "pose_error",
+            "rank", "candidates"}`` (``rank``: which of the goal set's solutions, nearest
+            the start first; the pose error in m and rad, see ``PoseTarget.error``).
     """
 
     status: DualStatus
@@ -188,6 +192,7 @@ class DualPlan:
     timings_s: dict[str, float] = field(default_factory=dict)
     horizon_s: float = float("nan")
     options: DualArmOptions | None = None
+    goals: dict[str, dict] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -217,7 +222,13 @@ def plan_dual(
 
     Args:
         scene: the scene (robot with groups ``main``, ``slave``, ``both``).
-        starts, goals: ``{"main": q, "slave": q}`` (6 values each, rad).
+        starts, goals: ``{"main": q, "slave": q}`` (6 values each, rad). A goal may be a
+            :class:`~bpfps.ik.PoseTarget` instead (a pose of the arm's flange, in the world
+            or ``relative_to`` the other arm's frame): each arm's goal set is solved
+            (:func:`~bpfps.ik.solve_ik`, the arm a target is relative to first, the other
+            then with the first at its goal) and the pairs of goals are planned nearest
+            first, up to :data:`POSE_GOALS` of each; ``DualPlan.goals`` says which was
+            reached.
         options: :class:`DualArmOptions` (default: prioritised, the toolkit's defaults).
         rng: generator, seed or None; the arms' planners draw from it in turn.
 
@@ -232,6 +243,8 @@ def plan_dual(
     load_toppra()  # once per process, not inside the timings
     t_start = time.perf_counter()
     gen = make_rng(rng)
+    if isinstance(goals, Mapping) and any(_is_pose(g) for g in goals.values()):
+        return _plan_to_poses(scene, starts, goals, o, gen, t_start)
     robot = scene.robot
     full = {}
     for which, table in (("start", starts), ("goal", goals)):
@@ -287,7 +300,9 @@ def plan_group(
 ) -> DualPlan:
     """One joint group of any robot planned, time-parameterised and replay-validated, as
     :func:`plan_dual` does for two arms (mode ``"single"``; limits from
-    :func:`bpfps.trajectory.group_limits`).
+    :func:`bpfps.trajectory.group_limits`). ``goal`` may be a :class:`~bpfps.ik.PoseTarget`:
+    its goal set is planned to nearest first, up to :data:`POSE_GOALS` goals
+    (``DualPlan.goals`` says which was reached).
 
     Returns:
         A :class:`DualPlan` whose ``arms`` and ``trajectories`` hold ``group``.
@@ -299,6 +314,33 @@ def plan_group(
     robot = scene.robot
     g = robot.group(group)
     base = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
+    if _is_pose(goal):
+        from bpfps.ik import solve_ik
+
+        gen = make_rng(rng)
+        q0 = g.check(start, f"{group} start")
+        found = solve_ik(scene, group, goal, start=q0, fixed=base, seeds=POSE_SEEDS, rng=gen)
+        last = None
+        chosen = zip(found.configurations[:POSE_GOALS], found.errors, strict=False)
+        for k, (q, err) in enumerate(chosen):
+            last = plan_group(
+                scene, group, q0, q, base, options, gen, replay_step_s, replay_max_step_rad
+            )
+            last.goals[group] = {
+                "frame": goal.frame,
+                "relative_to": goal.relative_to,
+                "configuration_rad": q.tolist(),
+                "pose_error": err.tolist(),
+                "rank": k,
+                "candidates": len(found),
+            }
+            if last.success:
+                break
+        if last is None:
+            why = f"no goal for {group}: {found.reason} ({found.detail})"
+            last = DualPlan(DualStatus.INVALID_GOAL, why, "single")
+        last.timings_s["total"] = time.perf_counter() - t_start
+        return last
     full = {}
     for which, q in (("start", start), ("goal", goal)):
         f = base.copy()
@@ -350,6 +392,88 @@ def plan_group(
     if not result.replay.free:
         result.status = DualStatus.REPLAY_FAILED
         result.message = f"the replay found a contact: {result.replay.summary()}"
+    return _finish(result, t_start)
+
+
+#: Goals of each arm's goal set tried by :func:`plan_dual` for pose goals, nearest first.
+POSE_GOALS = 3
+#: IK seeds of a numeric goal set (the PUMA's closed form needs none).
+POSE_SEEDS = 32
+
+
+def _is_pose(goal: object) -> bool:
+    from bpfps.ik import PoseTarget
+
+    return isinstance(goal, PoseTarget)
+
+
+def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
+    """:func:`plan_dual` with pose goals (see its docstring)."""
+    from bpfps.ik import solve_ik
+
+    robot = scene.robot
+    if not isinstance(starts, Mapping) or set(starts) != {"main", "slave"}:
+        raise OptionError("starts", starts, "configurations of main and slave (rad)")
+    if set(goals) != {"main", "slave"}:
+        raise OptionError("goals", sorted(map(str, goals)), "goals of main and slave")
+    full = robot.neutral()
+    for arm in ("main", "slave"):
+        full[robot.group(arm).q_indices] = robot.group(arm).check(starts[arm], f"{arm} start")
+    first, second = "main", "slave"
+    main_goal = goals["main"]
+    if _is_pose(main_goal) and main_goal.relative_to is not None:
+        moved = robot.model.frames[robot.model.getFrameId(main_goal.relative_to)].parentJoint
+        if set(robot.model.supports[moved]) & set(robot.group("slave").joint_ids):
+            first, second = "slave", "main"  # main's target moves with the slave
+
+    def goal_set(arm: str, fixed: np.ndarray):
+        goal = goals[arm]
+        group = robot.group(arm)
+        if not _is_pose(goal):
+            q = group.check(goal, f"{arm} goal")
+            return [(q, None, 0)], 1, ""
+        found = solve_ik(
+            scene, arm, goal, start=full[group.q_indices], fixed=fixed, seeds=POSE_SEEDS, rng=gen
+        )
+        if not found:
+            return [], found.seeds, f"no goal for {arm}: {found.reason} ({found.detail})"
+        chosen = zip(found.configurations[:POSE_GOALS], found.errors, strict=False)
+        return [(q, e, k) for k, (q, e) in enumerate(chosen)], len(found), ""
+
+    def reached(arm, q, err, rank, count) -> dict:
+        goal = goals[arm]
+        return {
+            "frame": goal.frame,
+            "relative_to": goal.relative_to,
+            "configuration_rad": np.asarray(q).tolist(),
+            "pose_error": np.asarray(err).tolist(),
+            "rank": rank,
+            "candidates": count,
+        }
+
+    last: DualPlan | None = None
+    why = ""
+    firsts, count1, why1 = goal_set(first, full)
+    for q1, err1, k1 in firsts:
+        fixed = full.copy()
+        fixed[robot.group(first).q_indices] = q1
+        seconds, count2, why = goal_set(second, fixed)
+        for q2, err2, k2 in seconds:
+            plan = plan_dual(scene, starts, {first: q1, second: q2}, o, gen)
+            for arm, q, err, k, n in (
+                (first, q1, err1, k1, count1),
+                (second, q2, err2, k2, count2),
+            ):
+                if err is not None:
+                    plan.goals[arm] = reached(arm, q, err, k, n)
+            last = plan
+            if plan.success:
+                plan.timings_s["total"] = time.perf_counter() - t_start
+                return plan
+    if last is not None:
+        last.timings_s["total"] = time.perf_counter() - t_start
+        return last
+    result = DualPlan(DualStatus.INVALID_GOAL, why1 or why, o.mode, options=o)
     return _finish(result, t_start)
 
 
