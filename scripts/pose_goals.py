@@ -50,7 +50,7 @@ def main() -> None:
         poses = pose_goals(scenario)
         kinds = {"joint": scenario.goals, "pose": poses}
         runs: dict[str, list[tuple[bool, float]]] = {k: [] for k in kinds}
-        for kind, goals in kinds.items():  # warm-up: checkers and compiled code
+        for goals in kinds.values():  # warm-up: checkers and compiled code
             plan_dual(scenario.scene, scenario.starts, goals, rng=10_000)
         for seed in range(args.seeds):
             for kind, goals in kinds.items():
