@@ -279,3 +279,14 @@ def test_a_goal_pose_in_a_scenario_is_checked(tmp_path):
     )
     with pytest.raises(errors.ModelFileError, match="not both"):
         load_scenario(str(path))
+
+
+def test_the_ik_command_takes_a_pose_relative_to_another_frame(capsys):
+    from bpfps.cli import main
+
+    rel = ["--relative-to", "main_flange", "--position", "-0.0235", "-1.1647", "-0.0449"]
+    assert main(["ik", "paper-table5", "--group", "slave", *rel]) == 0
+    assert "slave_flange" in capsys.readouterr().out
+    wrong = ["--relative-to", "slave_link3", "--position", "0", "0", "0.1"]
+    assert main(["ik", "paper-table5", "--group", "slave", *wrong]) == 2
+    assert "does not move" in capsys.readouterr().err

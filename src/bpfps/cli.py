@@ -83,7 +83,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     rotation = None
     if args.rpy is not None:
         rotation = pin.rpy.rpyToMatrix(*np.radians(args.rpy))
-    target = PoseTarget(frame, args.position, rotation, free_axis=args.free_axis)
+    target = PoseTarget(
+        frame, args.position, rotation, free_axis=args.free_axis, relative_to=args.relative_to
+    )
     fixed = scenario.full_configuration("start")
     start = scenario.starts.get(group)
     goals = solve_ik(
@@ -317,6 +319,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="orientation, roll-pitch-yaw in degrees (default: any)",
     )
     p.add_argument("--free-axis", choices=("x", "y", "z"), default=None, help="free spin axis")
+    p.add_argument(
+        "--relative-to",
+        default=None,
+        metavar="FRAME",
+        help="the pose is in this frame of another group, where the scenario's start puts it",
+    )
     p.add_argument("--seeds", type=_runs, default=32, help="seeds of the numeric solver (32)")
     p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the seeds (0)")
     p.set_defaults(func=_cmd_ik)
