@@ -60,6 +60,7 @@ class SceneView(Protocol):
     robot: RobotModel
     geometry_model: pin.GeometryModel
     safety_margin_m: float
+    attachment_key: tuple  # the objects fixed to the robot (they key its caches)
 
 
 Backend = Literal["auto", "kernel", "bounded", "coal"]
@@ -244,6 +245,7 @@ class GroupChecker:
             self.group.upper.tobytes(),
             np.asarray(fixed, dtype=np.float64)[others].tobytes(),
             self.margin,
+            self.scene.attachment_key,  # an object in hand is a robot body of this scene
         )
         return range_cull_cached(
             robot.checker_cache, key, self.model, self.geometry_model, classified, self.margin
@@ -523,12 +525,12 @@ class GroupChecker:
 
 
 def _bodies_of(scene: SceneView, groups: tuple[str, ...]) -> frozenset[str]:
-    """Names of the robot bodies moved by any joint of the named groups."""
+    """Names of the robot bodies (objects in hand too) moved by any joint of the groups."""
     robot = scene.robot
     joints = {j for name in groups for j in robot.group(name).joint_ids}
     return frozenset(
         g.name
-        for g in robot.collision_model.geometryObjects
+        for g in scene.geometry_model.geometryObjects
         if joints & set(robot.model.supports[g.parentJoint])
     )
 

@@ -10,6 +10,14 @@ Pairs checked: every robot body against every obstacle; robot bodies against eac
 configuration is valid when it is within the joint ranges and every checked pair is more
 than ``safety_margin_m`` apart. Segment checks are certified by conservative advancement
 (:mod:`bpfps.collision.march`, with the reach bounds of :mod:`bpfps.collision.pairs`).
+
+Objects in hand: :meth:`Scene.attach` fixes a sphere, box or capsule to a frame of the robot
+(its coordinates in that frame, after an optional grasp transform). From then on it is a
+robot body of the scene: checked against the obstacles, against every robot body but the
+``allowed`` ones (the gripper links that touch it, named explicitly), and it moves with the
+frame in every certificate (its bodies' reach bounds and lever arms include it), the
+replay and the independent re-check. :meth:`Scene.detach` leaves it in the scene as an
+obstacle where a configuration puts it. Either change makes the scene's checkers stale.
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ from bpfps.model import RobotModel
 
 __all__ = [
     "CULL_DISTANCE_M",
+    "Attached",
     "Box",
     "Capsule",
     "Closest",
@@ -70,6 +79,38 @@ def _positive(value: object, name: str) -> float:
     ):
         raise OptionError(name, value, f"a number > 0 and ≤ {MAX_EXTENT_M:g} (metres)")
     return float(value)
+
+
+@dataclass(frozen=True)
+class Attached:
+    """An object fixed to a frame of the robot (:meth:`Scene.attach`).
+
+    Attributes:
+        name: its name (a body of the scene's geometry).
+        shape: a :class:`Sphere`, :class:`Box` or :class:`Capsule` in the frame's
+            coordinates (after ``grasp``), m.
+        frame: the robot frame that holds it.
+        grasp: the object's frame in ``frame``'s.
+        allowed: links or robot bodies whose pairs with it are not checked.
+    """
+
+    name: str
+    shape: Obstacle
+    frame: str
+    grasp: pin.SE3
+    allowed: tuple[str, ...] = ()
+
+    def placed(self, model: pin.Model, q: np.ndarray) -> Obstacle:
+        """The object as an obstacle in the world, where ``q`` puts the frame."""
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        pose = data.oMf[model.getFrameId(self.frame)] * self.grasp
+        shape = self.shape
+        if isinstance(shape, Sphere):
+            return Sphere(pose.act(shape.centre), shape.radius)
+        if isinstance(shape, Box):
+            return Box(pose.act(shape.centre), shape.size, pose.rotation @ shape.rotation)
+        return Capsule(pose.act(shape.start), pose.act(shape.end), shape.radius)
 
 
 @dataclass(frozen=True)
@@ -167,6 +208,7 @@ class Scene:
         self.robot = robot
         self.safety_margin_m = float(safety_margin_m)
         self._obstacles: dict[str, Obstacle] = {}
+        self._attached: dict[str, Attached] = {}
         self._version = 0
         self._geometry: tuple[int, pin.GeometryModel] | None = None
         self._checkers: dict[tuple, GroupChecker] = {}
@@ -235,6 +277,85 @@ class Scene:
         self._obstacles.clear()
         self._changed()
 
+    # ------------------------------------------------------------------ objects in hand
+    @property
+    def attached(self) -> dict[str, Attached]:
+        """Name → attached object (a copy; change it through attach/detach)."""
+        return dict(self._attached)
+
+    def attach(
+        self,
+        name: str,
+        shape: Obstacle,
+        frame: str,
+        grasp: pin.SE3 | None = None,
+        allowed: tuple[str, ...] = (),
+    ) -> Attached:
+        """Fix ``shape`` (a Sphere, Box or Capsule, its coordinates in ``frame``'s, after
+        ``grasp``) to ``frame``: it moves with the frame and is checked (module docstring).
+
+        Args:
+            allowed: links or robot bodies whose pairs with the object are not checked
+                (the gripper links that hold it), by name.
+
+        Raises:
+            DuplicateNameError: the name is taken (an obstacle, a robot body, an object).
+            UnknownNameError: no such frame, or an ``allowed`` name that is neither a link
+                nor a robot body.
+            OptionError: a bad name, shape or grasp.
+        """
+        if not isinstance(name, str) or not name:
+            raise OptionError("object name", name, "a non-empty string")
+        if not isinstance(shape, Sphere | Box | Capsule):
+            raise OptionError("attached object", shape, "a Sphere, Box or Capsule")
+        model = self.robot.model
+        if not isinstance(frame, str) or not model.existFrame(frame):
+            raise UnknownNameError("frame", str(frame), [f.name for f in model.frames])
+        if grasp is None:
+            grasp = pin.SE3.Identity()
+        if not isinstance(grasp, pin.SE3) or not np.all(np.isfinite(grasp.homogeneous)):
+            raise OptionError("grasp", grasp, "a finite pinocchio.SE3 (or None)")
+        bodies = {g.name for g in self.robot.collision_model.geometryObjects}
+        if name in self._obstacles or name in bodies or name in self._attached:
+            raise DuplicateNameError("object", name)
+        links = {f.name for f in model.frames} | bodies
+        if isinstance(allowed, str) or not all(isinstance(a, str) for a in allowed):
+            raise OptionError("allowed", allowed, "a tuple of link or body names")
+        for link in allowed:
+            if link not in links:
+                raise UnknownNameError("allowed link", link, sorted(links))
+        attached = Attached(name, shape, frame, pin.SE3(grasp), tuple(allowed))
+        self._attached[name] = attached
+        self._changed()
+        return attached
+
+    def detach(self, name: str, configuration: object) -> Obstacle:
+        """Take the attached object ``name`` off its frame and leave it in the scene as an
+        obstacle of the same name, where the full ``configuration`` (rad) puts it.
+
+        Raises:
+            UnknownNameError: nothing of that name is attached.
+            ConfigurationShapeError, NonFiniteConfigurationError, JointLimitError: bad
+                configuration.
+        """
+        if name not in self._attached:
+            raise UnknownNameError("attached object", name, self._attached)
+        q = self.check_full(configuration, "configuration")
+        obstacle = self._attached[name].placed(self.robot.model, q)
+        del self._attached[name]
+        self._obstacles[name] = obstacle
+        self._changed()
+        return obstacle
+
+    @property
+    def attachment_key(self) -> tuple:
+        """What the attached objects are, for caches of robot-side results (range culling
+        keys on it: an object is a robot body of this scene)."""
+        return tuple(
+            (a.name, repr(a.shape), a.frame, a.grasp.homogeneous.tobytes(), a.allowed)
+            for a in self._attached.values()
+        )
+
     def _changed(self) -> None:
         self._version += 1
         for checker in self._checkers.values():
@@ -251,12 +372,29 @@ class Scene:
 
     def _build_geometry(self) -> pin.GeometryModel:
         gm = self.robot.collision_model.copy()
+        model = self.robot.model
         n_robot = gm.ngeoms
+        # names and links copied first: adding objects reallocates the vector under them
+        robot_bodies = [(g.name, model.frames[g.parentFrame].name) for g in gm.geometryObjects]
+        for attached in self._attached.values():  # robot bodies of this scene
+            frame_id = model.getFrameId(attached.frame)
+            frame = model.frames[frame_id]
+            shape, placement = attached.shape.geometry()
+            where = frame.placement * attached.grasp * placement
+            k = gm.addGeometryObject(
+                pin.GeometryObject(attached.name, frame.parentJoint, frame_id, where, shape)
+            )
+            for i, (body, link) in enumerate(robot_bodies):
+                if body not in attached.allowed and link not in attached.allowed:
+                    gm.addCollisionPair(pin.CollisionPair(i, k))
+            for i in range(n_robot, k):  # the objects attached before this one
+                gm.addCollisionPair(pin.CollisionPair(i, k))
+        n_moving = gm.ngeoms
         for name, obstacle in self._obstacles.items():
             shape, placement = obstacle.geometry()
             gm.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
-        for i in range(n_robot):
-            for k in range(n_robot, gm.ngeoms):
+        for i in range(n_moving):
+            for k in range(n_moving, gm.ngeoms):
                 gm.addCollisionPair(pin.CollisionPair(i, k))
         return gm
 
