@@ -164,17 +164,23 @@ def test_the_spherized_panda_plans_its_problems_at_the_defaults_and_passes_the_r
     scenario = load_scenario(name)
     for k in range(4):
         start, goal, fixed = scenario.endpoints(scenario.group, k)
-        plan = plan_arm(
-            scenario.scene,
-            scenario.group,
-            start,
-            goal,
-            rng=k,
-            fixed=fixed,
-            recheck_resolution=RECHECK_RESOLUTION_RAD,
-        )
-        assert plan.result.success, (k, plan.result.status)
-        assert plan.recheck is not None and plan.recheck.free
+        _rechecked_plan(scenario, scenario.group, start, goal, k, fixed)
+
+
+def _rechecked_plan(scenario, group, start, goal, seed, fixed):
+    """A plan at the defaults that must solve and pass the independent re-check."""
+    plan = plan_arm(
+        scenario.scene,
+        group,
+        start,
+        goal,
+        rng=seed,
+        fixed=fixed,
+        recheck_resolution=RECHECK_RESOLUTION_RAD,
+    )
+    assert plan.result.success, (seed, plan.result.status)
+    assert plan.recheck is not None and plan.recheck.free
+    return plan
 
 
 def test_one_arm_of_the_spherized_baxter_plans_with_the_other_held_still(bookshelf):
@@ -187,34 +193,14 @@ def test_one_arm_of_the_spherized_baxter_plans_with_the_other_held_still(bookshe
     start, goal, fixed = bookshelf.endpoints("both_arms", 1)
     both = robot.group("both_arms").q_indices.tolist()
     left = [both.index(i) for i in robot.group("left_arm").q_indices]
-    plan = plan_arm(
-        bookshelf.scene,
-        "left_arm",
-        start[left],
-        goal[left],
-        rng=1,
-        fixed=fixed,
-        recheck_resolution=RECHECK_RESOLUTION_RAD,
-    )
-    assert plan.result.success, plan.result.status
-    assert plan.recheck is not None and plan.recheck.free
+    _rechecked_plan(bookshelf, "left_arm", start[left], goal[left], 1, fixed)
 
 
 def test_baxters_two_arms_are_planned_one_at_a_time_by_default_and_pass_the_recheck(bookshelf):
     for k in (1, 3):
         start, goal, fixed = bookshelf.endpoints("both_arms", k)
-        plan = plan_arm(
-            bookshelf.scene,
-            "both_arms",
-            start,
-            goal,
-            rng=k,
-            fixed=fixed,
-            recheck_resolution=RECHECK_RESOLUTION_RAD,
-        )
-        assert plan.result.success, (k, plan.result.status)
+        plan = _rechecked_plan(bookshelf, "both_arms", start, goal, k, fixed)
         assert plan.result.planner == "BPFPS-RRT (staged)"
-        assert plan.recheck is not None and plan.recheck.free
 
 
 def test_a_new_scene_of_the_same_robot_reuses_the_robots_range_culled_pairs(bin_scenario):
