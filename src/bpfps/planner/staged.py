@@ -129,6 +129,8 @@ def plan_staged(
             pieces.append(result.raw_path[1:])
             state = target
         else:
+            if len(pieces) == 1:  # nothing to move (start is goal): the planner says so
+                break
             left = options.max_time_s - (time.perf_counter() - t0)
             run = _Run(problem, f"{planner} (staged)", max(left, 0.0), gen, _Shortening.of(options))
             run.t0, run.q0 = t0, q0
@@ -138,7 +140,7 @@ def plan_staged(
     left = options.max_time_s - (time.perf_counter() - t0)
     if left > 0.0:
         result = plan(problem, dataclasses.replace(options, max_time_s=left), gen)
-    else:  # the stages took the whole cap (they cannot, with share <= 0.25)
+    else:  # the stages took the whole cap (a share of a quarter or more can)
         result = _Run(problem, "", 0.0, gen).finish(PlanStatus.TIME_CAP, None, [], 0, False)
     result.iterations += iterations
     result.collision_queries = checker.queries - q0
