@@ -118,5 +118,10 @@ def test_bad_moves_are_refused(cluttered):
         cartesian_move(scene, "main", q, {"main_flange": np.eye(4)})
     with pytest.raises(UnknownNameError):
         cartesian_move(scene, "main", q, {"no_frame": main})
+    both = np.concatenate([cluttered.starts["main"], cluttered.starts["slave"]])
+    with pytest.raises(OptionError, match="together"):  # the slave asked to go elsewhere
+        cartesian_move(
+            scene, "both", both, {"main_flange": main, "slave_flange": main}, together=True
+        )
     still = cartesian_move(scene, "main", q, {"main_flange": main})  # already there
     assert still.complete and len(still.path) == 1

@@ -168,6 +168,14 @@ def cartesian_move(
     first = placements(q0)
     displacement = ends[frames[0]] * first[0].inverse() if together else None
     finals = [displacement * p for p in first] if together else [ends[f] for f in frames]
+    for frame, final in zip(frames, finals, strict=True):
+        if together and not np.allclose(ends[frame].homogeneous, final.homogeneous, atol=1e-6):
+            raise OptionError(
+                f"ends[{frame!r}]",
+                ends[frame].translation.tolist(),
+                f"{final.translation.tolist()}: with together=True every frame moves by the "
+                f"first one's displacement",
+            )
     length = max(
         float(np.linalg.norm(b.translation - a.translation))
         + ROTATION_SCALE_M * float(np.linalg.norm(pin.log3(a.rotation.T @ b.rotation)))
