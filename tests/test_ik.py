@@ -257,6 +257,8 @@ def test_bpfps_plan_runs_a_scenario_with_pose_goals(tmp_path, capsys):
     from bpfps.cli import main
 
     assert main(["plan", "paper-table5-poses", "--out", str(tmp_path / "p")]) == 0
+    out = capsys.readouterr().out
+    assert "slave pose goal (slave_flange in main_flange): solution" in out
     data = json.loads((tmp_path / "p" / "plan.json").read_text())
     assert data["solved"] and set(data["goals"]) == {"main", "slave"}
 

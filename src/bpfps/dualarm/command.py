@@ -189,6 +189,13 @@ def _summary(scenario, plan, planner, seed, straight, flange, written) -> str:
             f"{flange.get(name, float('nan')):.2f} | {r.wall_time_s * 1e3:.1f} |"
         )
     lines.append("")
+    for arm, goal in plan.goals.items():  # pose goals: which one was reached
+        where = f" in {goal['relative_to']}" if goal["relative_to"] else ""
+        lines.append(
+            f"{arm} pose goal ({goal['frame']}{where}): solution {goal['rank']} of "
+            f"{goal['candidates']} nearest the start, pose error "
+            f"{max(abs(e) for e in goal['pose_error']):.1e} (m, rad)"
+        )
     if plan.replay is not None:
         lines.append(f"motion {plan.duration_s:.2f} s; replay: {plan.replay.summary()}")
     what = "both arms" if plan.mode != "single" else "the group"
