@@ -11,7 +11,8 @@ The move is built by damped least squares from the previous waypoint (one step i
 time, the step halved where the solution jumps or leaves the path), and every joint segment
 between waypoints is
 
-* **bounded** off the path: the frame is placed by forward kinematics at points along the
+* **bounded** off the path (the frame's origin; its orientation is exact at the waypoints
+  only): the frame is placed by forward kinematics at points along the
   joint segment no further apart than ``deviation_m / (2 L)`` in the max-norm of the joints,
   where ``L`` bounds how fast a frame moves per radian of every joint at once: the sum over
   the group's joints of the frame's distance from the joint's origin (a revolute joint moves
@@ -254,7 +255,8 @@ def cartesian_move(
                 f"at s = {s_next:.4f} {g.joints[k]} would be {q_next[k]:.4g} rad, "
                 f"range [{g.lower[k]:.4g}, {g.upper[k]:.4g}]"
             )
-            break
+            ds *= 0.5  # a shorter step may stay in range; at a limit none does
+            continue
         off, beyond = _segment_deviation(sample, q, q_next, lines, deviation_m, len(g.joint_ids))
         if off > 0.5 * deviation_m or off + beyond > deviation_m:
             reason, detail = "deviation", f"{off * 1e3:.2f} mm off the line near s = {s_next:.4f}"
