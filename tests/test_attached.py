@@ -132,5 +132,7 @@ def test_bad_attachments_are_refused():
     scene.attach("x", ROD, "main_flange", grasp=pin.SE3.Identity())
     with pytest.raises(DuplicateNameError):
         scene.attach("x", ROD, "main_flange")
+    with pytest.raises(DuplicateNameError):  # an obstacle may not take an object's name
+        scene.add_sphere("x", [1.0, 1.0, 1.0], 0.1)
     with pytest.raises(UnknownNameError):
         scene.detach("nothing", load_scenario("cluttered").full_configuration("start"))

@@ -237,7 +237,7 @@ class Scene:
                 "obstacles", len(self._obstacles) + 1, f"at most {MAX_OBSTACLES} in a scene"
             )
         body_names = {g.name for g in self.robot.collision_model.geometryObjects}
-        if name in self._obstacles or name in body_names:
+        if name in self._obstacles or name in body_names or name in self._attached:
             raise DuplicateNameError("obstacle", name)
         self._obstacles[name] = obstacle
         self._changed()
