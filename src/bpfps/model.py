@@ -153,10 +153,11 @@ class RobotModel:
             capsule contains its body, so plans stay safe for the real geometry; they are
             more conservative still than hulls (a capsule fills the corners of a box or the
             concave side of a link), which can close narrow passages. Not with ``convex``.
-        spheres: replace every moving robot body that is not a capsule or sphere by about
-            this many spheres that together contain it (:func:`fitted_spheres`; a mesh's
-            triangles, or a hull's or primitive's solid, each inside one sphere), and every
-            fixed one by a box that contains it; pairs on a joint and its child are then
+        spheres: replace every moving robot body that is not a capsule or sphere by
+            spheres that together contain its surface, this many a body on average, shared
+            out by area (:func:`fitted_spheres`: each of a mesh's triangles, or of a hull's
+            or primitive's faces, inside one sphere), and every fixed one by a box that
+            contains it; pairs on a joint and its child are then
             not checked. The compiled kernel covers the robot, plans stay safe for the
             real geometry (containment), and the spheres' bulge beyond the bodies is the
             price (``docs/robots.md``, "Fitted spheres"). None (default): bodies as they
