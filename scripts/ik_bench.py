@@ -1,0 +1,59 @@
+"""Numeric IK on random reachable poses: ``python scripts/ik_bench.py [ROBOT GROUP [POSES]]``
+(default: panda arm 30; e.g. ``ur5 all 30``).
+
+Each pose is the tip frame's, by forward kinematics of a seeded random valid configuration
+(full orientation). Prints how many poses have a solution, how many solutions were found,
+and the time per solution and per call of :func:`bpfps.ik.solve_ik` (32 seeds).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from bpfps.ik import PoseTarget, solve_ik
+from bpfps.model import load_example_robot
+from bpfps.scene import Scene
+
+
+def main() -> None:
+    name = sys.argv[1] if len(sys.argv) > 1 else "panda"
+    group = sys.argv[2] if len(sys.argv) > 2 else "arm"
+    poses = int(sys.argv[3]) if len(sys.argv) > 3 else 30
+    robot = load_example_robot(name, convex=True)
+    scene = Scene(robot, 0.0)
+    g = robot.group(group)
+    model = robot.model
+    full = np.clip(robot.neutral(), model.lowerPositionLimit, model.upperPositionLimit)
+    checker = scene.checker(group, fixed=full)
+    frame = robot.tip_frames(group)[0][1]
+    data, frame_id = model.createData(), model.getFrameId(frame)
+    rng = np.random.default_rng(0)
+    solved = solutions = 0
+    spent = 0.0
+    for k in range(poses):
+        while True:
+            q = rng.uniform(g.lower, g.upper)
+            if checker.is_valid(q):
+                break
+        x = full.copy()
+        x[g.q_indices] = q
+        pin.framesForwardKinematics(model, data, x)
+        placement = data.oMf[frame_id]
+        target = PoseTarget(frame, placement.translation, placement.rotation)
+        t0 = time.perf_counter()
+        goals = solve_ik(scene, group, target, fixed=full, rng=k)
+        spent += time.perf_counter() - t0
+        solved += bool(goals)
+        solutions += len(goals)
+    print(
+        f"{name} {group}: {solved}/{poses} poses solved, {solutions} solutions, "
+        f"{spent / max(solutions, 1) * 1e3:.2f} ms a solution, {spent / poses * 1e3:.1f} ms a call"
+    )
+
+
+if __name__ == "__main__":
+    main()
