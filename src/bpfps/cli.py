@@ -69,6 +69,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return status
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from bpfps.dualarm.export import export_plan
+
+    written = export_plan(args.plan, args.format, args.out or Path(args.plan).parent, args.rate)
+    print(f"wrote {written}")
+    return 0
+
+
 def _cmd_ik(args: argparse.Namespace) -> int:
     import numpy as np
     import pinocchio as pin
@@ -302,6 +310,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-trees", action="store_true", help="leave the search trees out")
     p.add_argument("--no-visuals", action="store_true", help="hide visual meshes at first")
     p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser(
+        "export", help="a plan.json as ROS 2 JointTrajectory messages (a bag or YAML), one per arm"
+    )
+    p.add_argument("plan", help="a plan.json written by bpfps plan")
+    p.add_argument("--format", choices=("ros2-bag", "yaml"), required=True, help="what to write")
+    p.add_argument("--out", default=None, help="folder to write in (the plan's)")
+    p.add_argument("--rate", type=_finite, default=None, help="samples a second (the plan's)")
+    p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("ik", help="joint configurations that put a frame at a pose, and why not")
     p.add_argument("scenario", help="shipped scenario name or .toml path")
