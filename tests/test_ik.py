@@ -292,3 +292,19 @@ def test_the_ik_command_takes_a_pose_relative_to_another_frame(capsys):
     wrong = ["--relative-to", "slave_link3", "--position", "0", "0", "0.1"]
     assert main(["ik", "paper-table5", "--group", "slave", *wrong]) == 2
     assert "does not move" in capsys.readouterr().err
+
+
+def test_the_replay_draws_the_target_frames_of_pose_goals(poses):
+    from bpfps.dualarm.plan import plan_dual
+    from bpfps.viz import dual_plan_drawing
+
+    goals = {"main": poses.goal_poses["main"], "slave": poses.goal_poses["slave"]}
+    plan = plan_dual(poses.scene, poses.starts, goals, rng=0)
+    drawing = dual_plan_drawing(plan, poses, "BPFPS-RRT", 0)
+    axes = {t.name: t.points for t in drawing.traces if " target " in t.name}
+    assert set(axes) == {f"{arm} target {a}" for arm in ("main", "slave") for a in "xyz"}
+    np.testing.assert_allclose(axes["main target z"][0], goals["main"].position, atol=1e-6)
+    main = _main_flange(np.array(plan.goals["main"]["configuration_rad"]))
+    np.testing.assert_allclose(
+        axes["main target z"][1] - axes["main target z"][0], 0.08 * main[:3, 2], atol=1e-6
+    )

@@ -256,7 +256,36 @@ def plan_drawing(
             drawing.traces += path_traces(scenario.scene, arm, raw, fixed, "raw", RAW_TRACE_COLORS)
         if trees and info.get("trees") and arm in scenario.robot.groups:
             drawing.trees += tree_drawings(scenario.scene, arm, info["trees"], fixed, f"{arm} ")
+    for arm, goal in (data.get("goals") or {}).items():  # pose goals: the frames reached
+        drawing.traces += target_traces(scenario, arm, goal, fixed)
     return drawing
+
+
+#: Colours and length (m) of a target frame's axes: x red, y green, z blue.
+TARGET_AXIS_COLORS = (0xE03030, 0x30B030, 0x3050E0)
+TARGET_AXIS_M = 0.08
+
+
+def target_traces(scenario, arm: str, goal: dict, fixed: np.ndarray) -> list[Trace]:
+    """A pose goal's frame as three short axes where the goal reached puts it (``goal`` as
+    ``plan.json`` records it: frame, configuration; its pose error is at most 1e-6)."""
+    model = scenario.robot.model
+    if arm not in scenario.robot.groups or not model.existFrame(goal.get("frame", "")):
+        return []
+    q = np.array(fixed, dtype=np.float64)
+    q[scenario.robot.group(arm).q_indices] = goal["configuration_rad"]
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    pose = data.oMf[model.getFrameId(goal["frame"])]
+    origin = pose.translation
+    return [
+        Trace(
+            f"{arm} target {axis}",
+            np.stack([origin, origin + TARGET_AXIS_M * pose.rotation[:, k]]),
+            color,
+        )
+        for k, (axis, color) in enumerate(zip("xyz", TARGET_AXIS_COLORS, strict=True))
+    ]
 
 
 def dual_plan_drawing(
