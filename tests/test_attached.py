@@ -112,6 +112,9 @@ def test_a_new_object_does_not_reuse_the_range_culling_of_another():
     second = load_scenario("cluttered")
     second.scene.attach("thing", Sphere([0.0, 0.0, 0.14], 0.04), "main_flange")
     assert second.scene.attachment_key != first.scene.attachment_key
+    third = load_scenario("cluttered").scene  # a change below any printed precision
+    third.attach("thing", Sphere([0.0, 0.0, 0.14 + 1e-12], 0.01), "main_flange")
+    assert third.attachment_key != first.scene.attachment_key
     second.scene.checker("main", fixed=fixed)
     if second.robot is first.robot:  # the robot's cache is shared: a second entry
         assert len(cache) == before + 1

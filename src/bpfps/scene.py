@@ -22,7 +22,7 @@ obstacle where a configuration puts it. Either change makes the scene's checkers
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import coal
 import numpy as np
@@ -236,9 +236,7 @@ class Scene:
             raise OptionError(
                 "obstacles", len(self._obstacles) + 1, f"at most {MAX_OBSTACLES} in a scene"
             )
-        body_names = {g.name for g in self.robot.collision_model.geometryObjects}
-        if name in self._obstacles or name in body_names or name in self._attached:
-            raise DuplicateNameError("obstacle", name)
+        self._check_free_name(name, "obstacle")
         self._obstacles[name] = obstacle
         self._changed()
 
@@ -315,10 +313,9 @@ class Scene:
             grasp = pin.SE3.Identity()
         if not isinstance(grasp, pin.SE3) or not np.all(np.isfinite(grasp.homogeneous)):
             raise OptionError("grasp", grasp, "a finite pinocchio.SE3 (or None)")
-        bodies = {g.name for g in self.robot.collision_model.geometryObjects}
-        if name in self._obstacles or name in bodies or name in self._attached:
-            raise DuplicateNameError("object", name)
-        links = {f.name for f in model.frames} | bodies
+        self._check_free_name(name, "object")
+        links = {f.name for f in model.frames}
+        links |= {g.name for g in self.robot.collision_model.geometryObjects}
         if isinstance(allowed, str) or not all(isinstance(a, str) for a in allowed):
             raise OptionError("allowed", allowed, "a tuple of link or body names")
         for link in allowed:
@@ -347,12 +344,29 @@ class Scene:
         self._changed()
         return obstacle
 
+    def _check_free_name(self, name: str, what: str) -> None:
+        """Raise DuplicateNameError when an obstacle, a robot body or an object has ``name``."""
+        bodies = {g.name for g in self.robot.collision_model.geometryObjects}
+        if name in self._obstacles or name in bodies or name in self._attached:
+            raise DuplicateNameError(what, name)
+
     @property
     def attachment_key(self) -> tuple:
-        """What the attached objects are, for caches of robot-side results (range culling
-        keys on it: an object is a robot body of this scene)."""
+        """What the attached objects are, exactly (every number's bytes), for caches of
+        robot-side results (range culling keys on it: an object is a robot body of this
+        scene)."""
         return tuple(
-            (a.name, repr(a.shape), a.frame, a.grasp.homogeneous.tobytes(), a.allowed)
+            (
+                a.name,
+                type(a.shape).__name__,
+                tuple(
+                    np.asarray(getattr(a.shape, f.name), dtype=np.float64).tobytes()
+                    for f in fields(a.shape)
+                ),
+                a.frame,
+                a.grasp.homogeneous.tobytes(),
+                a.allowed,
+            )
             for a in self._attached.values()
         )
 
