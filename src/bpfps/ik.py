@@ -36,8 +36,9 @@ DISTINCT_RAD = 1e-3
 #: A seed is dropped when its error has not fallen below this share of what it was this
 #: many steps before (damped Gauss-Newton near a solution divides it by far more); when
 #: every seed is dropped so, they are run again with their whole budget. Measured on 30
-#: random reachable poses (Panda, UR5): 30/30 and 29/30 with the exit alone, against
-#: 30/30 each without it, at a quarter of the time a solution.
+#: random reachable poses (``scripts/ik_bench.py``, Panda and UR5): 30/30 each, as
+#: without the exit, at about a third of the time a solution (29/30 on the UR5 with the
+#: exit alone, without the second run).
 STALL_WINDOW = 10
 STALL_RATIO = 0.8
 

@@ -326,14 +326,7 @@ def plan_group(
             last = plan_group(
                 scene, group, q0, q, base, options, gen, replay_step_s, replay_max_step_rad
             )
-            last.goals[group] = {
-                "frame": goal.frame,
-                "relative_to": goal.relative_to,
-                "configuration_rad": q.tolist(),
-                "pose_error": err.tolist(),
-                "rank": k,
-                "candidates": len(found),
-            }
+            last.goals[group] = _reached(goal, q, err, k, len(found))
             if last.success:
                 break
         if last is None:
@@ -407,6 +400,18 @@ def _is_pose(goal: object) -> bool:
     return isinstance(goal, PoseTarget)
 
 
+def _reached(goal, q, err, rank: int, count: int) -> dict:
+    """What ``DualPlan.goals`` (and ``plan.json``) keep of a pose goal reached."""
+    return {
+        "frame": goal.frame,
+        "relative_to": goal.relative_to,
+        "configuration_rad": np.asarray(q).tolist(),
+        "pose_error": np.asarray(err).tolist(),
+        "rank": rank,
+        "candidates": count,
+    }
+
+
 def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
     """:func:`plan_dual` with pose goals (see its docstring)."""
     from bpfps.ik import solve_ik
@@ -440,17 +445,6 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
         chosen = zip(found.configurations[:POSE_GOALS], found.errors, strict=False)
         return [(q, e, k) for k, (q, e) in enumerate(chosen)], len(found), ""
 
-    def reached(arm, q, err, rank, count) -> dict:
-        goal = goals[arm]
-        return {
-            "frame": goal.frame,
-            "relative_to": goal.relative_to,
-            "configuration_rad": np.asarray(q).tolist(),
-            "pose_error": np.asarray(err).tolist(),
-            "rank": rank,
-            "candidates": count,
-        }
-
     last: DualPlan | None = None
     why = ""
     firsts, count1, why1 = goal_set(first, full)
@@ -465,7 +459,7 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
                 (second, q2, err2, k2, count2),
             ):
                 if err is not None:
-                    plan.goals[arm] = reached(arm, q, err, k, n)
+                    plan.goals[arm] = _reached(goals[arm], q, err, k, n)
             last = plan
             if plan.success:
                 plan.timings_s["total"] = time.perf_counter() - t_start
