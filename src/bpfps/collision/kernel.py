@@ -574,13 +574,12 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
                 if gap > coarse:
                     best = gap
                     continue
-                # two spheres: their balls are themselves, the gap is their distance
-                sphere_pair = bd[a, 9] == 0.0 and bd[b, 9] == 0.0
-                dist = (
-                    gap
-                    if sphere_pair and bd[a, 1] == 0.0 and bd[b, 1] == 0.0
-                    else (body_distance(bd, world, a, b) - margin)
-                )
+                # two spheres (segments of no length): their balls are themselves, and the
+                # gap is their distance
+                if bd[a, 1] == 0.0 and bd[b, 1] == 0.0 and bd[a, 9] == 0.0 and bd[b, 9] == 0.0:
+                    dist = gap
+                else:
+                    dist = body_distance(bd, world, a, b) - margin
             else:
                 dist = body_distance(bd, world, a, b) - margin
             if not dist >= best:  # smaller, or not a number: kept
