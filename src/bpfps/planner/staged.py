@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -74,20 +74,18 @@ def plan_staged(
     options: PlannerOptions,
     blocks: Sequence[Sequence[int]],
     rng: RngLike = None,
-    stage_options: Callable[[int, float], PlannerOptions] | None = None,
     share: float = STAGE_SHARE,
 ) -> PlanResult:
     """Plan ``problem`` one block at a time, else as a whole (module docstring).
 
     Args:
         problem: the whole group's query.
-        options: the whole group's planner options: their time cap bounds every stage
-            (``share`` of it each) and their shortening stages shorten the joined path.
+        options: the whole group's planner options: every stage plans with them (its time
+            cap ``share`` of theirs, no shortening of its own), and their shortening stages
+            shorten the joined path.
         blocks: the coordinate indices of each block (disjoint; two or more). Coordinates
             in no block never move.
         rng: generator or seed; stages draw from it in turn (same seed, same result).
-        stage_options: (moving joints, time cap) → the options of a stage; default: the
-            given options with the stage's time cap and no shortening of their own.
         share: the share of the time cap each stage may take, in (0, 1].
 
     Returns:
@@ -116,10 +114,8 @@ def plan_staged(
             target[block] = problem.goal[block]
             if np.array_equal(target, state):
                 continue
-            if stage_options is None:
-                o = dataclasses.replace(options, max_time_s=cap, optimize=False)
-            else:
-                o = stage_options(int(block.size), cap)
+            # the group's options with the stage's cap; the joined path is shortened once
+            o = dataclasses.replace(options, max_time_s=cap, optimize=False)
             space = pinned_space(problem.space, block, state)
             result = plan(Problem(space, checker, state, target), o, gen)
             iterations += result.iterations
