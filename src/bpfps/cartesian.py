@@ -188,7 +188,8 @@ def cartesian_move(
 
     if together:
         grid = np.linspace(0.0, 1.0, PATH_POINTS)
-        lines = [np.array([desired(t)[k].translation for t in grid]) for k in range(len(ids))]
+        poses = [desired(t) for t in grid]
+        lines = [np.array([pose[k].translation for pose in poses]) for k in range(len(ids))]
     else:
         lines = [
             np.stack([a.translation, b.translation]) for a, b in zip(first, finals, strict=True)

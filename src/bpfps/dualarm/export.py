@@ -49,7 +49,8 @@ def joint_trajectories(data: dict, scenario, motion, rate_hz: float | None = Non
         ):
             raise OptionError("rate_hz", rate_hz, "a rate from 0.1 to 10000 Hz")
         steps = np.arange(0.0, motion.duration, 1.0 / rate_hz)
-        times = np.r_[steps, motion.duration] if steps[-1] < motion.duration else steps
+        ends = steps.size == 0 or steps[-1] < motion.duration
+        times = np.r_[steps, motion.duration] if ends else steps
     q = motion.configurations(times)
     qd = np.zeros_like(q)
     qdd = np.zeros_like(q)
