@@ -170,6 +170,7 @@ def solve_ik(
     seeds: int = 32,
     rng: RngLike = None,
     max_iterations: int = 100,
+    collision: bool = True,
 ) -> GoalSet:
     """The goal set of ``target`` for ``group`` (see the module docstring).
 
@@ -183,6 +184,8 @@ def solve_ik(
         seeds: how many starting points (the start, then random ones within the limits).
         rng: generator or seed of the random seeds.
         max_iterations: damped least-squares steps per seed.
+        collision: reject solutions in collision (False: the caller checks them, as a
+            closed chain does with the other arm moving too).
 
     Raises:
         UnknownNameError: no such group or frame.
@@ -205,7 +208,7 @@ def solve_ik(
     if target.relative_to is not None:
         target = target.in_world(_reference(robot, data, g, target.relative_to, full))
     frame_id = model.getFrameId(target.frame)
-    checker = scene.checker(group, fixed=full)
+    checker = scene.checker(group, fixed=full) if collision else None
     analytic = _puma_candidates(robot, data, g, target, full)
     if analytic is not None:  # the closed form: every branch, no seeds
         inits = list(analytic)
@@ -231,7 +234,7 @@ def solve_ik(
         if np.any(q < g.lower) or np.any(q > g.upper):
             outside.append(q)
             continue
-        if not checker.is_valid(q):
+        if collision and not checker.is_valid(q):
             collided.append(q)
             continue
         if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
@@ -392,21 +395,28 @@ def puma560_ik(pose: np.ndarray) -> np.ndarray:
 _MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
 
 
-def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | None:
-    """The PUMA560's closed-form solutions of ``target`` (every branch, and every 2π alias
-    within the joint ranges), or None where the closed form does not apply (another robot
-    or frame, or a target with a free or unconstrained orientation)."""
-    from bpfps.urdf.dh import PUMA560_DH, dh_transform
+def _puma_flange(robot, group) -> str | None:
+    """The flange frame the closed form solves for ``group`` (None: not a generated PUMA560
+    arm)."""
     from bpfps.urdf.generate import DUAL_ARM_NAME, SINGLE_ARM_NAME
 
     frames = {DUAL_ARM_NAME: {"main": "main_flange", "slave": "slave_flange"}}
     frames[SINGLE_ARM_NAME] = {"arm": "flange"}
-    if frames.get(robot.name, {}).get(group.name) != target.frame:
+    return frames.get(robot.name, {}).get(group.name)
+
+
+def puma_branches(robot, group, pose: pin.SE3, full: np.ndarray) -> np.ndarray | None:
+    """The eight closed-form branches (8, 6) of ``group``'s flange at the world ``pose``
+    (rows of NaN beyond reach; angles in [−π, π], not yet within the limits), or None
+    where the closed form does not apply (not the generated PUMA560 or its dual)."""
+    from bpfps.urdf.dh import PUMA560_DH, dh_transform
+
+    frame = _puma_flange(robot, group)
+    if frame is None:
         return None
-    if target.rotation is None or target.free_axis is not None:
-        return None
+    data = robot.model.createData()
     mirrored = group.name == "slave"
-    frame_id = robot.model.getFrameId(target.frame)
+    frame_id = robot.model.getFrameId(frame)
     at_zero = _placed(robot.model, data, frame_id, full, group, np.zeros(group.size))[1]
     at_zero = at_zero.homogeneous
     chain = np.eye(4)
@@ -415,12 +425,24 @@ def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | Non
     if mirrored:
         at_zero = _MIRROR @ at_zero @ _MIRROR
     base = at_zero @ np.linalg.inv(chain)
-    pose = np.eye(4)
-    pose[:3, :3], pose[:3, 3] = target.rotation, target.position
+    target = pose.homogeneous.copy()
     if mirrored:
-        pose = _MIRROR @ pose @ _MIRROR
+        target = _MIRROR @ target @ _MIRROR
+    return puma560_ik(np.linalg.inv(base) @ target)
+
+
+def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | None:
+    """The PUMA560's closed-form solutions of ``target`` (every branch, and every 2π alias
+    within the joint ranges), or None where the closed form does not apply (another robot
+    or frame, or a target with a free or unconstrained orientation)."""
+    if _puma_flange(robot, group) != target.frame:
+        return None
+    if target.rotation is None or target.free_axis is not None:
+        return None
+    pose = pin.SE3(target.rotation, np.asarray(target.position, dtype=np.float64))
+    rows = puma_branches(robot, group, pose, full)
     out = []
-    for q in puma560_ik(np.linalg.inv(base) @ pose):
+    for q in rows:
         if np.isnan(q).any():
             continue
         aliases = [  # a value a rounding error beyond its range is at the range's end

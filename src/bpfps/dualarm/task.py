@@ -1,0 +1,778 @@
+"""Tasks: an object picked, carried, handed over and placed, planned as one timed motion.
+
+A task file (TOML) names a scenario, an object and the steps that move it::
+
+    name = "puma-handover"
+    description = "..."
+    scenario = "paper-table5"          # a shipped scenario, or a .toml path (relative to
+                                       # this file); the arms start at its starts
+    [object]
+    name = "bar"
+    box = { centre = [0, 0, 0], size = [0.03, 0.03, 0.12] }   # or sphere / capsule, in
+    pose = { position = [0.0, -0.4, 0.2], rpy_deg = [0, 0, 0] }  # its own frame; its pose
+                                                                # in the world
+    [[steps]]
+    kind = "pick"                      # free move to the pre-grasp pose, straight approach,
+    arm = "main"                       # attach
+    grasp = { position = [0, 0, 0.12], rpy_deg = [0, 0, 0] }  # the object in the flange's
+    approach_m = 0.05                                          # frame; approach along its z
+    allowed = ["main_link6"]           # links that may touch the object while held
+    [[steps]]
+    kind = "carry"                     # the holding arm moves the object to a pose
+    arm = "main"
+    to = { position = [...], rpy_deg = [...] }
+    [[steps]]
+    kind = "handover"                  # the other hand approaches and takes hold, then the
+    arm = "slave"                      # giver lets go and retreats along its approach
+    grasp = { ... }
+    allowed = ["slave_link6"]
+    [[steps]]
+    kind = "place"                     # free move to ``approach_m`` above the place (world
+    arm = "slave"                      # z), straight down, detach, straight retreat
+    to = { position = [...], rpy_deg = [...] }
+    [[steps]]
+    kind = "home"                      # an arm (or "both") back to its start
+    arm = "main"
+
+Two hands can also hold at once: ``grasp`` (the second hand takes hold, nobody lets go),
+``carry`` with ``arm = "both"`` (a closed chain: :mod:`bpfps.dualarm.carry`), and
+``release`` (one hand lets go and retreats).
+
+:func:`plan_task` plans the steps in order, one segment at a time: free motions by
+:func:`~bpfps.dualarm.plan.plan_group` to pose goals (the closed form on the PUMA), straight
+approaches and retreats by :func:`~bpfps.cartesian.cartesian_move`. The object is a body of
+the scene all along: resting, it is fixed in the world and checked against every robot body;
+held, it is attached to the holding flange (:meth:`~bpfps.scene.Scene.attach`) and checked
+against everything but the holder's ``allowed`` links. During an approach or a retreat the
+moving hand's allowed links are exempt too (that hand is touching it). Every segment is
+time-parameterised, certified while planned and replayed finely in the scene as it is then,
+and the segments follow each other on one clock. A segment that cannot be planned ends the
+task: :attr:`TaskPlan.message` names it and says why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from bpfps.cartesian import cartesian_move
+from bpfps.dualarm.plan import plan_group
+from bpfps.dualarm.replay import REPLAY_MAX_STEP_RAD, REPLAY_STEP_S, Motion, Replay, replay
+from bpfps.errors import ModelFileError, OptionError
+from bpfps.files import read_text
+from bpfps.ik import PoseTarget, solve_ik
+from bpfps.planner.core import RngLike, make_rng
+from bpfps.scenario import Scenario, load_scenario
+from bpfps.scene import Obstacle, Scene
+from bpfps.trajectory import group_limits, parameterize
+
+__all__ = [
+    "Hold",
+    "Step",
+    "Task",
+    "TaskEvent",
+    "TaskMotion",
+    "TaskPlan",
+    "TaskSegment",
+    "load_task",
+    "plan_task",
+    "shipped_tasks",
+]
+
+#: The kinds of step a task has.
+STEP_KINDS = ("pick", "carry", "handover", "grasp", "release", "place", "home")
+#: Default approach and retreat distance, m.
+APPROACH_M = 0.05
+#: Largest task file read, bytes.
+MAX_TASK_BYTES = 1_000_000
+#: Most steps in a task.
+MAX_STEPS = 100
+#: Configurations of a pick's or a place's end pose tried for its straight line.
+VIA_GOALS = 6
+#: The world frame, which holds a resting object.
+WORLD = "universe"
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A hand holding the object: ``frame`` (the arm's flange), ``grasp`` (the object's
+    frame in the flange's), ``allowed`` (links that may touch it)."""
+
+    arm: str
+    frame: str
+    grasp: pin.SE3
+    allowed: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a task (module docstring). ``grasp`` and ``to`` are poses
+    (``pinocchio.SE3``): the object in the flange's frame, the object in the world."""
+
+    kind: str
+    arm: str
+    grasp: pin.SE3 | None = None
+    to: pin.SE3 | None = None
+    approach_m: float = APPROACH_M
+    allowed: tuple[str, ...] = ()
+
+
+@dataclass
+class Task:
+    """A loaded task: its scenario, the object (shape in its own frame, pose in the world)
+    and the steps."""
+
+    name: str
+    description: str
+    scenario: Scenario
+    object_name: str
+    shape: Obstacle
+    pose: pin.SE3
+    steps: list[Step]
+    path: Path | None = None
+
+
+@dataclass(frozen=True)
+class TaskEvent:
+    """Something that happens to the object: ``kind`` ``"attach"`` (a hand takes it),
+    ``"handover"`` (a second hand takes hold: both hold), ``"release"`` (a hand lets go,
+    another still holds) or ``"detach"`` (put down), at ``time_s`` by ``arm``."""
+
+    time_s: float
+    kind: str
+    arm: str
+    object: str
+
+
+@dataclass
+class TaskSegment:
+    """One planned motion of a task.
+
+    Attributes:
+        name: which step and what (e.g. ``"2 handover slave: approach"``).
+        step: the step's index.
+        kind: ``"free"`` (planned), ``"straight"`` (a Cartesian move) or ``"carry"``
+            (both hands, a closed chain).
+        group: the joint group that moves.
+        motion: the motion, from its own time 0.
+        t0: when it starts on the task's clock, s.
+        holders: the hands holding the object meanwhile (none: it rests at ``rest``).
+        rest: the object's pose in the world while nobody holds it.
+        allowed: the links exempt from the object's pairs meanwhile.
+        replay: the fine replay in the scene as it was then.
+        figures: what the segment's planner or move reported (seconds, deviation).
+    """
+
+    name: str
+    step: int
+    kind: str
+    group: str
+    motion: Motion
+    t0: float
+    holders: tuple[Hold, ...]
+    rest: pin.SE3 | None
+    allowed: tuple[str, ...]
+    replay: Replay
+    figures: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return self.motion.duration
+
+
+class TaskMotion:
+    """The segments of a task on one clock: the robot's configuration and the object's
+    pose at any time (what :class:`~bpfps.dualarm.replay.Motion` offers, for drawing)."""
+
+    def __init__(self, scene: Scene, segments: list[TaskSegment], start: np.ndarray) -> None:
+        self.scene = scene
+        self.segments = list(segments)
+        self.start = np.array(start, dtype=np.float64)
+        self.starts = np.array([s.t0 for s in self.segments])
+
+    @property
+    def duration(self) -> float:
+        last = self.segments[-1] if self.segments else None
+        return 0.0 if last is None else last.t0 + last.duration
+
+    def _segment_of(self, times: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.starts, times, side="right") - 1, 0, None)
+
+    def configurations(self, times: np.ndarray) -> np.ndarray:
+        """Full configurations at each time, shape (len(times), nq)."""
+        times = np.asarray(times, dtype=np.float64)
+        if not self.segments:
+            return np.repeat(self.start[None], len(times), axis=0)
+        out = np.empty((len(times), len(self.start)))
+        which = self._segment_of(times)
+        for k in np.unique(which):
+            at = which == k
+            segment = self.segments[k]
+            out[at] = segment.motion.configurations(times[at] - segment.t0)
+        return out
+
+    def object_poses(self, times: np.ndarray) -> np.ndarray:
+        """The object's pose in the world at each time, shape (len(times), 4, 4)."""
+        times = np.asarray(times, dtype=np.float64)
+        model = self.scene.robot.model
+        data = model.createData()
+        qs = self.configurations(times)
+        which = self._segment_of(times)
+        out = np.empty((len(times), 4, 4))
+        for i, (k, q) in enumerate(zip(which, qs, strict=True)):
+            segment = self.segments[k]
+            if segment.holders:
+                hold = segment.holders[0]
+                pin.framesForwardKinematics(model, data, q)
+                out[i] = (data.oMf[model.getFrameId(hold.frame)] * hold.grasp).homogeneous
+            else:
+                out[i] = segment.rest.homogeneous
+        return out
+
+    def peak_speed(self) -> float:
+        return max((s.motion.peak_speed() for s in self.segments), default=0.0)
+
+    def sample_times(
+        self, step_s: float = REPLAY_STEP_S, max_step_rad: float = REPLAY_MAX_STEP_RAD
+    ) -> np.ndarray:
+        """Times from 0 to the end at most ``step_s`` apart, no joint moving more than
+        ``max_step_rad`` between two (the end included)."""
+        speed = self.peak_speed()
+        dt = min(step_s, max_step_rad / speed) if speed > 0 else step_s
+        n = max(1, math.ceil(self.duration / dt))
+        return np.linspace(0.0, self.duration, n + 1)
+
+
+@dataclass
+class TaskPlan:
+    """A planned task.
+
+    Attributes:
+        task: the task.
+        solved: every step planned and every segment replayed free.
+        message: what was done, or which segment failed and why.
+        segments: the motions, in order, on one clock.
+        events: attach, handover, release and detach, with their times.
+        timings_s: ``planning`` (every segment's planning, moves and checks) and ``total``.
+    """
+
+    task: Task
+    solved: bool
+    message: str
+    segments: list[TaskSegment] = field(default_factory=list)
+    events: list[TaskEvent] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    final: np.ndarray | None = None
+
+    @property
+    def motion(self) -> TaskMotion:
+        scene = self.task.scenario.scene
+        return TaskMotion(scene, self.segments, self.task.scenario.full_configuration("start"))
+
+    @property
+    def duration_s(self) -> float:
+        return self.motion.duration
+
+    @property
+    def min_clearance_m(self) -> float:
+        return min((s.replay.min_clearance_m for s in self.segments), default=math.inf)
+
+
+# --------------------------------------------------------------------------- task files
+
+
+def shipped_tasks() -> list[str]:
+    """Names of the task files shipped with bpfps."""
+    from importlib import resources
+
+    folder = resources.files("bpfps") / "tasks"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_task(name_or_path: str | Path) -> Task:
+    """Load a shipped task by name or a task file by path (module docstring).
+
+    Raises:
+        UnknownNameError: no shipped task of that name.
+        ModelFileError: the file is malformed (naming the key and what is allowed).
+    """
+    from importlib import resources
+
+    from bpfps.errors import UnknownNameError
+    from bpfps.scenario import _obstacle
+
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        if str(name_or_path) not in shipped_tasks():
+            raise UnknownNameError("task", str(name_or_path), shipped_tasks())
+        path = Path(str(resources.files("bpfps") / "tasks" / f"{name_or_path}.toml"))
+    where = str(path)
+    try:
+        data = tomllib.loads(read_text(path, MAX_TASK_BYTES))
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(where, f"not valid TOML: {exc}") from None
+    extra = set(data) - {"name", "description", "scenario", "object", "steps"}
+    if extra:
+        raise ModelFileError(
+            where,
+            f"unknown keys {sorted(extra)}; allowed: name, description, scenario, object, steps",
+        )
+    for key in ("name", "scenario"):
+        if not isinstance(data.get(key), str) or not data[key]:
+            raise ModelFileError(where, f"{key} must be a non-empty string")
+    source = data["scenario"]
+    if source.endswith(".toml"):
+        source = str((path.parent / source).resolve())
+    scenario = load_scenario(source)
+    robot = scenario.robot
+    body = data.get("object")
+    if not isinstance(body, dict):
+        raise ModelFileError(where, "[object] must be a table: name, a shape, pose")
+    if "pose" not in body:
+        raise ModelFileError(where, "object.pose is required: { position = [x, y, z], rpy_deg }")
+    name, shape = _obstacle({k: v for k, v in body.items() if k != "pose"}, where)
+    pose = _pose(body["pose"], where, "object.pose")
+    steps = data.get("steps")
+    if not isinstance(steps, list) or not steps or len(steps) > MAX_STEPS:
+        raise ModelFileError(where, f"steps must be 1 to {MAX_STEPS} [[steps]] tables")
+    parsed = [_step(entry, k, robot, where) for k, entry in enumerate(steps)]
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ModelFileError(where, "description must be a string")
+    return Task(data["name"], description, scenario, name, shape, pose, parsed, path)
+
+
+_STEP_KEYS = {
+    "pick": {"grasp"},
+    "carry": {"to"},
+    "handover": {"grasp"},
+    "grasp": {"grasp"},
+    "release": set(),
+    "place": {"to"},
+    "home": set(),
+}
+_OPTIONAL = {"approach_m", "allowed"}
+
+
+def _step(entry: object, k: int, robot, where: str) -> Step:
+    what = f"steps[{k}]"
+    if not isinstance(entry, dict):
+        raise ModelFileError(where, f"{what} must be a table")
+    kind = entry.get("kind")
+    if kind not in STEP_KINDS:
+        raise ModelFileError(where, f"{what}.kind is {kind!r}; allowed: {', '.join(STEP_KINDS)}")
+    required = _STEP_KEYS[kind]
+    extra = set(entry) - {"kind", "arm"} - required - _OPTIONAL
+    if extra:
+        allowed = sorted({"kind", "arm"} | required | _OPTIONAL)
+        raise ModelFileError(
+            where, f"{what} ({kind}): unknown keys {sorted(extra)}; allowed: {', '.join(allowed)}"
+        )
+    missing = required - set(entry)
+    if missing:
+        raise ModelFileError(where, f"{what} ({kind}) needs {', '.join(sorted(missing))}")
+    arm = entry.get("arm")
+    arms = ["main", "slave"]
+    valid = arms + (["both"] if kind in ("carry", "home") else [])
+    if arm not in valid or arm not in robot.groups:
+        raise ModelFileError(where, f"{what}.arm is {arm!r}; allowed: {', '.join(valid)}")
+    approach = entry.get("approach_m", APPROACH_M)
+    if (
+        isinstance(approach, bool)
+        or not isinstance(approach, int | float)
+        or not (0.0 <= approach <= 1.0)
+    ):
+        raise ModelFileError(where, f"{what}.approach_m must be a number in [0, 1] m")
+    allowed = entry.get("allowed")
+    if allowed is None:
+        allowed = _hand_links(robot, arm) if arm != "both" else ()
+    if not isinstance(allowed, list | tuple) or not all(isinstance(a, str) for a in allowed):
+        raise ModelFileError(where, f"{what}.allowed must be a list of link names")
+    links = {f.name for f in robot.model.frames}
+    for link in allowed:
+        if link not in links:
+            raise ModelFileError(where, f"{what}.allowed: no link {link!r} on the robot")
+    return Step(
+        kind,
+        arm,
+        grasp=_pose(entry["grasp"], where, f"{what}.grasp") if "grasp" in entry else None,
+        to=_pose(entry["to"], where, f"{what}.to") if "to" in entry else None,
+        approach_m=float(approach),
+        allowed=tuple(allowed),
+    )
+
+
+def _pose(entry: object, where: str, what: str) -> pin.SE3:
+    """``{ position = [x, y, z], rpy_deg = [r, p, y] }`` as a pose (rpy optional)."""
+    from bpfps.scenario import _is_number
+
+    if not isinstance(entry, dict) or not set(entry) <= {"position", "rpy_deg"}:
+        raise ModelFileError(
+            where, f"{what} must be {{ position = [x, y, z], rpy_deg = [r, p, y] }}}}"
+        )
+    position = entry.get("position")
+    if not (isinstance(position, list) and len(position) == 3 and all(map(_is_number, position))):
+        raise ModelFileError(where, f"{what}.position must be three numbers (m), got {position!r}")
+    if any(abs(v) > 1_000.0 for v in position):
+        raise ModelFileError(where, f"{what}.position must lie within ±1000 m")
+    rpy = entry.get("rpy_deg", [0.0, 0.0, 0.0])
+    if not (isinstance(rpy, list) and len(rpy) == 3 and all(map(_is_number, rpy))):
+        raise ModelFileError(where, f"{what}.rpy_deg must be three numbers (deg), got {rpy!r}")
+    rotation = pin.rpy.rpyToMatrix(*np.radians(np.asarray(rpy, dtype=np.float64)))
+    return pin.SE3(rotation, np.asarray(position, dtype=np.float64))
+
+
+def _hand_links(robot, arm: str) -> tuple[str, ...]:
+    """The links of the arm's last joint (those that carry its flange)."""
+    model = robot.model
+    flange = robot.tip_frames(arm)[0][1]
+    joint = model.frames[model.getFrameId(flange)].parentJoint
+    names = {
+        model.frames[g.parentFrame].name
+        for g in robot.collision_model.geometryObjects
+        if g.parentJoint == joint
+    }
+    return tuple(sorted(names))
+
+
+# --------------------------------------------------------------------------- planning
+
+
+class _Failed(Exception):
+    """A segment that cannot be planned (its name and why)."""
+
+
+class _Run:
+    """The state of a task while it is planned: the configuration, who holds the object,
+    the segments and events so far."""
+
+    def __init__(self, task: Task, gen: np.random.Generator, replay_step_s: float) -> None:
+        self.task = task
+        self.scene = task.scenario.scene
+        self.robot = self.scene.robot
+        self.gen = gen
+        self.q = task.scenario.full_configuration("start")
+        self.holders: tuple[Hold, ...] = ()
+        self.rest: pin.SE3 | None = task.pose
+        self.segments: list[TaskSegment] = []
+        self.events: list[TaskEvent] = []
+        self.clock = 0.0
+        self.step = 0
+        self.replay_step_s = replay_step_s
+        self.data = self.robot.model.createData()
+        self.place(())
+
+    def flange(self, arm: str) -> str:
+        return self.robot.tip_frames(arm)[0][1]
+
+    def pose_of(self, frame: str, q: np.ndarray | None = None) -> pin.SE3:
+        model = self.robot.model
+        pin.framesForwardKinematics(model, self.data, self.q if q is None else q)
+        return pin.SE3(self.data.oMf[model.getFrameId(frame)])
+
+    def object_pose(self) -> pin.SE3:
+        if self.holders:
+            hold = self.holders[0]
+            return self.pose_of(hold.frame) * hold.grasp
+        return self.rest
+
+    def place(self, extra: tuple[str, ...]) -> None:
+        """Put the object in the scene as it now is: held by the first holder (or resting
+        in the world), exempt from the holders' allowed links and ``extra``."""
+        scene, name = self.scene, self.task.object_name
+        if name in scene.attached:
+            scene.detach(name, self.q)
+            scene.remove_obstacle(name)
+        allowed = tuple(dict.fromkeys([a for h in self.holders for a in h.allowed] + list(extra)))
+        if self.holders:
+            hold = self.holders[0]
+            scene.attach(name, self.task.shape, hold.frame, hold.grasp, allowed)
+        else:
+            scene.attach(name, self.task.shape, WORLD, self.rest, allowed)
+        self.allowed = allowed
+
+    def record(
+        self, name: str, kind: str, group: str, motion: Motion, result: Replay, figures: dict
+    ) -> None:
+        if not result.free:
+            raise _Failed(f"{name}: the replay found a contact: {result.summary()}")
+        self.segments.append(
+            TaskSegment(
+                name,
+                self.step,
+                kind,
+                group,
+                motion,
+                self.clock,
+                self.holders,
+                self.rest,
+                self.allowed,
+                result,
+                figures,
+            )
+        )
+        self.clock += motion.duration
+        self.q = motion.configurations(np.array([motion.duration]))[0]
+
+    def event(self, kind: str, arm: str) -> None:
+        self.events.append(TaskEvent(self.clock, kind, arm, self.task.object_name))
+
+    def free(self, name: str, arm: str, goal) -> None:
+        """A planned motion of ``arm`` (or ``both``) to a flange pose or configuration."""
+        g = self.robot.group(arm)
+        t0 = time.perf_counter()
+        result = plan_group(
+            self.scene,
+            arm,
+            self.q[g.q_indices],
+            goal,
+            fixed=self.q,
+            rng=self.gen,
+            replay_step_s=self.replay_step_s,
+        )
+        if not result.success:
+            raise _Failed(f"{name}: {result.message}")
+        figures = {"seconds": time.perf_counter() - t0}
+        self.record(name, "free", arm, result.motion, result.replay, figures)
+
+    def straight(self, name: str, arm: str, end: pin.SE3) -> None:
+        """A straight move of ``arm``'s flange to ``end`` (certified, deviation bounded)."""
+        g = self.robot.group(arm)
+        move = cartesian_move(
+            self.scene, arm, self.q[g.q_indices], {self.flange(arm): end}, fixed=self.q
+        )
+        if not move.complete:
+            raise _Failed(
+                f"{name}: the straight move stopped at {100 * move.fraction:.0f} % "
+                f"({move.reason}: {move.detail})"
+            )
+        self.line(name, arm, move.path, move.deviation_bound_m)
+
+    def line(self, name: str, arm: str, path: np.ndarray, deviation: float) -> None:
+        """The joint path of a straight move, timed and replayed."""
+        t0 = time.perf_counter()
+        vmax, amax = group_limits(self.robot, arm)
+        motion = Motion(self.scene, {arm: parameterize(path, vmax, amax)}, self.q)
+        check = replay(motion, self.replay_step_s)
+        figures = {"seconds": time.perf_counter() - t0, "deviation_bound_m": deviation}
+        self.record(name, "straight", arm, motion, check, figures)
+
+    def target(self, arm: str, flange_pose: pin.SE3) -> PoseTarget:
+        return PoseTarget(
+            self.flange(arm), flange_pose.translation.copy(), flange_pose.rotation.copy()
+        )
+
+
+def _back(pose: pin.SE3, distance: float) -> pin.SE3:
+    """``pose`` moved ``distance`` back along its own z axis."""
+    return pose * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
+
+
+def _up(pose: pin.SE3, distance: float) -> pin.SE3:
+    """``pose`` moved ``distance`` up the world's z axis."""
+    return pin.SE3(pose.rotation, pose.translation + np.array([0.0, 0.0, distance]))
+
+
+def _via(
+    run: _Run,
+    free_name: str,
+    line_name: str,
+    arm: str,
+    end: pin.SE3,
+    before: pin.SE3,
+    allowed: tuple[str, ...],
+) -> None:
+    """A free motion to ``before``, then a straight one to ``end`` (the flange's poses),
+    with ``allowed`` links exempt from the object's pairs on the straight part.
+
+    The straight part is found first, backwards: from each configuration that puts the
+    flange at ``end`` (nearest the arm's configuration first) the flange moves straight
+    to ``before``; the first that gets there, and is free with nobody exempt, is the goal
+    of the free motion, and its line run forwards is the approach.
+    """
+    g = run.robot.group(arm)
+    if run.rest is not None and before is end:
+        raise _Failed(f"{line_name}: nothing to approach")
+    run.place(allowed)
+    goals = solve_ik(
+        run.scene, arm, run.target(arm, end), start=run.q[g.q_indices], fixed=run.q, rng=run.gen
+    )
+    if not goals:
+        raise _Failed(
+            f"{free_name}: no configuration reaches the pose: {goals.reason} ({goals.detail})"
+        )
+    why = ""
+    for q_end in goals.configurations[:VIA_GOALS]:
+        fixed = run.q.copy()
+        fixed[g.q_indices] = q_end
+        back = cartesian_move(run.scene, arm, q_end, {run.flange(arm): before}, fixed=fixed)
+        if not back.complete:
+            why = (
+                f"the straight move got {100 * back.fraction:.0f} % of the way "
+                f"({back.reason}: {back.detail})"
+            )
+            continue
+        run.place(())
+        start = back.path[-1]
+        fixed[g.q_indices] = start
+        if not run.scene.checker(arm, fixed=fixed).is_valid(start):
+            why = "its start is in contact with the object"
+            run.place(allowed)
+            continue
+        run.free(free_name, arm, start)
+        run.place(allowed)
+        run.line(line_name, arm, back.path[::-1], back.deviation_bound_m)
+        return
+    raise _Failed(
+        f"{line_name}: no straight line from any of the "
+        f"{min(len(goals), VIA_GOALS)} nearest configurations: {why}"
+    )
+
+
+def _holder(run: _Run, arm: str) -> Hold:
+    for hold in run.holders:
+        if hold.arm == arm:
+            return hold
+    held = ", ".join(h.arm for h in run.holders) or "nobody"
+    raise _Failed(f"{run.step} {arm}: {arm} does not hold {run.task.object_name} (held by {held})")
+
+
+def _take(run: _Run, step: Step, name: str, kind: str) -> None:
+    """A hand goes to its grasp of the object (where it now is) and takes hold."""
+    if any(h.arm == step.arm for h in run.holders):
+        raise _Failed(f"{name}: {step.arm} already holds {run.task.object_name}")
+    if kind == "attach" and run.holders:
+        raise _Failed(
+            f"{name}: {run.task.object_name} is held by {run.holders[0].arm}; "
+            "take it with a handover or a grasp"
+        )
+    if kind != "attach" and not run.holders:
+        raise _Failed(f"{name}: nobody holds {run.task.object_name}; pick it")
+    flange = run.object_pose() * step.grasp.inverse()
+    _via(
+        run,
+        f"{name}: to the pre-grasp pose",
+        f"{name}: approach",
+        step.arm,
+        flange,
+        _back(flange, step.approach_m),
+        step.allowed,
+    )  # the approaching hand may touch it
+    run.holders = (*run.holders, Hold(step.arm, run.flange(step.arm), step.grasp, step.allowed))
+    run.rest = None
+    run.event(kind, step.arm)
+    run.place(())
+
+
+def _let_go(run: _Run, arm: str, name: str, retreat: float) -> None:
+    """A hand lets go (another holds on) and retreats along its approach."""
+    hold = _holder(run, arm)
+    if len(run.holders) < 2:
+        raise _Failed(f"{name}: {arm} is the only hand holding; place the object instead")
+    run.holders = tuple(h for h in run.holders if h.arm != arm)
+    run.event("release", arm)
+    run.place(hold.allowed)  # it leaves the object's surface
+    if retreat > 0:
+        run.straight(f"{name}: retreat", arm, _back(run.pose_of(hold.frame), retreat))
+    run.place(())
+
+
+def _run_step(run: _Run, step: Step) -> None:
+    name = f"{run.step} {step.kind} {step.arm}"
+    if step.kind == "pick":
+        _take(run, step, name, "attach")
+    elif step.kind in ("handover", "grasp"):
+        giver = run.holders[0].arm if run.holders else None
+        _take(run, step, name, "handover")
+        if step.kind == "handover":
+            # the taker's grasp becomes the one that carries it; the giver lets go
+            taker = run.holders[-1]
+            run.holders = (taker, *run.holders[:-1])
+            _let_go(run, giver, name, step.approach_m)
+    elif step.kind == "release":
+        _let_go(run, step.arm, name, step.approach_m)
+    elif step.kind == "carry":
+        if step.arm == "both":
+            from bpfps.dualarm.carry import carry_segment
+
+            if len(run.holders) != 2:
+                raise _Failed(f"{name}: a two-handed carry needs both hands holding")
+            carry_segment(run, name, step.to)
+        else:
+            hold = _holder(run, step.arm)
+            if len(run.holders) > 1:
+                raise _Failed(f'{name}: both hands hold; carry with arm = "both"')
+            run.free(
+                f"{name}: to the pose",
+                step.arm,
+                run.target(step.arm, step.to * hold.grasp.inverse()),
+            )
+    elif step.kind == "place":
+        hold = _holder(run, step.arm)
+        if len(run.holders) > 1:
+            raise _Failed(f"{name}: both hands hold; release one first")
+        flange = step.to * hold.grasp.inverse()
+        _via(
+            run,
+            f"{name}: above the place",
+            f"{name}: down",
+            step.arm,
+            flange,
+            _up(flange, step.approach_m),
+            (),
+        )
+        run.holders, run.rest = (), run.object_pose()
+        run.event("detach", step.arm)
+        run.place(hold.allowed)
+        if step.approach_m > 0:
+            run.straight(
+                f"{name}: retreat", step.arm, _back(run.pose_of(hold.frame), step.approach_m)
+            )
+        run.place(())
+    elif step.kind == "home":
+        start = run.task.scenario.full_configuration("start")
+        goal = start[run.robot.group(step.arm).q_indices]
+        run.free(f"{name}: to its start", step.arm, goal)
+
+
+def plan_task(task: Task, rng: RngLike = None, replay_step_s: float = REPLAY_STEP_S) -> TaskPlan:
+    """Plan every step of ``task`` in order (module docstring).
+
+    The scenario's scene is used and left as the task leaves it (the object where it was
+    put, or still attached to the hand that holds it).
+
+    Args:
+        task: a :class:`Task` (:func:`load_task`).
+        rng: generator, seed or None: every planner draws from it in turn.
+        replay_step_s: the replay's sampling step, s.
+
+    Returns:
+        A :class:`TaskPlan`; a segment that cannot be planned is a message, not an
+        exception.
+    """
+    if not (isinstance(replay_step_s, int | float) and 0 < replay_step_s < math.inf):
+        raise OptionError("replay_step_s", replay_step_s, "a finite number > 0 (s)")
+    t_start = time.perf_counter()
+    run = _Run(task, make_rng(rng), replay_step_s)
+    solved, message = True, ""
+    try:
+        for k, step in enumerate(task.steps):
+            run.step = k
+            _run_step(run, step)
+    except _Failed as exc:
+        solved, message = False, str(exc)
+    total = time.perf_counter() - t_start
+    plan = TaskPlan(task, solved, message, run.segments, run.events, {"total": total}, run.q)
+    if solved:
+        plan.message = (
+            f"{len(task.steps)} steps, {len(run.segments)} segments, motion "
+            f"{plan.duration_s:.2f} s, replayed free (smallest clearance "
+            f"{plan.min_clearance_m * 1e3:.1f} mm)"
+        )
+    return plan
