@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from bpfps.collision.frames import FrameTable, frame_poses
 from bpfps.errors import OptionError, UnknownNameError
 from bpfps.scene import Scene
 
@@ -103,12 +104,7 @@ PATH_POINTS = 401
 
 def path_deviation(point: np.ndarray, polyline: np.ndarray) -> float:
     """Distance (m) of ``point`` from the polyline (k, 3) (a straight line: its two ends)."""
-    a, b = polyline[:-1], polyline[1:]
-    d = b - a
-    length2 = np.einsum("ij,ij->i", d, d)
-    t = np.einsum("ij,ij->i", point - a, d) / np.where(length2 > 0.0, length2, 1.0)
-    t = np.clip(np.where(length2 > 0.0, t, 0.0), 0.0, 1.0)
-    return float(np.sqrt(((point - (a + t[:, None] * d)) ** 2).sum(axis=1)).min())
+    return float(_distances(np.asarray(point, dtype=np.float64)[None], polyline)[0])
 
 
 def cartesian_move(
@@ -196,17 +192,15 @@ def cartesian_move(
         ]
     prismatic = sum(1 for j in g.joint_ids if "Prismatic" in model.joints[j].shortname())
 
-    def sample(q: np.ndarray) -> tuple[list[np.ndarray], float]:
-        """The frames' positions at q and the largest speed bound (m a radian) of any."""
-        x = full.copy()
-        x[g.q_indices] = q
-        pin.framesForwardKinematics(model, data, x)
-        points = [data.oMf[i].translation.copy() for i in ids]
-        speed = max(
-            sum(float(np.linalg.norm(p - data.oMi[j].translation)) for j in g.joint_ids)
-            for p in points
-        )
-        return points, speed + prismatic
+    table = FrameTable(model, frames, None, [g.joint_ids] * len(frames))
+
+    def sample(qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The frames' positions (m, K, 3) at the group configurations qs (m, dof), and the
+        largest speed bound (m a radian) of any frame at each (m,)."""
+        x = np.repeat(full[None], len(qs), axis=0)
+        x[:, g.q_indices] = qs
+        points, _, lever = frame_poses(table, x)
+        return points, lever.max(axis=1) + prismatic
 
     def solve(q: np.ndarray, targets: list[pin.SE3]) -> tuple[np.ndarray, float]:
         q = q.copy()
@@ -285,21 +279,28 @@ def _segment_deviation(sample, qa, qb, lines, tolerance, joints) -> tuple[float,
     """(the largest distance of a frame from its line at points along qa → qb, a bound on
     how much further it can stray between them), m (module docstring)."""
     span = float(np.abs(qb - qa).max())
-    _, speed_a = sample(qa)
-    _, speed_b = sample(qb)
-    speed = 1.5 * max(speed_a, speed_b)
+    _, ends = sample(np.stack([qa, qb]))
+    speed = 1.5 * float(ends.max())
     while True:
         count = max(2, math.ceil(span * 2.0 * speed / tolerance) + 1)
         spacing = span / (count - 1)
-        worst, fastest = 0.0, 0.0
-        for t in np.linspace(0.0, 1.0, count):
-            points, here = sample(qa + t * (qb - qa))
-            fastest = max(fastest, here)
-            for p, line in zip(points, lines, strict=True):
-                worst = max(worst, path_deviation(p, line))
+        points, speeds = sample(qa + np.linspace(0.0, 1.0, count)[:, None] * (qb - qa))
+        worst = max(float(_distances(points[:, k], line).max()) for k, line in enumerate(lines))
+        fastest = float(speeds.max())
         # between points a frame's distance from each joint's origin changes by at most
         # how far both move (the frame at most fastest·δ, an origin at most twice that)
         proven = fastest * (1.0 + 4.0 * joints * spacing)
         if proven <= speed:
             return worst, 0.5 * spacing * proven
         speed = 1.5 * proven
+
+
+def _distances(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance (m) of each of ``points`` (m, 3) from the polyline (k, 3)."""
+    a, d = polyline[:-1], polyline[1:] - polyline[:-1]
+    length2 = np.einsum("ij,ij->i", d, d)
+    rel = points[:, None, :] - a[None]
+    t = np.einsum("mij,ij->mi", rel, d) / np.where(length2 > 0.0, length2, 1.0)
+    t = np.clip(np.where(length2 > 0.0, t, 0.0), 0.0, 1.0)
+    gap = rel - t[:, :, None] * d[None]
+    return np.sqrt((gap**2).sum(axis=2)).min(axis=1)

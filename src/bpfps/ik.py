@@ -405,28 +405,39 @@ def _puma_flange(robot, group) -> str | None:
     return frames.get(robot.name, {}).get(group.name)
 
 
-def puma_branches(robot, group, pose: pin.SE3, full: np.ndarray) -> np.ndarray | None:
-    """The eight closed-form branches (8, 6) of ``group``'s flange at the world ``pose``
-    (rows of NaN beyond reach; angles in [−π, π], not yet within the limits), or None
-    where the closed form does not apply (not the generated PUMA560 or its dual)."""
+def puma_base(robot, group, full: np.ndarray) -> np.ndarray | None:
+    """Where ``full`` puts the base (DH frame 0) of ``group``'s arm, (4, 4), in the
+    (mirrored, for the slave) frame the closed form works in; None where the closed form
+    does not apply (not the generated PUMA560 or its dual)."""
     from bpfps.urdf.dh import PUMA560_DH, dh_transform
 
     frame = _puma_flange(robot, group)
     if frame is None:
         return None
     data = robot.model.createData()
-    mirrored = group.name == "slave"
     frame_id = robot.model.getFrameId(frame)
     at_zero = _placed(robot.model, data, frame_id, full, group, np.zeros(group.size))[1]
     at_zero = at_zero.homogeneous
     chain = np.eye(4)
     for row in PUMA560_DH:
         chain = chain @ dh_transform(0.0, row)
-    if mirrored:
+    if group.name == "slave":
         at_zero = _MIRROR @ at_zero @ _MIRROR
-    base = at_zero @ np.linalg.inv(chain)
-    target = pose.homogeneous.copy()
-    if mirrored:
+    return at_zero @ np.linalg.inv(chain)
+
+
+def puma_branches(
+    robot, group, pose: pin.SE3, full: np.ndarray, base: np.ndarray | None = None
+) -> np.ndarray | None:
+    """The eight closed-form branches (8, 6) of ``group``'s flange at the world ``pose``
+    (rows of NaN beyond reach; angles in [−π, π], not yet within the limits), or None
+    where the closed form does not apply. ``base``: :func:`puma_base`'s, when known."""
+    if base is None:
+        base = puma_base(robot, group, full)
+        if base is None:
+            return None
+    target = pose.homogeneous
+    if group.name == "slave":
         target = _MIRROR @ target @ _MIRROR
     return puma560_ik(np.linalg.inv(base) @ target)
 

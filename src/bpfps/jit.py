@@ -27,7 +27,7 @@ with warnings.catch_warnings():
     from numba.core.caching import UserProvidedCacheLocator
 
 #: The packages whose modules numba compiles and caches.
-_COMPILED = ("collision", "planner")
+_COMPILED = ("collision", "planner", "dualarm")
 #: The module whose cache index tells a warm cache from a cold one.
 _PROBE = Path(__file__).resolve().parent / "collision" / "kernel.py"
 #: About how long the kernels take to compile on this project's 2-core machines, s.

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from bpfps.collision.frames import FrameTable, frame_poses
 from bpfps.errors import OptionError
 from bpfps.planner.core import BoxSpace, Capabilities, Problem
 from bpfps.scene import Scene
@@ -92,6 +93,17 @@ class ClosedChain:
         self.checker = scene.checker("both", fixed=self.fixed)
         self.queries = 0
         self.capabilities = Capabilities()
+        # the leader's flange ∘ the relative pose (where the follower's must be), and the
+        # follower's flange, each with its own arm's lever arms
+        self._frames = FrameTable(
+            self.model,
+            [self.leader_frame, self.follower_frame],
+            [self.relative, None],
+            [self.leader.joint_ids, self.follower.joint_ids],
+        )
+        from bpfps.ik import puma_base
+
+        self._base = puma_base(robot, self.follower, self.fixed)
         self.branch = self._branch_of(self.reference)
 
     # -- the follower ----------------------------------------------------------------------
@@ -106,7 +118,9 @@ class ClosedChain:
         """The follower's closed-form branches (8, 6) at ``target`` (None: not a PUMA)."""
         from bpfps.ik import puma_branches
 
-        return puma_branches(self.robot, self.follower, target, self.fixed)
+        if self._base is None:
+            return None
+        return puma_branches(self.robot, self.follower, target, self.fixed, self._base)
 
     def _branch_of(self, reference: np.ndarray) -> int | None:
         rows = self._branches(self._target(self.fixed[self.leader.q_indices]))
@@ -204,46 +218,40 @@ class ClosedChain:
 
     # -- the refined path ------------------------------------------------------------------
 
-    def _error(self, c: np.ndarray) -> tuple[float, float, float, float]:
-        """(position error m, rotation error rad, the frames' speed bound m/rad, the
-        relative rotation's rate bound rad/rad) at the ``both`` configuration c."""
-        x = self.fixed.copy()
-        x[self.both.q_indices] = c
-        pin.framesForwardKinematics(self.model, self.data, x)
-        want = self.data.oMf[self.lf] * self.relative
-        have = self.data.oMf[self.ff]
-        err = want.inverse() * have
-        lever = 0.0
-        for group, point in ((self.leader, want.translation), (self.follower, have.translation)):
-            lever += sum(
-                float(np.linalg.norm(point - self.data.oMi[j].translation)) for j in group.joint_ids
-            )
-        turn = float(len(self.leader.joint_ids) + len(self.follower.joint_ids))
-        return (
-            float(np.linalg.norm(err.translation)),
-            float(np.linalg.norm(pin.log3(err.rotation))),
-            lever,
-            turn,
-        )
+    def errors(self, cs: np.ndarray) -> np.ndarray:
+        """(n, 3): at each ``both`` configuration the relative-pose error (m, rad) and the
+        sum of the two frames' lever arms to their arms' joints (m a radian of every joint
+        at once: how fast the error can change)."""
+        cs = np.atleast_2d(np.asarray(cs, dtype=np.float64))
+        qs = np.repeat(self.fixed[None], len(cs), axis=0)
+        qs[:, self.both.q_indices] = cs
+        pos, rot, lever = frame_poses(self._frames, qs)
+        gap = np.linalg.norm(pos[:, 0] - pos[:, 1], axis=1)
+        # ‖R₀ − R₁‖_F = 2√2 sin(θ/2), θ the angle of R₀ᵀR₁
+        frob = np.sqrt(((rot[:, 0] - rot[:, 1]) ** 2).sum(axis=(1, 2)))
+        angle = 2.0 * np.arcsin(np.minimum(1.0, frob / (2.0 * math.sqrt(2.0))))
+        return np.stack([gap, angle, lever.sum(axis=1)], axis=1)
 
     def piece_error(self, c0: np.ndarray, c1: np.ndarray) -> tuple[float, float]:
         """Proven bounds (m, rad) on the relative-pose error along the straight ``both``
-        motion c0 → c1 (module docstring)."""
+        motion c0 → c1 (module docstring): the largest error at points at most ``spacing``
+        apart (max-norm), plus half a spacing times how fast it can change: the lever sum
+        (grown by how far the joints can move in between) for the position, one radian a
+        radian of every joint for the rotation."""
         span = float(np.abs(c1 - c0).max())
         joints = len(c0)
-        speed = 1.5 * max(self._error(c0)[2], self._error(c1)[2])
+        ends = self.errors(np.stack([c0, c1]))
+        speed = 1.5 * float(ends[:, 2].max())
         turn = float(joints)
         while True:
-            count = max(2, math.ceil(span * speed / (0.25 * TOLERANCE_M)) + 1)
-            count = max(count, math.ceil(span * turn / (0.25 * TOLERANCE_RAD)) + 1)
+            count = max(2, math.ceil(span * speed / TOLERANCE_M) + 1)
+            count = max(count, math.ceil(span * turn / TOLERANCE_RAD) + 1)
             spacing = span / (count - 1)
-            pos = rot = fastest = 0.0
-            for t in np.linspace(0.0, 1.0, count):
-                p, r, lever, _ = self._error(c0 + t * (c1 - c0))
-                pos, rot, fastest = max(pos, p), max(rot, r), max(fastest, lever)
-            proven = fastest * (1.0 + 4.0 * joints * spacing)
+            found = self.errors(c0 + np.linspace(0.0, 1.0, count)[:, None] * (c1 - c0))
+            pos, rot, fastest = found.max(axis=0)
+            proven = float(fastest) * (1.0 + 4.0 * joints * spacing)
             if proven <= speed:
-                return pos + 0.5 * spacing * proven, rot + 0.5 * spacing * turn
+                return float(pos) + 0.5 * spacing * proven, float(rot) + 0.5 * spacing * turn
             speed = 1.5 * proven
 
     def refine(self, path: np.ndarray, depth: int = 12) -> tuple[np.ndarray, float, float]:
