@@ -102,22 +102,32 @@ def test_the_links_that_hold_an_object_are_allowed_by_name_only():
     assert frozenset(("main_link2_0", "ball")) in pairs
 
 
-def test_a_new_object_does_not_reuse_the_range_culling_of_another():
+def test_a_new_object_does_not_reuse_the_range_culling_of_another(monkeypatch):
+    from bpfps.collision import pairs as pairs_module
+
+    evaluated: list[str] = []
+    real = pairs_module.range_cull
+
+    def counting(model, geometry_model, pairs, margin, *args):
+        evaluated.extend(n for name in pairs.names for n in name)
+        return real(model, geometry_model, pairs, margin, *args)
+
+    monkeypatch.setattr(pairs_module, "range_cull", counting)
     first = load_scenario("cluttered")
     fixed = first.full_configuration("start")
     first.scene.attach("thing", Sphere([0.0, 0.0, 0.14], 0.01), "main_flange")
     first.scene.checker("main", fixed=fixed)
-    cache = first.robot.checker_cache
-    before = len(cache)
-    second = load_scenario("cluttered")
-    second.scene.attach("thing", Sphere([0.0, 0.0, 0.14], 0.04), "main_flange")
-    assert second.scene.attachment_key != first.scene.attachment_key
-    third = load_scenario("cluttered").scene  # a change below any printed precision
-    third.attach("thing", Sphere([0.0, 0.0, 0.14 + 1e-12], 0.01), "main_flange")
-    assert third.attachment_key != first.scene.attachment_key
-    second.scene.checker("main", fixed=fixed)
-    if second.robot is first.robot:  # the robot's cache is shared: a second entry
-        assert len(cache) == before + 1
+    assert "thing" in evaluated
+    scenes = []
+    for radius, centre in ((0.04, 0.14), (0.01, 0.14 + 1e-12), (0.01, 0.14)):
+        scene = load_scenario("cluttered", robot=first.robot).scene
+        scene.attach("thing", Sphere([0.0, 0.0, centre], radius), "main_flange")
+        evaluated.clear()
+        scene.checker("main", fixed=fixed)
+        scenes.append("thing" in evaluated)
+    # another size, or a change below any printed precision: evaluated again; the same
+    # object again: its verdicts reused
+    assert scenes == [True, True, False]
 
 
 def test_bad_attachments_are_refused():

@@ -60,7 +60,7 @@ class SceneView(Protocol):
     robot: RobotModel
     geometry_model: pin.GeometryModel
     safety_margin_m: float
-    attachment_key: tuple  # the objects fixed to the robot (they key its caches)
+    body_identities: dict  # the objects fixed to the robot, by what they are (caches)
 
 
 Backend = Literal["auto", "kernel", "bounded", "coal"]
@@ -237,18 +237,33 @@ class GroupChecker:
         and margin (:func:`~bpfps.collision.pairs.range_cull_cached`): a new scene of the
         same robot reuses the list."""
         robot = self.scene.robot
-        others = np.setdiff1d(np.arange(robot.model.nq), self.group.q_indices)
+        model = robot.model
+        # the internal pairs' bodies are moved by the group's joints and their ancestors
+        # only (not by another arm): the ancestors' values are what the list depends on
+        ancestors = {a for j in self.group.joint_ids for a in model.supports[j] if a > 0}
+        ancestors -= set(self.group.joint_ids)
+        above = np.array(
+            sorted(model.joints[a].idx_q for a in ancestors if model.joints[a].nq == 1),
+            dtype=np.int64,
+        )
+        if any(model.joints[a].nq != 1 for a in ancestors):
+            above = np.setdiff1d(np.arange(model.nq), self.group.q_indices)
         key = (
             "range_cull",
             self.group.joints,
             self.group.lower.tobytes(),
             self.group.upper.tobytes(),
-            np.asarray(fixed, dtype=np.float64)[others].tobytes(),
+            np.asarray(fixed, dtype=np.float64)[above].tobytes(),
             self.margin,
-            self.scene.attachment_key,  # an object in hand is a robot body of this scene
         )
         return range_cull_cached(
-            robot.checker_cache, key, self.model, self.geometry_model, classified, self.margin
+            robot.checker_cache,
+            key,
+            self.model,
+            self.geometry_model,
+            classified,
+            self.margin,
+            self.scene.body_identities,  # an object in hand is a robot body of this scene
         )
 
     def _fixed_clearance(self) -> float:

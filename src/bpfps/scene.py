@@ -370,6 +370,13 @@ class Scene:
             for a in self._attached.values()
         )
 
+    @property
+    def body_identities(self) -> dict[str, tuple]:
+        """Each attached object's name → what it is as a body (shape, frame, grasp: every
+        number's bytes; not its allowed links), so that caches of per-pair results tell
+        two objects of one name apart."""
+        return {entry[0]: entry[:-1] for entry in self.attachment_key}
+
     def _changed(self) -> None:
         self._version += 1
         for checker in self._checkers.values():

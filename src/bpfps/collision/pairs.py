@@ -255,17 +255,31 @@ def range_cull_cached(
     geometry_model: pin.GeometryModel,
     pairs: PairSet,
     margin: float,
+    identities: dict[str, tuple] | None = None,
 ) -> PairSet:
-    """:func:`range_cull` with its result kept in ``cache`` under ``key``: the dropped
-    pairs' names and bounds. Range-culled pairs are self pairs of the robot, so a key that
-    names the robot's group, its ranges, the other joints' values and the margin lets every
-    scene of that robot reuse the list."""
-    dropped = cache.get(key)
-    if dropped is None:
-        culled = range_cull(model, geometry_model, pairs, margin)
-        cache[key] = dict(culled.range_culled)
-        return culled
-    return _without(pairs, [(name, dropped[name]) for name in pairs.names if name in dropped])
+    """:func:`range_cull` with each pair's verdict kept in ``cache`` under ``key``: its
+    lower bound where it was dropped, None where it was kept. Range-culled pairs are self
+    pairs of the robot, so a key that names the robot's group, its ranges, the values of
+    the joints above it and the margin lets every scene of that robot reuse the verdicts;
+    only pairs never seen are evaluated. A pair is known by its bodies' names, and an
+    object in hand by ``identities[name]`` (its shape, frame and grasp, every number's
+    bytes): another object of the same name is another body."""
+    verdicts = cache.setdefault(key, {})
+    identities = identities or {}
+    signatures = [tuple(identities.get(n, n) for n in name) for name in pairs.names]
+    unseen = np.array([sig not in verdicts for sig in signatures], dtype=bool)
+    if unseen.any():
+        fresh = range_cull(model, geometry_model, pairs.subset(unseen), margin)
+        bounds = dict(fresh.range_culled)
+        for name, sig, new in zip(pairs.names, signatures, unseen.tolist(), strict=True):
+            if new:
+                verdicts[sig] = bounds.get(name)
+    dropped = [
+        (name, verdicts[sig])
+        for name, sig in zip(pairs.names, signatures, strict=True)
+        if verdicts[sig] is not None
+    ]
+    return _without(pairs, dropped)
 
 
 def _grid_evaluator(model: pin.Model, geometry_model: pin.GeometryModel):

@@ -132,6 +132,7 @@ class SpaceTimeChecker:
             self.geometry_model,
             pairs.subset(involves_me),
             self.margin,
+            scene.body_identities,
         )
         # the Coal back-end's two classes: the pairs with the other arm (dynamic) and the rest
         dynamic = np.any(pairs.coef[:, ~mine_cols] > 0, axis=1)
