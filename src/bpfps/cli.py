@@ -69,6 +69,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return status
 
 
+def _cmd_task(args: argparse.Namespace) -> int:
+    from bpfps.dualarm.command import run_task
+
+    status, text = run_task(args.task, args.seed, args.out)
+    print(text, file=sys.stdout if status == 0 else sys.stderr)
+    return status
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     from bpfps.dualarm.export import export_plan
 
@@ -302,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("replay", help="replay a saved plan.json: HTML recording or live")
-    p.add_argument("plan", help="a plan.json written by bpfps plan or bpfps demo")
+    p.add_argument("plan", help="a plan.json written by bpfps plan, task or demo")
     p.add_argument("--out", default=None, help="HTML file (default: replay.html beside it)")
     p.add_argument("--live", action="store_true", help="serve it on meshcat (127.0.0.1)")
     p.add_argument("--seconds", type=_positive, default=None, help="--live: serve this long")
@@ -358,6 +366,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/plan", help="folder for plan.json, joints.png")
     p.add_argument("--time", type=_positive, default=5.0, help="planning cap per arm, s (5)")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser(
+        "task", help="plan a task (pick, carry, handover, place), validate, write plan.json"
+    )
+    p.add_argument("task", help="shipped task name (puma-handover, ...) or .toml path")
+    p.add_argument("--seed", type=_seed_arg, default=0, help="planner seed (0)")
+    p.add_argument("--out", default="out/task", help="folder for plan.json, joints.png")
+    p.set_defaults(func=_cmd_task)
 
     p = sub.add_parser("robot", help="what loads of a robot, what is checked, and test plans")
     p.add_argument("robot", help="an example-robot-data name (panda, so100, ...) or a URDF path")

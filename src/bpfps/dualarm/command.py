@@ -1,4 +1,5 @@
-"""``bpfps plan SCENARIO``: plan both arms, validate, write ``plan.json`` and ``joints.png``.
+"""``bpfps plan SCENARIO``: plan both arms, validate, write ``plan.json`` and ``joints.png``;
+``bpfps task TASK``: plan a task's steps (:mod:`bpfps.dualarm.task`), the same files.
 
 Exit codes (returned by :func:`run`): 0 solved, 2 invalid input (a start or goal in
 collision; bad scenarios and values raise the project's errors, which the CLI turns into 2),
@@ -209,3 +210,67 @@ def _summary(scenario, plan, planner, seed, straight, flange, written) -> str:
     )
     lines.append("wrote " + ", ".join(str(p) for p in written))
     return "\n".join(lines)
+
+
+def run_task(task_name: str, seed: int = 0, out: str | Path = "out/task") -> tuple[int, str]:
+    """Plan a task file's steps, validate, write ``plan.json`` and ``joints.png``; return
+    (exit status, summary): 0 solved, 3 a segment could not be planned (the summary names
+    it and says why; ``plan.json`` holds the segments before it).
+
+    Raises:
+        UnknownNameError, ModelFileError, OptionError: bad input.
+    """
+    from bpfps.dualarm.io import task_plan_to_dict
+    from bpfps.dualarm.task import load_task, plan_task
+
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise OptionError("seed", seed, "an int >= 0")
+    task = load_task(task_name)
+    out_dir = Path(out)
+    _check_writable(out_dir)
+    plan = plan_task(task, seed)
+    data = task_plan_to_dict(plan, seed)
+    written = _write_task(out_dir, data, plan)
+    lines = [
+        f"bpfps task {task.name} ({task.scenario.name}, seed {seed}): "
+        f"{'solved' if plan.solved else 'failed'} -- {plan.message}",
+        "",
+        "| # | segment | kind | group | starts s | lasts s | planned ms | smallest clearance mm |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for k, segment in enumerate(plan.segments):
+        lines.append(
+            f"| {k} | {segment.name} | {segment.kind} | {segment.group} | {segment.t0:.2f} | "
+            f"{segment.duration:.2f} | {1e3 * segment.figures.get('seconds', 0.0):.1f} | "
+            f"{1e3 * segment.replay.min_clearance_m:.1f} |"
+        )
+    lines.append("")
+    for event in plan.events:
+        lines.append(f"{event.time_s:7.2f} s  {event.kind} {event.object} ({event.arm})")
+    carries = [s.figures for s in plan.segments if s.kind == "carry"]
+    for figures in carries:
+        lines.append(
+            f"two-handed carry: relative pose within {1e3 * figures['relative_error_bound_m']:.2f}"
+            f" mm and {figures['relative_error_bound_rad']:.1e} rad (proven)"
+        )
+    lines.append(f"time: total {plan.timings_s['total'] * 1e3:.1f} ms")
+    lines.append("wrote " + ", ".join(str(p) for p in written))
+    return (EXIT_SOLVED if plan.solved else EXIT_NOT_FOUND), "\n".join(lines)
+
+
+def _write_task(out_dir: Path, data: dict, plan) -> list[Path]:
+    """plan.json and (with a motion) joints.png in ``out_dir``, both or neither."""
+    from bpfps.dualarm.figure import plot_joint_angles
+
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    with signals_deferred():
+        staging = Path(tempfile.mkdtemp(prefix=".bpfps-task-", dir=out_dir.parent))
+        try:
+            names = [write_plan(staging / "plan.json", data).name]
+            if plan.segments:
+                title = f"{plan.task.name}: seed {data['seed']}"
+                plot_joint_angles(plan.motion, staging / "joints.png", title)
+                names.append("joints.png")
+            return publish(staging, out_dir, names)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)

@@ -16,7 +16,8 @@ def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz
     """Joint angles (deg) against time (s) of every arm of a motion (the paper's Figure 12).
 
     Args:
-        motion: a :class:`bpfps.dualarm.replay.Motion`.
+        motion: a :class:`bpfps.dualarm.replay.Motion` (or a task's
+            :class:`~bpfps.dualarm.task.TaskMotion`).
         path: where to write the PNG (None: only return the figure).
         title: the figure's title.
         rate_hz: sampling rate of the curves.
@@ -30,8 +31,8 @@ def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz
     times = np.arange(0.0, motion.duration + 0.5 / rate_hz, 1.0 / rate_hz)
     q = np.degrees(motion.configurations(np.minimum(times, motion.duration)))
     arms = [a for a in ("main", "slave") if a in robot.groups]
-    if not arms or not set(motion.trajectories) <= {"main", "slave", "both"}:
-        arms = list(motion.trajectories)  # another robot: one panel per planned group
+    if not arms or not set(motion.groups) <= {"main", "slave", "both"}:
+        arms = list(motion.groups)  # another robot: one panel per planned group
     fig = Figure(figsize=(8, 2.6 * len(arms)), dpi=80, constrained_layout=True)
     axes = fig.subplots(len(arms), 1, sharex=True, squeeze=False)[:, 0]
     for ax, arm in zip(axes, arms, strict=True):

@@ -46,7 +46,9 @@ from bpfps.scenario import Scenario, load_scenario, shipped_scenarios
 from bpfps.trajectory import Trajectory
 
 SCHEMA = "bpfps.plan"
-VERSION = 1
+#: Version 2 added ``task`` (a task plan's segments, events and object) and
+#: ``sampled.object_pose``; version 1 files are read as before.
+VERSION = 2
 #: Rate of the sampled motion in plan.json, Hz.
 SAMPLE_RATE_HZ = 100.0
 #: Nodes saved per search tree (a tree's first nodes form a tree: parents come first).
@@ -217,6 +219,111 @@ def plan_to_dict(
     return data
 
 
+def _shape(shape) -> dict[str, object]:
+    """A Sphere, Box or Capsule as a scenario file's obstacle table ({kind: {...}})."""
+    from dataclasses import fields as shape_fields
+
+    values = {f.name: np.asarray(getattr(shape, f.name)).tolist() for f in shape_fields(shape)}
+    return {type(shape).__name__.lower(): values}
+
+
+def task_plan_to_dict(plan, seed: int | None) -> dict[str, object]:
+    """The ``plan.json`` content of a :class:`~bpfps.dualarm.task.TaskPlan` (version 2):
+    the usual keys (``mode`` ``"task"``), and ``task``: the task file, the object, the
+    segments (each with its group, start time, start configuration, exact trajectory, who
+    holds the object and which links are exempt, its figures and its replay) and the
+    events; ``sampled`` adds the object's pose (x, y, z, qx, qy, qz, qw) at each time."""
+    import pinocchio as pin
+
+    task = plan.task
+    scenario = task.scenario
+    shipped = task.path is not None and task.path.parent.name == "tasks"
+    segments = []
+    for segment in plan.segments:
+        ((group, trajectory),) = segment.motion.trajectories.items()
+        segments.append(
+            {
+                "name": segment.name,
+                "step": segment.step,
+                "kind": segment.kind,
+                "group": group,
+                "t0_s": segment.t0,
+                "fixed_rad": segment.motion.fixed.tolist(),
+                "trajectory": trajectory_to_dict(trajectory),
+                "holders": [
+                    {
+                        "arm": h.arm,
+                        "frame": h.frame,
+                        "grasp": h.grasp.homogeneous.tolist(),
+                        "allowed": list(h.allowed),
+                    }
+                    for h in segment.holders
+                ],
+                "rest": None if segment.rest is None else segment.rest.homogeneous.tolist(),
+                "allowed": list(segment.allowed),
+                "figures": dict(segment.figures),
+                "validation": _replay(segment.replay),
+            }
+        )
+    least = min(plan.segments, key=lambda s: s.replay.min_clearance_m, default=None)
+    validation = None if least is None else _replay(least.replay)
+    if validation is not None:  # the closest segment's, free only when every one is
+        validation["free"] = all(segment.replay.free for segment in plan.segments)
+    data: dict[str, object] = {
+        "schema": SCHEMA,
+        "version": VERSION,
+        "bpfps": _version(),
+        "scenario": {
+            "name": scenario.name,
+            "path": None if scenario.name in shipped_scenarios() else str(scenario.path),
+        },
+        "mode": "task",
+        "planner": "BPFPS-RRT",
+        "seed": seed,
+        "status": "solved" if plan.solved else "failed",
+        "solved": plan.solved,
+        "message": plan.message,
+        "arms": {},
+        "trajectories": {},
+        "figures": {"duration_s": _number(plan.duration_s), "timings_s": dict(plan.timings_s)},
+        "validation": validation,
+        "no_planning": None,
+        "options": None,
+        "task": {
+            "name": task.name,
+            "path": None if shipped else str(task.path),
+            "object": {
+                "name": task.object_name,
+                "shape": _shape(task.shape),
+                "pose": task.pose.homogeneous.tolist(),
+            },
+            "segments": segments,
+            "events": [
+                {"time_s": e.time_s, "kind": e.kind, "arm": e.arm, "object": e.object}
+                for e in plan.events
+            ],
+        },
+    }
+    if plan.segments:
+        motion = plan.motion
+        times = np.arange(0.0, motion.duration + 0.5 / SAMPLE_RATE_HZ, 1.0 / SAMPLE_RATE_HZ)
+        times = np.minimum(times, motion.duration)
+        q = motion.configurations(times)
+        poses = motion.object_poses(times)
+        robot = scenario.robot
+        data["sampled"] = {
+            "rate_hz": SAMPLE_RATE_HZ,
+            "times_s": times.tolist(),
+            **{
+                f"{arm}_rad": q[:, robot.group(arm).q_indices].tolist()
+                for arm in ("main", "slave")
+                if arm in robot.groups
+            },
+            "object_pose": [pin.SE3ToXYZQUAT(pin.SE3(T)).tolist() for T in poses],
+        }
+    return data
+
+
 def write_plan(path: Path | str, data: dict[str, object]) -> Path:
     """Write ``plan.json`` (strict JSON: non-finite numbers become null)."""
     return write_atomically(path, (json.dumps(_finite(data), indent=1) + "\n").encode("utf-8"))
@@ -235,6 +342,87 @@ def _finite(value):
 def plan_schema() -> dict:
     """The JSON Schema of ``plan.json`` (draft 2020-12), shipped as ``plan.schema.json``."""
     return json.loads((resources.files("bpfps") / "dualarm" / "plan.schema.json").read_text())
+
+
+def _load_task(data: dict, where: str):
+    """A task plan's scenario and :class:`~bpfps.dualarm.task.TaskMotion`, every segment
+    checked like a plan's trajectory and replayed again in the scene as it had it."""
+    import pinocchio as pin
+
+    from bpfps.dualarm.task import Hold, TaskMotion, TaskSegment, load_task, replay_task
+    from bpfps.scenario import _obstacle
+
+    info = data["task"]
+    task = load_task(info["path"] or info["name"])
+    scenario = task.scenario
+    robot = scenario.robot
+    body = info["object"]
+    if body["name"] != task.object_name:
+        raise ModelFileError(
+            where, f"task/object: {body['name']!r} is not the task's object {task.object_name!r}"
+        )
+    _, shape = _obstacle({"name": body["name"], **body["shape"]}, where)
+
+    def pose(value, what: str) -> pin.SE3:
+        m = np.asarray(value, dtype=np.float64)
+        if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+            raise ModelFileError(where, f"{what}: a 4×4 matrix of finite numbers")
+        rotation = m[:3, :3]
+        if np.abs(rotation.T @ rotation - np.eye(3)).max() > 1e-6 or np.linalg.det(rotation) < 0:
+            raise ModelFileError(where, f"{what}: its rotation is not a rotation")
+        return pin.SE3(m)
+
+    segments = []
+    clock = 0.0
+    for k, entry in enumerate(info["segments"]):
+        what = f"task/segments/{k}"
+        group = entry["group"]
+        if group not in robot.groups:
+            raise ModelFileError(where, f"{what}: the robot has no group {group!r}")
+        trajectory = _checked_trajectory(entry["trajectory"], robot.group(group), where)
+        if abs(entry["t0_s"] - clock) > _TOLERANCE:
+            raise ModelFileError(
+                where,
+                f"{what}: starts at {entry['t0_s']:.6g} s, the one before ends at {clock:.6g} s",
+            )
+        holders = tuple(
+            Hold(h["arm"], h["frame"], pose(h["grasp"], f"{what}/holders"), tuple(h["allowed"]))
+            for h in entry["holders"]
+        )
+        for h in holders:
+            if not robot.model.existFrame(h.frame):
+                raise ModelFileError(where, f"{what}/holders: no frame {h.frame!r}")
+        rest = None if entry["rest"] is None else pose(entry["rest"], f"{what}/rest")
+        if rest is None and not holders:
+            raise ModelFileError(where, f"{what}: the object neither rests nor is held")
+        fixed = scenario.scene.check_full(entry["fixed_rad"], f"{what}/fixed_rad")
+        motion = Motion(scenario.scene, {group: trajectory}, fixed)
+        segments.append(
+            TaskSegment(
+                entry["name"],
+                entry["step"],
+                entry["kind"],
+                group,
+                motion,
+                clock,
+                holders,
+                rest,
+                tuple(entry["allowed"]),
+                None,
+                dict(entry["figures"]),
+            )
+        )
+        clock += motion.duration
+    motion = TaskMotion(scenario.scene, segments, scenario.full_configuration("start"))
+    replays = replay_task(motion, task.object_name, shape)
+    for segment, result in zip(segments, replays, strict=True):
+        segment.replay = result
+    data["validation_in_file"] = data.get("validation")
+    least = min(replays, key=lambda r: r.min_clearance_m, default=None)
+    data["validation"] = _replay(least)
+    if least is not None:
+        data["validation"]["free"] = all(r.free for r in replays)
+    return scenario, motion
 
 
 def load_plan(path: Path | str) -> tuple[dict, Scenario, Motion | None]:
@@ -271,6 +459,9 @@ def load_plan(path: Path | str) -> tuple[dict, Scenario, Motion | None]:
     if error is not None:
         field = "/".join(str(p) for p in error.absolute_path) or "(top)"
         raise ModelFileError(where, f"malformed plan at {field}: {_short(error.message)}")
+    if data.get("task") is not None:
+        scenario, motion = _load_task(data, where)
+        return data, scenario, motion
     where_from = data["scenario"]["path"] or data["scenario"]["name"]
     scenario = load_scenario(where_from)
     motion = None

@@ -65,6 +65,11 @@ class Motion:
             self.indices[name] = group.q_indices
 
     @property
+    def groups(self) -> tuple[str, ...]:
+        """The joint groups that move."""
+        return tuple(self.trajectories)
+
+    @property
     def duration(self) -> float:
         """Time until every arm is at rest at its last waypoint, s."""
         return max((t.duration for t in self.trajectories.values()), default=0.0)

@@ -197,6 +197,11 @@ class TaskMotion:
         self.starts = np.array([s.t0 for s in self.segments])
 
     @property
+    def groups(self) -> tuple[str, ...]:
+        """The joint groups that move in some segment."""
+        return tuple(dict.fromkeys(g for s in self.segments for g in s.motion.groups))
+
+    @property
     def duration(self) -> float:
         last = self.segments[-1] if self.segments else None
         return 0.0 if last is None else last.t0 + last.duration
@@ -282,6 +287,43 @@ class TaskPlan:
     @property
     def min_clearance_m(self) -> float:
         return min((s.replay.min_clearance_m for s in self.segments), default=math.inf)
+
+
+def place_object(
+    scene: Scene,
+    name: str,
+    shape: Obstacle,
+    holders: tuple[Hold, ...],
+    rest: pin.SE3 | None,
+    allowed: tuple[str, ...],
+    configuration: np.ndarray,
+) -> None:
+    """Make the object ``name`` a body of ``scene`` as a segment has it: attached to the
+    first holder's flange with its grasp, or fixed in the world at ``rest``; checked
+    against everything but ``allowed``."""
+    if name in scene.attached:
+        scene.detach(name, configuration)
+        scene.remove_obstacle(name)
+    if holders:
+        scene.attach(name, shape, holders[0].frame, holders[0].grasp, allowed)
+    else:
+        scene.attach(name, shape, WORLD, rest, allowed)
+
+
+def replay_task(
+    motion: TaskMotion, name: str, shape: Obstacle, step_s: float = REPLAY_STEP_S
+) -> list[Replay]:
+    """Every segment of a task replayed finely (:func:`~bpfps.dualarm.replay.replay`) in
+    the scene as that segment has it (the object placed as :func:`place_object` does).
+    The scene is left as the last segment has it."""
+    out = []
+    for segment in motion.segments:
+        start = segment.motion.configurations(np.zeros(1))[0]
+        place_object(
+            motion.scene, name, shape, segment.holders, segment.rest, segment.allowed, start
+        )
+        out.append(replay(segment.motion, step_s))
+    return out
 
 
 # --------------------------------------------------------------------------- task files
@@ -485,16 +527,16 @@ class _Run:
     def place(self, extra: tuple[str, ...]) -> None:
         """Put the object in the scene as it now is: held by the first holder (or resting
         in the world), exempt from the holders' allowed links and ``extra``."""
-        scene, name = self.scene, self.task.object_name
-        if name in scene.attached:
-            scene.detach(name, self.q)
-            scene.remove_obstacle(name)
         allowed = tuple(dict.fromkeys([a for h in self.holders for a in h.allowed] + list(extra)))
-        if self.holders:
-            hold = self.holders[0]
-            scene.attach(name, self.task.shape, hold.frame, hold.grasp, allowed)
-        else:
-            scene.attach(name, self.task.shape, WORLD, self.rest, allowed)
+        place_object(
+            self.scene,
+            self.task.object_name,
+            self.task.shape,
+            self.holders,
+            self.rest,
+            allowed,
+            self.q,
+        )
         self.allowed = allowed
 
     def record(
@@ -679,7 +721,7 @@ def _let_go(run: _Run, arm: str, name: str, retreat: float) -> None:
     run.event("release", arm)
     run.place(hold.allowed)  # it leaves the object's surface
     if retreat > 0:
-        run.straight(f"{name}: retreat", arm, _back(run.pose_of(hold.frame), retreat))
+        run.straight(f"{name}: {arm} retreats", arm, _back(run.pose_of(hold.frame), retreat))
     run.place(())
 
 

@@ -11,6 +11,7 @@ tests and screenshots.
 from bpfps.viz.drawing import (
     Drawing,
     Marker,
+    MovingBody,
     Trace,
     TreeDrawing,
     arm_plan_drawing,
@@ -19,6 +20,8 @@ from bpfps.viz.drawing import (
     motion_drawing,
     plan_drawing,
     still_drawing,
+    task_drawing,
+    task_plan_drawing,
 )
 from bpfps.viz.render import Camera, Export, auto_camera, draw, export_html, notebook_view, page
 
@@ -27,6 +30,7 @@ __all__ = [
     "Drawing",
     "Export",
     "Marker",
+    "MovingBody",
     "Trace",
     "TreeDrawing",
     "arm_plan_drawing",
@@ -40,4 +44,6 @@ __all__ = [
     "page",
     "plan_drawing",
     "still_drawing",
+    "task_drawing",
+    "task_plan_drawing",
 ]

@@ -74,6 +74,18 @@ class Marker:
     color: int
 
 
+@dataclass(frozen=True)
+class MovingBody:
+    """A body that moves on its own (an object in hand): ``shape`` (a Sphere, Box or
+    Capsule in the body's frame) and its pose in the world at each of the drawing's times,
+    ``poses`` (T, 4, 4)."""
+
+    name: str
+    shape: object
+    poses: np.ndarray
+    color: int
+
+
 @dataclass
 class Drawing:
     """A robot moving among obstacles, with what to draw beside it.
@@ -83,6 +95,7 @@ class Drawing:
         times: sample times, s, shape (T,), from 0, non-decreasing.
         configurations: full robot configurations at those times, shape (T, nq), rad.
         traces, trees, markers: drawn still, in the workspace.
+        bodies: bodies that move on their own (objects in hand), a pose per time.
         title: the page title.
         caption: lines shown over the view (what was planned, how it was checked).
     """
@@ -93,6 +106,7 @@ class Drawing:
     traces: list[Trace] = field(default_factory=list)
     trees: list[TreeDrawing] = field(default_factory=list)
     markers: list[Marker] = field(default_factory=list)
+    bodies: list[MovingBody] = field(default_factory=list)
     title: str = "bpfps"
     caption: list[str] = field(default_factory=list)
 
@@ -108,6 +122,13 @@ class Drawing:
             raise OptionError("drawing", "NaN or inf", "finite times and configurations")
         if np.any(np.diff(self.times) < 0):
             raise OptionError("times", "decreasing", "non-decreasing times")
+        for body in self.bodies:
+            if np.shape(body.poses) != (len(self.times), 4, 4):
+                raise OptionError(
+                    f"poses of {body.name!r}",
+                    np.shape(body.poses),
+                    f"shape ({len(self.times)}, 4, 4)",
+                )
 
     @property
     def duration(self) -> float:
@@ -237,6 +258,8 @@ def plan_drawing(
     """
     if motion is None:
         raise OptionError("plan", data.get("status"), "a solved plan with a motion to replay")
+    if data.get("task") is not None:
+        return task_drawing(data, scenario, motion, fps)
     validation = data.get("validation") or {}
     caption = [
         f"{scenario.name}: {data.get('planner')}, {data.get('mode')}, seed {data.get('seed')}",
@@ -259,6 +282,47 @@ def plan_drawing(
     for arm, goal in (data.get("goals") or {}).items():  # pose goals: the frames reached
         drawing.traces += target_traces(scenario, arm, goal, fixed)
     return drawing
+
+
+#: Colour of an object in hand (amber: apart from the arms' hues and the obstacles' red).
+OBJECT_COLOR = 0xFFC107
+
+
+def task_drawing(data: dict, scenario, motion, fps: float = DEFAULT_FPS) -> Drawing:
+    """The drawing of a task plan (``plan.json`` of ``bpfps task``, or
+    :func:`~bpfps.dualarm.io.task_plan_to_dict`'s content with its
+    :class:`~bpfps.dualarm.task.TaskMotion`): the arms, the object moving with the hand
+    that holds it, and the events in the caption."""
+    from bpfps.scenario import _obstacle
+
+    task = data["task"]
+    validation = data.get("validation") or {}
+    caption = [
+        f"{task['name']} ({scenario.name}), seed {data.get('seed')}: {data.get('status')}; "
+        f"motion {motion.duration:.2f} s",
+        "; ".join(f"{e['time_s']:.1f} s {e['kind']} ({e['arm']})" for e in task.get("events", [])),
+    ]
+    if validation:
+        state = "free" if validation.get("free") else "COLLIDES"
+        caption.append(
+            f"every segment replayed every {1e3 * (validation.get('step_s') or 0):.2f} ms: "
+            f"{state}, smallest clearance {1e3 * (validation.get('min_clearance_m') or 0):.1f} mm"
+        )
+    drawing = motion_drawing(motion, f"bpfps: {task['name']}", caption, fps)
+    body = task["object"]
+    _, shape = _obstacle({"name": body["name"], **body["shape"]}, "plan.json")
+    poses = motion.object_poses(drawing.times)
+    drawing.bodies.append(MovingBody(body["name"], shape, poses, OBJECT_COLOR))
+    return drawing
+
+
+def task_plan_drawing(plan, seed: int | None = None, fps: float = DEFAULT_FPS) -> Drawing:
+    """The drawing of a :class:`~bpfps.dualarm.task.TaskPlan` just made (as if saved and
+    loaded: :func:`task_drawing` of its ``plan.json`` content)."""
+    from bpfps.dualarm.io import task_plan_to_dict
+
+    data = task_plan_to_dict(plan, seed)
+    return task_drawing(data, plan.task.scenario, plan.motion, fps)
 
 
 #: Colours and length (m) of a target frame's axes: x red, y green, z blue.

@@ -305,6 +305,11 @@ def draw(vis, drawing: Drawing, visuals: bool = True, camera: Camera | None = No
         node = vis[f"obstacles/{_node(name)}"]
         node.set_object(_primitive(geometry), mg.MeshPhongMaterial(color=OBSTACLE_COLOR))
         node.set_transform(placement.homogeneous)
+    for body in drawing.bodies:  # objects in hand: placed again at every keyframe
+        geometry, placement = body.shape.geometry()
+        node = vis[f"objects/{_node(body.name)}"]
+        node.set_object(_primitive(geometry), mg.MeshPhongMaterial(color=body.color))
+        node.set_transform(body.poses[0] @ placement.homogeneous)
     for k, trace in enumerate(drawing.traces):
         # WebGL draws every line 1 px wide: dots make a trace visible
         node = f"traces/{k}_{_node(trace.name)}"
@@ -330,9 +335,12 @@ def draw(vis, drawing: Drawing, visuals: bool = True, camera: Camera | None = No
     if len(drawing.times) > 1:
         animation = Animation(default_framerate=1)  # keyframe times in seconds
         start = float(drawing.times[0])
-        for t, q in zip(drawing.times, drawing.configurations, strict=True):
+        for i, (t, q) in enumerate(zip(drawing.times, drawing.configurations, strict=True)):
             with animation.at_frame(vis, float(t) - start) as frame:
                 robot.display(frame, q)
+                for body in drawing.bodies:
+                    placement = body.shape.geometry()[1].homogeneous
+                    frame[f"objects/{_node(body.name)}"].set_transform(body.poses[i] @ placement)
         vis.set_animation(animation, play=True, repetitions=1)
         frames = len(drawing.times)
     return {
