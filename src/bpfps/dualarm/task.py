@@ -428,9 +428,13 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
     if (
         isinstance(approach, bool)
         or not isinstance(approach, int | float)
-        or not (0.0 <= approach <= 1.0)
+        or not (0.0 < approach <= 1.0)
     ):
-        raise ModelFileError(where, f"{what}.approach_m must be a number in [0, 1] m")
+        raise ModelFileError(
+            where,
+            f"{what}.approach_m is {approach!r}; a number in (0, 1] m (the hand approaches "
+            "and leaves the object along its flange's z axis, a place from above)",
+        )
     allowed = entry.get("allowed")
     if allowed is None:
         allowed = _hand_links(robot, arm) if arm != "both" else ()
@@ -544,6 +548,8 @@ class _Run:
     ) -> None:
         if not result.free:
             raise _Failed(f"{name}: the replay found a contact: {result.summary()}")
+        if motion.duration == 0.0:  # already there: no segment
+            return
         self.segments.append(
             TaskSegment(
                 name,
@@ -639,8 +645,6 @@ def _via(
     of the free motion, and its line run forwards is the approach.
     """
     g = run.robot.group(arm)
-    if run.rest is not None and before is end:
-        raise _Failed(f"{line_name}: nothing to approach")
     run.place(allowed)
     goals = solve_ik(
         run.scene, arm, run.target(arm, end), start=run.q[g.q_indices], fixed=run.q, rng=run.gen
@@ -720,8 +724,7 @@ def _let_go(run: _Run, arm: str, name: str, retreat: float) -> None:
     run.holders = tuple(h for h in run.holders if h.arm != arm)
     run.event("release", arm)
     run.place(hold.allowed)  # it leaves the object's surface
-    if retreat > 0:
-        run.straight(f"{name}: {arm} retreats", arm, _back(run.pose_of(hold.frame), retreat))
+    run.straight(f"{name}: {arm} retreats", arm, _back(run.pose_of(hold.frame), retreat))
     run.place(())
 
 
@@ -772,10 +775,7 @@ def _run_step(run: _Run, step: Step) -> None:
         run.holders, run.rest = (), run.object_pose()
         run.event("detach", step.arm)
         run.place(hold.allowed)
-        if step.approach_m > 0:
-            run.straight(
-                f"{name}: retreat", step.arm, _back(run.pose_of(hold.frame), step.approach_m)
-            )
+        run.straight(f"{name}: retreat", step.arm, _back(run.pose_of(hold.frame), step.approach_m))
         run.place(())
     elif step.kind == "home":
         start = run.task.scenario.full_configuration("start")
