@@ -261,6 +261,9 @@ def solve_ik(
             f"{len(outside)} solution(s), all beyond a joint range; the first puts "
             f"{g.joints[k]} at {q[k]:.4g} rad, range [{g.lower[k]:.4g}, {g.upper[k]:.4g}]"
         )
+    elif analytic is not None:
+        result.reason = "unreachable"
+        result.detail = "the closed form has no branch there: the pose is beyond the arm's reach"
     else:
         result.reason = "unreachable"
         result.detail = (

@@ -51,14 +51,9 @@ def joint_trajectories(data: dict, scenario, motion, rate_hz: float | None = Non
         steps = np.arange(0.0, motion.duration, 1.0 / rate_hz)
         ends = steps.size == 0 or steps[-1] < motion.duration
         times = np.r_[steps, motion.duration] if ends else steps
-    q = motion.configurations(times)
-    qd = np.zeros_like(q)
-    qdd = np.zeros_like(q)
-    for name, trajectory in motion.trajectories.items():
-        columns = robot.group(name).q_indices
-        _, qd[:, columns], qdd[:, columns] = trajectory.state(times)
+    q, qd, qdd = motion.states(times)
     mode = data.get("mode")
-    arms = ("main", "slave") if mode != "single" else tuple(motion.trajectories)
+    arms = ("main", "slave") if mode != "single" else motion.groups
     out = {}
     for arm in arms:
         group = robot.group(arm)

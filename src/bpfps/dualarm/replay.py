@@ -82,6 +82,15 @@ class Motion:
             out[:, self.indices[name]] = trajectory.position(times)
         return out
 
+    def states(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Full configurations, velocities and accelerations at each time, each shape
+        (len(times), nq) (rad, rad/s, rad/s²; joints in no group at rest)."""
+        q = self.configurations(times)
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        for name, trajectory in self.trajectories.items():
+            _, qd[:, self.indices[name]], qdd[:, self.indices[name]] = trajectory.state(times)
+        return q, qd, qdd
+
     def peak_speed(self) -> float:
         """The largest speed of any joint over the motion, rad/s."""
         peaks = [float(t.peak_abs_velocity().max()) for t in self.trajectories.values() if t.dof]

@@ -222,6 +222,22 @@ class TaskMotion:
             out[at] = segment.motion.configurations(times[at] - segment.t0)
         return out
 
+    def states(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Full configurations, velocities and accelerations at each time (rad, rad/s,
+        rad/s²), each segment's from its own motion."""
+        times = np.asarray(times, dtype=np.float64)
+        n = len(self.start)
+        out = [np.repeat(self.start[None], len(times), axis=0), *np.zeros((2, len(times), n))]
+        if not self.segments:
+            return out[0], out[1], out[2]
+        which = self._segment_of(times)
+        for k in np.unique(which):
+            at = which == k
+            segment = self.segments[k]
+            for array, part in zip(out, segment.motion.states(times[at] - segment.t0), strict=True):
+                array[at] = part
+        return out[0], out[1], out[2]
+
     def object_poses(self, times: np.ndarray) -> np.ndarray:
         """The object's pose in the world at each time, shape (len(times), 4, 4)."""
         times = np.asarray(times, dtype=np.float64)

@@ -1,0 +1,326 @@
+"""Tasks: pick, carry, handover, two-handed carry and place, checked with the tests' own
+forward kinematics (Pinocchio) and distances (Coal), not the planner's."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from bpfps.dualarm.io import load_plan, task_plan_to_dict, write_plan
+from bpfps.dualarm.task import load_task, plan_task, shipped_tasks
+from bpfps.errors import ModelFileError
+
+HANDOVER = "puma-handover"
+CARRY = "puma-box-carry"
+
+
+@pytest.fixture(scope="module")
+def handover():
+    return plan_task(load_task(HANDOVER), rng=0)
+
+
+@pytest.fixture(scope="module")
+def carry():
+    return plan_task(load_task(CARRY), rng=0)
+
+
+def _pose(plan, t: float) -> pin.SE3:
+    return pin.SE3(plan.motion.object_poses(np.array([t]))[0])
+
+
+def test_the_shipped_tasks_are_listed():
+    assert {HANDOVER, CARRY} <= set(shipped_tasks())
+
+
+def test_the_handover_is_solved_with_its_events_in_order(handover):
+    assert handover.solved, handover.message
+    assert [(e.kind, e.arm) for e in handover.events] == [
+        ("attach", "main"),
+        ("handover", "slave"),
+        ("release", "main"),
+        ("detach", "slave"),
+    ]
+    times = [e.time_s for e in handover.events]
+    assert times == sorted(times)
+    for a, b in itertools.pairwise(handover.segments):  # one clock, back to back
+        assert b.t0 == pytest.approx(a.t0 + a.duration, abs=1e-12)
+    end = handover.motion.configurations(np.array([handover.duration_s]))[0]
+    start = handover.task.scenario.full_configuration("start")
+    np.testing.assert_allclose(end, start, atol=1e-9)  # both arms went home
+
+
+def test_the_object_moves_with_the_hand_that_holds_it(handover):
+    task = handover.task
+    model = task.scenario.robot.model
+    data = model.createData()
+    grasps = {"main": task.steps[0].grasp, "slave": task.steps[2].grasp}
+    events = {e.kind: e.time_s for e in handover.events}
+    place = task.steps[4].to
+    times = np.linspace(0.0, handover.duration_s, 600)
+    for t, q, pose in zip(
+        times,
+        handover.motion.configurations(times),
+        handover.motion.object_poses(times),
+        strict=True,
+    ):
+        if min(abs(t - e) for e in events.values()) < 1e-6:
+            continue
+        pin.framesForwardKinematics(model, data, q)
+        if t < events["attach"]:
+            expected = task.pose
+        elif t < events["handover"]:
+            expected = data.oMf[model.getFrameId("main_flange")] * grasps["main"]
+        elif t < events["detach"]:
+            expected = data.oMf[model.getFrameId("slave_flange")] * grasps["slave"]
+        else:
+            expected = place
+        np.testing.assert_allclose(pose, expected.homogeneous, atol=1e-6)
+    # at the handover both hands hold it where it is: the taker's grasp meets the giver's
+    q = handover.motion.configurations(np.array([events["handover"]]))[0]
+    pin.framesForwardKinematics(model, data, q)
+    by_main = data.oMf[model.getFrameId("main_flange")] * grasps["main"]
+    by_slave = data.oMf[model.getFrameId("slave_flange")] * grasps["slave"]
+    np.testing.assert_allclose(by_main.homogeneous, by_slave.homogeneous, atol=1e-6)
+
+
+def _independent_clearance(plan, step_s: float) -> tuple[float, tuple[str, str]]:
+    """The smallest distance (m) along the task, sampled every ``step_s``, by Pinocchio's
+    forward kinematics and Coal: the robot's own pairs, every robot body against every
+    obstacle, and the object (placed by this function from the segment's holder) against
+    the obstacles and every robot body but the segment's allowed links."""
+    scene = plan.task.scenario.scene
+    robot = scene.robot
+    model, cm = robot.model, robot.collision_model
+    data, cdata = model.createData(), cm.createData()
+    obstacles = {
+        name: obstacle.geometry()
+        for name, obstacle in scene.obstacles.items()
+        if name != plan.task.object_name
+    }
+    shape, shape_placement = plan.task.shape.geometry()
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+
+    def distance(g1, p1, g2, p2) -> float:
+        result.clear()
+        return coal.distance(g1, coal.Transform3s(p1), g2, coal.Transform3s(p2), request, result)
+
+    least, worst = math.inf, ("", "")
+    for segment in plan.segments:
+        times = np.arange(0.0, segment.duration, step_s)
+        for q in segment.motion.configurations(np.append(times, segment.duration)):
+            pin.framesForwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, cm, cdata, q)
+            pin.computeDistances(cm, cdata)
+            for k, pair in enumerate(cm.collisionPairs):
+                d = cdata.distanceResults[k].min_distance
+                if d < least:
+                    names = cm.geometryObjects[pair.first].name, cm.geometryObjects[pair.second]
+                    least, worst = d, (names[0], names[1].name)
+            if segment.holders:
+                hold = segment.holders[0]
+                held = data.oMf[model.getFrameId(hold.frame)] * hold.grasp
+            else:
+                held = segment.rest
+            placed = held * shape_placement
+            for k, g in enumerate(cm.geometryObjects):
+                link = model.frames[g.parentFrame].name
+                body = cdata.oMg[k]
+                for name, (geometry, placement) in obstacles.items():
+                    d = distance(g.geometry, body, geometry, placement)
+                    if d < least:
+                        least, worst = d, (g.name, name)
+                if g.name in segment.allowed or link in segment.allowed:
+                    continue
+                d = distance(g.geometry, body, shape, placed)
+                if d < least:
+                    least, worst = d, (g.name, plan.task.object_name)
+            for name, (geometry, placement) in obstacles.items():
+                d = distance(shape, placed, geometry, placement)
+                if d < least:
+                    least, worst = d, (plan.task.object_name, name)
+    return least, worst
+
+
+@pytest.mark.parametrize("which", ["handover", "carry"])
+def test_every_task_motion_is_free_under_our_own_kinematics_and_distances(which, request):
+    plan = request.getfixturevalue(which)
+    assert plan.solved, plan.message
+    least, pair = _independent_clearance(plan, 0.005)
+    assert least > 0.0, f"contact {pair} at {least * 1e3:.2f} mm"
+
+
+def test_the_two_hands_keep_their_relative_pose_while_carrying(carry):
+    assert carry.solved, carry.message
+    (segment,) = [s for s in carry.segments if s.kind == "carry"]
+    model = carry.task.scenario.robot.model
+    data = model.createData()
+    main, slave = model.getFrameId("main_flange"), model.getFrameId("slave_flange")
+    times = np.arange(0.0, segment.duration, 0.001)  # every millisecond of the timed motion
+    relative = None
+    worst_m = worst_rad = 0.0
+    for q in segment.motion.configurations(np.append(times, segment.duration)):
+        pin.framesForwardKinematics(model, data, q)
+        now = data.oMf[main].inverse() * data.oMf[slave]
+        if relative is None:
+            relative = now
+        error = relative.inverse() * now
+        worst_m = max(worst_m, float(np.linalg.norm(error.translation)))
+        worst_rad = max(worst_rad, float(np.linalg.norm(pin.log3(error.rotation))))
+    assert worst_m <= 1e-3 and worst_rad <= 0.01
+    # the bound the plan reports holds, and the object went through the slot
+    assert worst_m <= segment.figures["relative_error_bound_m"] + 1e-9
+    assert worst_rad <= segment.figures["relative_error_bound_rad"] + 1e-9
+    path = carry.motion.object_poses(np.linspace(segment.t0, segment.t0 + segment.duration, 200))
+    x = path[:, 0, 3]
+    assert x[0] > 0.4 and x[-1] < 0.15
+    crossing = int(np.argmin(np.abs(x - 0.3)))
+    assert abs(path[crossing, 2, 3]) < 0.1  # inside the slot's height
+
+
+def test_a_task_is_reproducible(handover):
+    again = plan_task(load_task(HANDOVER), rng=0)
+    assert [s.name for s in again.segments] == [s.name for s in handover.segments]
+    times = np.linspace(0.0, handover.duration_s, 50)
+    np.testing.assert_array_equal(
+        again.motion.configurations(times), handover.motion.configurations(times)
+    )
+
+
+def test_a_task_plan_is_saved_and_read_back(handover, tmp_path):
+    path = write_plan(tmp_path / "plan.json", task_plan_to_dict(handover, 0))
+    data = json.loads(path.read_text())
+    assert data["version"] == 2 and data["mode"] == "task"
+    assert [e["kind"] for e in data["task"]["events"]] == [
+        "attach",
+        "handover",
+        "release",
+        "detach",
+    ]
+    assert len(data["sampled"]["object_pose"]) == len(data["sampled"]["times_s"])
+    loaded, scenario, motion = load_plan(path)
+    assert loaded["validation"]["free"]  # replayed again, segment by segment
+    times = np.linspace(0.0, handover.duration_s, 80)
+    np.testing.assert_allclose(
+        motion.configurations(times), handover.motion.configurations(times), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        motion.object_poses(times), handover.motion.object_poses(times), atol=1e-12
+    )
+    assert scenario.name == "paper-table5"
+
+
+def test_a_task_plan_whose_segment_is_tampered_with_is_refused(handover, tmp_path):
+    data = task_plan_to_dict(handover, 0)
+    data["task"]["segments"][3]["t0_s"] += 1.0
+    path = write_plan(tmp_path / "plan.json", data)
+    with pytest.raises(ModelFileError, match="segments/3: starts at"):
+        load_plan(path)
+
+
+def _task_file(tmp_path, steps: str, object_pose="[0.5, 0.5, -0.30]") -> str:
+    path = tmp_path / "task.toml"
+    path.write_text(
+        f"""
+name = "t"
+scenario = "paper-table5"
+[object]
+name = "rod"
+capsule = {{ start = [0, 0, -0.035], end = [0, 0, 0.035], radius = 0.015 }}
+pose = {{ position = {object_pose}, rpy_deg = [180, 0, 0] }}
+{steps}
+"""
+    )
+    return str(path)
+
+
+PICK = """
+[[steps]]
+kind = "pick"
+arm = "main"
+grasp = { position = [0, 0, 0.13] }
+"""
+
+
+@pytest.mark.parametrize(
+    ("steps", "match"),
+    [
+        ('[[steps]]\nkind = "throw"\narm = "main"\n', "kind is 'throw'; allowed: pick"),
+        ('[[steps]]\nkind = "pick"\narm = "main"\n', r"\(pick\) needs grasp"),
+        ('[[steps]]\nkind = "pick"\narm = "left"\ngrasp = { position = [0, 0, 0] }\n', "arm"),
+        (PICK.replace("0.13] }", "0.13] }\napproach_m = 0"), r"approach_m is 0; a number in"),
+        (PICK.replace("0.13] }", "0.13] }\nallowed = ['nothing']"), "no link 'nothing'"),
+        (PICK.replace("0.13] }", "0.13], rpy_deg = [0, 0] }"), "rpy_deg must be three"),
+        (PICK + "speed = 3\n", r"unknown keys \['speed'\]"),
+    ],
+)
+def test_bad_task_files_are_refused_with_what_is_wrong(tmp_path, steps, match):
+    with pytest.raises(ModelFileError, match=match):
+        load_task(_task_file(tmp_path, steps))
+
+
+def test_a_segment_that_cannot_be_planned_names_itself_and_why(tmp_path):
+    unreachable = PICK + (
+        '[[steps]]\nkind = "carry"\narm = "main"\nto = { position = [3.0, 0.0, 0.0] }\n'
+    )
+    plan = plan_task(load_task(_task_file(tmp_path, unreachable)), rng=0)
+    assert not plan.solved
+    assert plan.message.startswith("1 carry main: to the pose: no goal for main")
+    assert len(plan.segments) == 2  # the pick's two segments were planned
+    misuse = '[[steps]]\nkind = "release"\narm = "main"\n'
+    plan = plan_task(load_task(_task_file(tmp_path, misuse)), rng=0)
+    assert not plan.solved and "main does not hold rod" in plan.message
+
+
+def test_bpfps_task_writes_a_plan_that_replays(tmp_path):
+    from bpfps.cli import main
+
+    out = tmp_path / "out"
+    assert main(["task", HANDOVER, "--out", str(out)]) == 0
+    assert (out / "plan.json").is_file() and (out / "joints.png").is_file()
+    assert main(["replay", str(out / "plan.json"), "--out", str(tmp_path / "r.html")]) == 0
+    assert (tmp_path / "r.html").stat().st_size > 100_000
+
+
+def test_the_replay_draws_the_object_where_the_hand_holds_it(handover):
+    from bpfps import viz
+
+    drawing = viz.task_plan_drawing(handover, seed=0)
+    (body,) = drawing.bodies
+    assert body.name == "rod"
+    np.testing.assert_allclose(body.poses, handover.motion.object_poses(drawing.times), atol=1e-12)
+    assert any("handover (slave)" in line for line in drawing.caption)
+
+
+def test_the_independent_check_sees_the_object(handover):
+    """Without its allowed links the rod in the hand touches the tool's capsule: the
+    check above would say so (it is not blind to the object)."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    held = [s for s in handover.segments if s.holders]
+    strict = [dataclasses.replace(s, allowed=()) for s in held[:1]]
+    least, pair = _independent_clearance(SimpleNamespace(task=handover.task, segments=strict), 0.05)
+    assert least <= 0.0 and "rod" in pair
+
+
+def test_a_task_plan_exports_for_a_controller_on_one_clock(handover, tmp_path):
+    import yaml
+
+    from bpfps.dualarm.export import export_plan
+
+    path = write_plan(tmp_path / "plan.json", task_plan_to_dict(handover, 0))
+    written = export_plan(path, "yaml", tmp_path)
+    messages = yaml.safe_load(written.read_text())
+    data = json.loads(path.read_text())
+    for arm in ("main", "slave"):
+        points = messages[f"/{arm}/joint_trajectory"]["points"]
+        assert len(points) == len(data["sampled"]["times_s"])
+        np.testing.assert_allclose(
+            [p["positions"] for p in points], data["sampled"][f"{arm}_rad"], atol=1e-12
+        )
