@@ -125,3 +125,33 @@ def test_bad_moves_are_refused(cluttered):
         )
     still = cartesian_move(scene, "main", q, {"main_flange": main})  # already there
     assert still.complete and len(still.path) == 1
+
+
+def test_a_line_beyond_a_joint_range_stops_there_and_whole_stops_at_once():
+    from bpfps.ik import PoseTarget, solve_ik
+
+    table5 = load_scenario("paper-table5")
+    fixed = table5.full_configuration("start")
+    down = pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0)
+    place = pin.SE3(down, np.array([0.5, -0.5, -0.17]))
+    above = pin.SE3(down, place.translation + np.array([0.0, 0.0, 0.06]))
+    goals = solve_ik(
+        table5.scene,
+        "slave",
+        PoseTarget("slave_flange", place.translation, down),
+        fixed=fixed,
+        rng=0,
+    )
+    limited = []
+    for q in goals.configurations:
+        at = fixed.copy()
+        at[table5.robot.group("slave").q_indices] = q
+        move = cartesian_move(table5.scene, "slave", q, {"slave_flange": above}, at)
+        if move.reason == "joint limits":
+            limited.append((q, at, move))
+    assert limited, "a configuration whose line leaves a joint range"
+    q, at, move = limited[0]
+    assert 0.0 <= move.fraction < 1.0 and "would be" in move.detail
+    quick = cartesian_move(table5.scene, "slave", q, {"slave_flange": above}, at, whole=True)
+    assert quick.reason == "joint limits" and not quick.complete
+    assert quick.fraction <= move.fraction and len(quick.path) <= len(move.path)

@@ -76,7 +76,7 @@ def test_plan_writes_plan_json_and_joints_png_and_exits_0(tmp_path, capsys):
     assert "solved" in text and "replay: free" in text and "no planning" in text
     assert {p.name for p in out.iterdir()} == {"plan.json", "joints.png"}
     data = json.loads((out / "plan.json").read_text())
-    assert data["schema"] == "bpfps.plan" and data["version"] == 1 and data["solved"]
+    assert data["schema"] == "bpfps.plan" and data["version"] == 2 and data["solved"]
     assert data["validation"]["free"] and data["no_planning"]["first_contact"]["time_s"] > 0
     assert len(data["sampled"]["times_s"]) == len(data["sampled"]["main_rad"])
     _, scenario, motion = load_plan(out / "plan.json")
@@ -84,6 +84,11 @@ def test_plan_writes_plan_json_and_joints_png_and_exits_0(tmp_path, capsys):
         scenario.name == "paper-table5"
         and abs(motion.duration - data["figures"]["duration_s"]) < 1e-9
     )
+    # a version-1 file (a plan, no task: what bpfps wrote before tasks) still reads
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({**data, "version": 1}))
+    _, _, again = load_plan(old)
+    assert again.duration == motion.duration
 
 
 def test_plan_of_a_scenario_with_one_arm_to_move_plans_that_arm(tmp_path, capsys):

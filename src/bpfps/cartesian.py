@@ -116,6 +116,7 @@ def cartesian_move(
     deviation_m: float = 0.001,
     step_m: float = 0.01,
     together: bool = False,
+    whole: bool = False,
 ) -> CartesianMove:
     """Move ``group``'s frames along straight lines to ``ends`` (module docstring).
 
@@ -130,6 +131,9 @@ def cartesian_move(
         step_m: the longest step along a line between waypoints, m (rotation counts
             :data:`ROTATION_SCALE_M` m a radian).
         together: move every frame by one rigid displacement (their relative pose kept).
+        whole: only the whole line is of use (a task's approach): a step beyond a joint's
+            range stops the move at once instead of being halved toward the range's end,
+            so ``fraction`` is then only a lower bound of what can be achieved.
 
     Raises:
         UnknownNameError: unknown group or frame.
@@ -250,6 +254,8 @@ def cartesian_move(
                 f"at s = {s_next:.4f} {g.joints[k]} would be {q_next[k]:.4g} rad, "
                 f"range [{g.lower[k]:.4g}, {g.upper[k]:.4g}]"
             )
+            if whole:
+                break
             ds *= 0.5  # a shorter step may stay in range; at a limit none does
             continue
         off, beyond = _segment_deviation(sample, q, q_next, lines, deviation_m, len(g.joint_ids))

@@ -673,7 +673,9 @@ def _via(
     for q_end in goals.configurations[:VIA_GOALS]:
         fixed = run.q.copy()
         fixed[g.q_indices] = q_end
-        back = cartesian_move(run.scene, arm, q_end, {run.flange(arm): before}, fixed=fixed)
+        back = cartesian_move(
+            run.scene, arm, q_end, {run.flange(arm): before}, fixed=fixed, whole=True
+        )
         if not back.complete:
             why = (
                 f"the straight move got {100 * back.fraction:.0f} % of the way "
