@@ -79,3 +79,34 @@ def test_bench_compare_writes_its_table_json_and_planner_arena_logs(tmp_path):
     assert len(json.loads((tmp_path / "compare.json").read_text())["runs"]) == len(runs)
     log = (tmp_path / "paper-table5-main.log").read_text()
     assert "BPFPS-RRT" in log and "OMPL RRTConnect" in log  # OMPL's benchmark log format
+
+
+def test_the_carry_constraint_jacobian_is_the_derivative_of_its_function():
+    import pinocchio as pin
+
+    from bpfps.benchmarks.carry import relative_pose_constraint
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    robot = scenario.robot
+    relative = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.1), np.array([0.1, -0.5, 0.05]))
+    fixed = scenario.full_configuration("start")
+    constraint, jacobian = relative_pose_constraint(
+        robot, "both", ("main_flange", "slave_flange"), relative, fixed
+    )
+    x = fixed[robot.group("both").q_indices] + 0.1
+    h = 1e-6
+    numeric = np.stack(
+        [(constraint(x + h * e) - constraint(x - h * e)) / (2 * h) for e in np.eye(12)], axis=1
+    )
+    np.testing.assert_allclose(jacobian(x), numeric, atol=1e-7)
+
+
+@needs_ompl
+def test_bench_carry_puts_ompl_projected_beside_the_closed_chain():
+    from bpfps.benchmarks.carry import main
+
+    report = main(runs=1, time_s=20.0)
+    ours, theirs = report.splitlines()[-2:]
+    assert ours.startswith("| ours") and "| 1/1 |" in ours
+    assert theirs.startswith("| OMPL ProjectedStateSpace")

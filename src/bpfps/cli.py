@@ -204,6 +204,13 @@ def _cmd_bench_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_carry(args: argparse.Namespace) -> int:
+    from bpfps.benchmarks.carry import main
+
+    print(main(task=args.task, runs=args.runs, seed=args.seed, time_s=args.time))
+    return 0
+
+
 def _cmd_bench_table6(args: argparse.Namespace) -> int:
     from bpfps.experiments.table6 import format_table6, run_table6
 
@@ -441,6 +448,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time", type=_positive, default=5.0, help="time cap per run, s (5)")
     p.add_argument("--rrtstar-time", type=_positive, default=1.0, help="RRT* budget, s (1)")
     p.set_defaults(func=_cmd_bench_compare)
+    p = bsub.add_parser(
+        "carry", help="a two-handed carry: our closed chain beside OMPL's ProjectedStateSpace"
+    )
+    p.add_argument("--task", default="puma-box-carry", help="a task with a two-handed carry")
+    p.add_argument("--runs", type=_runs, default=10, help="seeded runs (10)")
+    p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the first run (0)")
+    p.add_argument("--time", type=_positive, default=10.0, help="OMPL's cap per run, s (10)")
+    p.set_defaults(func=_cmd_bench_carry)
     p = bsub.add_parser("table6", help="E3, paper Table 6: both arms, prioritised, every planner")
     p.add_argument("--runs", type=_runs, default=20, help="seeded runs per planner (20)")
     p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the first run (0)")

@@ -166,6 +166,87 @@ def plan_ompl(
     )
 
 
+def plan_ompl_projected(
+    lower: np.ndarray,
+    upper: np.ndarray,
+    is_valid: Callable[[np.ndarray], bool],
+    start: np.ndarray,
+    goal: np.ndarray,
+    constraint: Callable[[np.ndarray], np.ndarray],
+    jacobian: Callable[[np.ndarray], np.ndarray],
+    codimension: int,
+    time_s: float = 10.0,
+    delta: float = 0.05,
+    seed: int = 0,
+    tolerance: float = 1e-4,
+    simplify: bool = True,
+) -> BaselineResult:
+    """Plan on a constraint manifold with OMPL's ``ProjectedStateSpace`` and RRT-Connect
+    (OMPL's constrained planning: states projected onto ``constraint(x) = 0`` by Newton
+    steps on ``jacobian``, motions checked along the discrete geodesic every ``delta``),
+    then simplify (which keeps the path on the manifold). ``extra["interpolated"]``: the
+    solution interpolated along the manifold (OMPL's ``interpolate``).
+
+    Raises:
+        OptionError: OMPL missing.
+    """
+    ob, og, ou = _require_ompl()
+    ou.RNG.setSeed(int(seed) + 1)
+    dim = len(lower)
+
+    class _Constraint(ob.Constraint):
+        def __init__(self) -> None:
+            super().__init__(dim, codimension, tolerance)
+
+        def function(self, x, out) -> None:
+            out[:] = constraint(x)  # in place: a rebound ``out`` is silently ignored
+
+        def jacobian(self, x, out) -> None:
+            out[:, :] = jacobian(x)
+
+    t0 = time.perf_counter()
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    projected = ob.ProjectedStateSpace(space, _Constraint())
+    info = ob.ConstrainedSpaceInformation(projected)
+    setup = og.SimpleSetup(info)
+    counter = [0]
+    setup.setStateValidityChecker(_callback(is_valid, dim, counter))
+    projected.setDelta(delta)  # last: it sets the motion-check resolution too
+    a, b = projected.allocState(), projected.allocState()
+    a.copy([float(v) for v in start])
+    b.copy([float(v) for v in goal])
+    setup.setStartAndGoalStates(a, b)
+    setup.setPlanner(og.RRTConnect(info))
+    setup.setup()
+    status = setup.solve(float(time_s))
+    plan_time = setup.getLastPlanComputationTime()
+    solved = bool(setup.haveExactSolutionPath())
+
+    def states(path) -> np.ndarray:
+        return np.array([[s[i] for i in range(dim)] for s in path.getStates()])
+
+    raw = states(setup.getSolutionPath()) if solved else np.empty((0, dim))
+    path, simplify_time = raw, 0.0
+    if solved and simplify:
+        setup.simplifySolution()
+        simplify_time = setup.getLastSimplificationTime()
+        path = states(setup.getSolutionPath())
+    total = time.perf_counter() - t0
+    extra = {}
+    if solved:
+        solution = setup.getSolutionPath()
+        solution.interpolate()
+        extra["interpolated"] = states(solution)
+    return BaselineResult(
+        solved, path, raw, plan_time, simplify_time, total, counter[0], status.asString(), extra
+    )
+
+
 class _LimitsModel:
     """The part of a pinocchio.Model that pyroboplan's RRT planner uses: limits, data."""
 

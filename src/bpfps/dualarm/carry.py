@@ -60,7 +60,9 @@ class ClosedChain:
         scene: the scene (the object attached to the leader's flange, with both hands'
             links allowed).
         leader, follower: the arms' groups (``main``, ``slave``).
-        relative: the follower's flange in the leader's flange frame.
+        frames: the leader's and the follower's held frames (their flanges).
+        both: the group of both arms' joints (``both``).
+        relative: the follower's frame in the leader's.
         fixed: full configuration (the follower's part is its reference: the branch kept).
         step_rad: leader sub-step of a checked motion, rad.
     """
@@ -70,6 +72,8 @@ class ClosedChain:
         scene: Scene,
         leader: str,
         follower: str,
+        frames: tuple[str, str],
+        both: str,
         relative: pin.SE3,
         fixed: np.ndarray,
         step_rad: float = STEP_RAD,
@@ -84,13 +88,11 @@ class ClosedChain:
         self.reference = self.fixed[self.follower.q_indices].copy()
         self.step = float(step_rad)
         self.model, self.data = robot.model, robot.model.createData()
-        self.leader_frame = robot.tip_frames(leader)[0][1]
-        self.follower_frame = robot.tip_frames(follower)[0][1]
+        self.leader_frame, self.follower_frame = frames
         self.lf = self.model.getFrameId(self.leader_frame)
         self.ff = self.model.getFrameId(self.follower_frame)
-        both = robot.group("both")
-        self.both = both
-        self.checker = scene.checker("both", fixed=self.fixed)
+        self.both = robot.group(both)
+        self.checker = scene.checker(both, fixed=self.fixed)
         self.queries = 0
         self.capabilities = Capabilities()
         # the leader's flange ∘ the relative pose (where the follower's must be), and the
@@ -315,6 +317,8 @@ def plan_carry(
     scene: Scene,
     leader: str,
     follower: str,
+    frames: tuple[str, str],
+    both: str,
     start: np.ndarray,
     target: pin.SE3,
     grasp: pin.SE3,
@@ -326,6 +330,8 @@ def plan_carry(
     Args:
         scene: the scene, the object attached to the leader's flange.
         leader, follower: the holding arms.
+        frames: the frames that hold it (the leader's, the follower's).
+        both: the group of both arms' joints.
         start: full configuration, both holding.
         target: the object's goal pose in the world.
         grasp: the object in the leader's flange frame.
@@ -340,10 +346,9 @@ def plan_carry(
     robot = scene.robot
     model, data = robot.model, robot.model.createData()
     pin.framesForwardKinematics(model, data, start)
-    lf = robot.tip_frames(leader)[0][1]
-    ff = robot.tip_frames(follower)[0][1]
+    lf, ff = frames
     relative = data.oMf[model.getFrameId(lf)].inverse() * data.oMf[model.getFrameId(ff)]
-    chain = ClosedChain(scene, leader, follower, relative, start)
+    chain = ClosedChain(scene, leader, follower, frames, both, relative, start)
     g = chain.leader
     q0 = start[g.q_indices]
     if not chain.is_valid(q0):
@@ -375,22 +380,40 @@ def plan_carry(
     return CarryResult(None, (0.0, 0.0), None, time.perf_counter() - t0, message)
 
 
-def carry_segment(run, name: str, to: pin.SE3) -> None:
-    """The two-handed carry step of a task (:mod:`bpfps.dualarm.task`)."""
+def carry_segment(run, name: str, group: str, to: pin.SE3) -> None:
+    """The two-handed carry step of a task (:mod:`bpfps.dualarm.task`): ``group`` holds
+    exactly the two holding arms' joints."""
     from bpfps.dualarm.replay import Motion, replay
     from bpfps.dualarm.task import _Failed
     from bpfps.trajectory import group_limits, parameterize
 
     leader, follower = run.holders[0], run.holders[1]
-    result = plan_carry(run.scene, leader.arm, follower.arm, run.q, to, leader.grasp, run.gen)
+    robot = run.robot
+    joints = set(robot.group(leader.arm).joint_ids) | set(robot.group(follower.arm).joint_ids)
+    if set(robot.group(group).joint_ids) != joints:
+        raise _Failed(
+            f"{name}: group {group!r} is not made of {leader.arm} and {follower.arm}, the "
+            "arms that hold the object"
+        )
+    result = plan_carry(
+        run.scene,
+        leader.arm,
+        follower.arm,
+        (leader.frame, follower.frame),
+        group,
+        run.q,
+        to,
+        leader.grasp,
+        run.gen,
+    )
     if not result.success:
         raise _Failed(f"{name}: {result.message}")
-    vmax, amax = group_limits(run.robot, "both")
-    motion = Motion(run.scene, {"both": parameterize(result.path, vmax, amax)}, run.q)
+    vmax, amax = group_limits(robot, group)
+    motion = Motion(run.scene, {group: parameterize(result.path, vmax, amax)}, run.q)
     check = replay(motion, run.replay_step_s)
     figures = {
         "seconds": result.planning_s,
         "relative_error_bound_m": result.relative_error_bound[0],
         "relative_error_bound_rad": result.relative_error_bound[1],
     }
-    run.record(name, "carry", "both", motion, check, figures)
+    run.record(name, "carry", group, motion, check, figures)

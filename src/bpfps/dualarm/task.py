@@ -117,6 +117,7 @@ class Step:
 
     kind: str
     arm: str
+    frame: str = ""
     grasp: pin.SE3 | None = None
     to: pin.SE3 | None = None
     approach_m: float = APPROACH_M
@@ -280,7 +281,9 @@ class TaskPlan:
         message: what was done, or which segment failed and why.
         segments: the motions, in order, on one clock.
         events: attach, handover, release and detach, with their times.
-        timings_s: ``planning`` (every segment's planning, moves and checks) and ``total``.
+        timings_s: ``total``: the whole call, s.
+        final: the configuration the task ends in (where it stopped, when it failed).
+        holders: the hands that hold the object at the end.
     """
 
     task: Task
@@ -290,6 +293,7 @@ class TaskPlan:
     events: list[TaskEvent] = field(default_factory=list)
     timings_s: dict[str, float] = field(default_factory=dict)
     final: np.ndarray | None = None
+    holders: tuple[Hold, ...] = ()
 
     @property
     def motion(self) -> TaskMotion:
@@ -415,7 +419,7 @@ _STEP_KEYS = {
     "place": {"to"},
     "home": set(),
 }
-_OPTIONAL = {"approach_m", "allowed"}
+_OPTIONAL = {"approach_m", "allowed", "frame"}
 
 
 def _step(entry: object, k: int, robot, where: str) -> Step:
@@ -436,10 +440,25 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
     if missing:
         raise ModelFileError(where, f"{what} ({kind}) needs {', '.join(sorted(missing))}")
     arm = entry.get("arm")
-    arms = ["main", "slave"]
-    valid = arms + (["both"] if kind in ("carry", "home") else [])
-    if arm not in valid or arm not in robot.groups:
-        raise ModelFileError(where, f"{what}.arm is {arm!r}; allowed: {', '.join(valid)}")
+    if not isinstance(arm, str) or arm not in robot.groups:
+        groups = ", ".join(g for g in robot.groups if g != "all")
+        raise ModelFileError(where, f"{what}.arm is {arm!r}; the robot's groups: {groups}")
+    tips = robot.tip_frames(arm)
+    hand = kind not in ("home",) and not (kind == "carry" and len(tips) > 1)
+    frame = entry.get("frame")
+    if frame is None and hand:
+        if len(tips) != 1:
+            raise ModelFileError(
+                where, f"{what} ({kind}): group {arm!r} has {len(tips)} tips; name the frame"
+            )
+        frame = tips[0][1]
+    if frame is not None:
+        model = robot.model
+        if not isinstance(frame, str) or not model.existFrame(frame):
+            raise ModelFileError(where, f"{what}.frame: no frame {frame!r} on the robot")
+        moved = model.supports[model.frames[model.getFrameId(frame)].parentJoint]
+        if not set(moved) & set(robot.group(arm).joint_ids):
+            raise ModelFileError(where, f"{what}.frame: group {arm!r} does not move {frame!r}")
     approach = entry.get("approach_m", APPROACH_M)
     if (
         isinstance(approach, bool)
@@ -453,7 +472,7 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
         )
     allowed = entry.get("allowed")
     if allowed is None:
-        allowed = _hand_links(robot, arm) if arm != "both" else ()
+        allowed = _hand_links(robot, frame) if frame else ()
     if not isinstance(allowed, list | tuple) or not all(isinstance(a, str) for a in allowed):
         raise ModelFileError(where, f"{what}.allowed must be a list of link names")
     links = {f.name for f in robot.model.frames}
@@ -463,6 +482,7 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
     return Step(
         kind,
         arm,
+        frame or "",
         grasp=_pose(entry["grasp"], where, f"{what}.grasp") if "grasp" in entry else None,
         to=_pose(entry["to"], where, f"{what}.to") if "to" in entry else None,
         approach_m=float(approach),
@@ -490,11 +510,10 @@ def _pose(entry: object, where: str, what: str) -> pin.SE3:
     return pin.SE3(rotation, np.asarray(position, dtype=np.float64))
 
 
-def _hand_links(robot, arm: str) -> tuple[str, ...]:
-    """The links of the arm's last joint (those that carry its flange)."""
+def _hand_links(robot, frame: str) -> tuple[str, ...]:
+    """The links on the joint that carries ``frame`` (the hand's)."""
     model = robot.model
-    flange = robot.tip_frames(arm)[0][1]
-    joint = model.frames[model.getFrameId(flange)].parentJoint
+    joint = model.frames[model.getFrameId(frame)].parentJoint
     names = {
         model.frames[g.parentFrame].name
         for g in robot.collision_model.geometryObjects
@@ -529,9 +548,6 @@ class _Run:
         self.replay_step_s = replay_step_s
         self.data = self.robot.model.createData()
         self.place(())
-
-    def flange(self, arm: str) -> str:
-        return self.robot.tip_frames(arm)[0][1]
 
     def pose_of(self, frame: str, q: np.ndarray | None = None) -> pin.SE3:
         model = self.robot.model
@@ -605,12 +621,10 @@ class _Run:
         figures = {"seconds": time.perf_counter() - t0}
         self.record(name, "free", arm, result.motion, result.replay, figures)
 
-    def straight(self, name: str, arm: str, end: pin.SE3) -> None:
-        """A straight move of ``arm``'s flange to ``end`` (certified, deviation bounded)."""
+    def straight(self, name: str, arm: str, frame: str, end: pin.SE3) -> None:
+        """A straight move of ``arm``'s ``frame`` to ``end`` (certified, deviation bounded)."""
         g = self.robot.group(arm)
-        move = cartesian_move(
-            self.scene, arm, self.q[g.q_indices], {self.flange(arm): end}, fixed=self.q
-        )
+        move = cartesian_move(self.scene, arm, self.q[g.q_indices], {frame: end}, fixed=self.q)
         if not move.complete:
             raise _Failed(
                 f"{name}: the straight move stopped at {100 * move.fraction:.0f} % "
@@ -627,10 +641,9 @@ class _Run:
         figures = {"seconds": time.perf_counter() - t0, "deviation_bound_m": deviation}
         self.record(name, "straight", arm, motion, check, figures)
 
-    def target(self, arm: str, flange_pose: pin.SE3) -> PoseTarget:
-        return PoseTarget(
-            self.flange(arm), flange_pose.translation.copy(), flange_pose.rotation.copy()
-        )
+    @staticmethod
+    def target(frame: str, pose: pin.SE3) -> PoseTarget:
+        return PoseTarget(frame, pose.translation.copy(), pose.rotation.copy())
 
 
 def _back(pose: pin.SE3, distance: float) -> pin.SE3:
@@ -648,11 +661,12 @@ def _via(
     free_name: str,
     line_name: str,
     arm: str,
+    frame: str,
     end: pin.SE3,
     before: pin.SE3,
     allowed: tuple[str, ...],
 ) -> None:
-    """A free motion to ``before``, then a straight one to ``end`` (the flange's poses),
+    """A free motion to ``before``, then a straight one to ``end`` (``frame``'s poses),
     with ``allowed`` links exempt from the object's pairs on the straight part.
 
     The straight part is found first, backwards: from each configuration that puts the
@@ -663,7 +677,7 @@ def _via(
     g = run.robot.group(arm)
     run.place(allowed)
     goals = solve_ik(
-        run.scene, arm, run.target(arm, end), start=run.q[g.q_indices], fixed=run.q, rng=run.gen
+        run.scene, arm, run.target(frame, end), start=run.q[g.q_indices], fixed=run.q, rng=run.gen
     )
     if not goals:
         raise _Failed(
@@ -673,9 +687,7 @@ def _via(
     for q_end in goals.configurations[:VIA_GOALS]:
         fixed = run.q.copy()
         fixed[g.q_indices] = q_end
-        back = cartesian_move(
-            run.scene, arm, q_end, {run.flange(arm): before}, fixed=fixed, whole=True
-        )
+        back = cartesian_move(run.scene, arm, q_end, {frame: before}, fixed=fixed, whole=True)
         if not back.complete:
             why = (
                 f"the straight move got {100 * back.fraction:.0f} % of the way "
@@ -724,11 +736,12 @@ def _take(run: _Run, step: Step, name: str, kind: str) -> None:
         f"{name}: to the pre-grasp pose",
         f"{name}: approach",
         step.arm,
+        step.frame,
         flange,
         _back(flange, step.approach_m),
         step.allowed,
     )  # the approaching hand may touch it
-    run.holders = (*run.holders, Hold(step.arm, run.flange(step.arm), step.grasp, step.allowed))
+    run.holders = (*run.holders, Hold(step.arm, step.frame, step.grasp, step.allowed))
     run.rest = None
     run.event(kind, step.arm)
     run.place(())
@@ -742,7 +755,8 @@ def _let_go(run: _Run, arm: str, name: str, retreat: float) -> None:
     run.holders = tuple(h for h in run.holders if h.arm != arm)
     run.event("release", arm)
     run.place(hold.allowed)  # it leaves the object's surface
-    run.straight(f"{name}: {arm} retreats", arm, _back(run.pose_of(hold.frame), retreat))
+    back = _back(run.pose_of(hold.frame), retreat)
+    run.straight(f"{name}: {arm} retreats", arm, hold.frame, back)
     run.place(())
 
 
@@ -761,20 +775,20 @@ def _run_step(run: _Run, step: Step) -> None:
     elif step.kind == "release":
         _let_go(run, step.arm, name, step.approach_m)
     elif step.kind == "carry":
-        if step.arm == "both":
+        if not step.frame:  # a group of two hands: both hold
             from bpfps.dualarm.carry import carry_segment
 
             if len(run.holders) != 2:
                 raise _Failed(f"{name}: a two-handed carry needs both hands holding")
-            carry_segment(run, name, step.to)
+            carry_segment(run, name, step.arm, step.to)
         else:
             hold = _holder(run, step.arm)
             if len(run.holders) > 1:
-                raise _Failed(f'{name}: both hands hold; carry with arm = "both"')
+                raise _Failed(f"{name}: both hands hold; carry with the group of both")
             run.free(
                 f"{name}: to the pose",
                 step.arm,
-                run.target(step.arm, step.to * hold.grasp.inverse()),
+                run.target(hold.frame, step.to * hold.grasp.inverse()),
             )
     elif step.kind == "place":
         hold = _holder(run, step.arm)
@@ -786,6 +800,7 @@ def _run_step(run: _Run, step: Step) -> None:
             f"{name}: above the place",
             f"{name}: down",
             step.arm,
+            hold.frame,
             flange,
             _up(flange, step.approach_m),
             (),
@@ -793,7 +808,8 @@ def _run_step(run: _Run, step: Step) -> None:
         run.holders, run.rest = (), run.object_pose()
         run.event("detach", step.arm)
         run.place(hold.allowed)
-        run.straight(f"{name}: retreat", step.arm, _back(run.pose_of(hold.frame), step.approach_m))
+        back = _back(run.pose_of(hold.frame), step.approach_m)
+        run.straight(f"{name}: retreat", step.arm, hold.frame, back)
         run.place(())
     elif step.kind == "home":
         start = run.task.scenario.full_configuration("start")
@@ -828,7 +844,9 @@ def plan_task(task: Task, rng: RngLike = None, replay_step_s: float = REPLAY_STE
     except _Failed as exc:
         solved, message = False, str(exc)
     total = time.perf_counter() - t_start
-    plan = TaskPlan(task, solved, message, run.segments, run.events, {"total": total}, run.q)
+    plan = TaskPlan(
+        task, solved, message, run.segments, run.events, {"total": total}, run.q, run.holders
+    )
     if solved:
         plan.message = (
             f"{len(task.steps)} steps, {len(run.segments)} segments, motion "
