@@ -18,6 +18,7 @@ from bpfps.errors import ModelFileError
 
 HANDOVER = "puma-handover"
 CARRY = "puma-box-carry"
+MESHES = "baxter-handover"
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,22 @@ def _pose(plan, t: float) -> pin.SE3:
 
 
 def test_the_shipped_tasks_are_listed():
-    assert {HANDOVER, CARRY} <= set(shipped_tasks())
+    assert {HANDOVER, CARRY, MESHES} <= set(shipped_tasks())
+
+
+def test_a_handover_between_the_arms_of_a_mesh_robot_is_free_under_our_own_check():
+    """Baxter (example-robot-data's meshes as convex hulls), numeric inverse kinematics:
+    the same steps as the PUMA's, checked independently at 50 ms (Coal on the hulls)."""
+    plan = plan_task(load_task(MESHES), rng=1)
+    assert plan.solved, plan.message
+    assert [(e.kind, e.arm) for e in plan.events] == [
+        ("attach", "left_arm"),
+        ("handover", "right_arm"),
+        ("release", "left_arm"),
+        ("detach", "right_arm"),
+    ]
+    least, pair = _independent_clearance(plan, 0.05)
+    assert least > 0.0, f"contact {pair} at {least * 1e3:.2f} mm"
 
 
 def test_the_handover_is_solved_with_its_events_in_order(handover):
