@@ -43,7 +43,7 @@ def test_a_written_plan_validates_against_the_plan_schema(tmp_path):
     assert main(["plan", "paper-table5", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "plan.json").read_text())
     jsonschema.validate(data, plan_schema())
-    data["version"] = 2
+    data["version"] = 3  # a newer version than this bpfps reads
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(data, plan_schema())
     (tmp_path / "plan.json").write_text(json.dumps(data))

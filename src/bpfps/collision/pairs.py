@@ -352,7 +352,7 @@ def body_reach(
         if not supports[b]:
             continue
         if g.parentJoint not in chains:
-            chains[g.parentJoint] = _chain_terms(model, g.parentJoint)
+            chains[g.parentJoint] = _chain_terms_cached(model, g.parentJoint)
         extent = float(np.linalg.norm(g.placement.translation)) + shape_extent(g.geometry)
         for column, axis, above in chains[g.parentJoint]:
             if axis is None:  # prismatic
@@ -364,6 +364,23 @@ def body_reach(
             else:
                 reach[b, column] = _perp(g.placement.translation, axis) + shape_extent(g.geometry)
     return reach
+
+
+def _chain_terms_cached(model: pin.Model, joint: int) -> list:
+    """:func:`_chain_terms`, kept on the model object under the joint and the joint ranges
+    (a prismatic joint's travel enters the bound; a scenario widens ranges in place): the
+    robot's model serves every replay of its scenes, a checker's reduced model its pair
+    classes and its tables."""
+    cache = getattr(model, "_bpfps_chain_terms", None)
+    if cache is None:
+        cache = {}
+        model._bpfps_chain_terms = cache
+    key = (joint, model.lowerPositionLimit.tobytes(), model.upperPositionLimit.tobytes())
+    if key not in cache:
+        if len(cache) > 1024:  # ranges changed again and again: start over
+            cache.clear()
+        cache[key] = _chain_terms(model, joint)
+    return cache[key]
 
 
 def _chain_terms(model: pin.Model, joint: int) -> list[tuple[int, np.ndarray | None, float | None]]:

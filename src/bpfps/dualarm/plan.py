@@ -341,14 +341,14 @@ def plan_group(
         full[which] = f
     timings = {"setup": 0.0, "planning": 0.0, "parameterization": 0.0, "validation": 0.0}
     result = DualPlan(DualStatus.SOLVED, "", "single", timings_s=timings)
-    # the checkers first (cached by the scene): pair classes, culling, bounding bodies and
-    # compiled warm-up are set-up, not planning (0.5 s for Baxter's 679 pairs)
-    everything = _timed(result, "setup", scene.checker, "all")
-    _timed(result, "setup", scene.checker, group, fixed=base)
+    # the checker first (cached by the scene): pair classes, culling, bounding bodies and
+    # compiled warm-up are set-up, not planning (0.5 s for Baxter's 679 pairs). It checks
+    # every pair the group moves and, once, those it cannot: the whole robot's validity
+    checker = _timed(result, "setup", scene.checker, group, fixed=base)
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
-        if everything.is_valid(full[which]):  # the kernel's answer; Coal only to name a pair
+        if checker.is_valid(full[which][g.q_indices]):  # the kernel's answer
             continue
-        closest = everything.closest(full[which])
+        closest = scene.checker("all").closest(full[which])  # Coal, to name the pair
         if closest.clearance_m <= 0.0:
             result.status = status
             result.message = (
