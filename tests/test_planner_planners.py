@@ -157,3 +157,38 @@ def test_bpfps_with_obstacle_repulsion_solves_e2(e2) -> None:
     assert sum(r.success for r in results) >= 19
     for r in results:
         assert not path_collides_sampled(r.path, centres, radii, 0.1)
+
+
+@pytest.mark.parametrize("name", ["BPFPS-RRT", "RRT-Connect", "G-RRT", "GBI-RRT", "VT-RRT"])
+def test_every_planner_reaches_one_goal_of_a_goal_set(name):
+    """A goal set: the first goal walled in (unreachable), the others free; every planner
+    ends at one of the free ones, and an invalid goal of the set is dropped, not fatal."""
+    from bpfps.jointspace import arm_problem, joint_space_planners
+    from bpfps.planner import plan
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    scene = scenario.scene
+    start, goal, fixed = scenario.endpoints("main")
+    checker = scene.checker("main", fixed=fixed)
+    rng = np.random.default_rng(3)
+    free = []
+    while len(free) < 3:
+        q = rng.uniform(checker.group.lower, checker.group.upper)
+        if checker.is_valid(q):
+            free.append(q)
+    blocked = None
+    while blocked is None:  # a configuration in contact: invalid
+        q = rng.uniform(checker.group.lower, checker.group.upper)
+        if not checker.is_valid(q):
+            blocked = q
+    goals = np.array([blocked, *free])
+    problem = arm_problem(scene, "main", start, goals, fixed)
+    assert len(problem.goals) == 4
+    options = joint_space_planners(max_time_s=5.0)[name]
+    result = plan(problem, options, rng=0)
+    assert result.success, result.status
+    end = result.path[-1]
+    assert min(np.abs(end - g).max() for g in free) < 1e-12
+    for a, b in zip(result.path[:-1], result.path[1:], strict=True):
+        assert checker.check_motion(a, b)

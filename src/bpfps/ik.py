@@ -480,12 +480,11 @@ class PosePlan:
     """A plan of one group to a pose target.
 
     Attributes:
-        plan: the :class:`~bpfps.jointspace.ArmPlan` to the goal reached (the last one
-            tried when none was).
+        plan: the :class:`~bpfps.jointspace.ArmPlan` (None: the goal set was empty).
         goals: the goal set the target gave.
         goal_index: which of ``goals.configurations`` the plan reaches (-1: none).
         pose_error: (6,) the reached goal's pose error (see :meth:`PoseTarget.error`).
-        tried: how many goals were planned to.
+        tried: how many goals rooted the goal tree.
     """
 
     plan: object
@@ -512,11 +511,9 @@ def plan_to_pose(
     recheck_resolution: float | None = None,
 ) -> PosePlan:
     """Plan ``group`` from ``start`` to any configuration that puts ``target.frame`` at the
-    target: the goal set of :func:`solve_ik`, tried nearest first, up to ``max_goals`` of
-    them, each a whole :func:`~bpfps.jointspace.plan_arm` call (its own time cap).
-
-    This plans to the goals one after the other; it is not yet a goal tree rooted at them
-    all at once.
+    target: one :func:`~bpfps.jointspace.plan_arm` call whose goal tree is rooted at the
+    ``max_goals`` solutions of :func:`solve_ik` nearest the start (the goal set); the path
+    ends at the one it reaches first, which ``goal_index`` names.
 
     Raises:
         OptionError: ``max_goals`` below 1; see :func:`solve_ik` and ``plan_arm``.
@@ -528,20 +525,22 @@ def plan_to_pose(
     gen = make_rng(rng)
     goals = solve_ik(scene, group, target, start=start, fixed=fixed, seeds=seeds, rng=gen)
     result = PosePlan(plan=None, goals=goals)
-    for k, goal in enumerate(goals.configurations[:max_goals]):
-        result.plan = plan_arm(
-            scene,
-            group,
-            start,
-            goal,
-            options,
-            rng=gen,
-            fixed=fixed,
-            recheck_resolution=recheck_resolution,
-        )
-        result.tried = k + 1
-        if result.plan.result.success:
-            result.goal_index = k
-            result.pose_error = goals.errors[k]
-            break
+    if not goals:
+        return result
+    chosen = goals.configurations[:max_goals]
+    result.plan = plan_arm(
+        scene,
+        group,
+        start,
+        chosen,
+        options,
+        rng=gen,
+        fixed=fixed,
+        recheck_resolution=recheck_resolution,
+    )
+    result.tried = len(chosen)
+    if result.plan.result.success:
+        end = result.plan.result.path[-1]
+        result.goal_index = int(np.argmin(np.abs(chosen - end).max(axis=1)))
+        result.pose_error = goals.errors[result.goal_index]
     return result

@@ -271,7 +271,8 @@ def arm_problem(
     backend: Backend = "auto",
     ignore: tuple[str, ...] = (),
 ) -> Problem:
-    """The planning problem of moving ``group`` from ``start`` to ``goal`` (rad).
+    """The planning problem of moving ``group`` from ``start`` to ``goal`` (rad); ``goal``
+    may be a goal set, shape (k, dof): reaching any of them solves it.
 
     Raises:
         UnknownNameError: unknown group.
@@ -280,8 +281,25 @@ def arm_problem(
     """
     checker = scene.checker(group, fixed=fixed, backend=backend, ignore=ignore)
     start = checker.group.check(start, "start")
-    goal = checker.group.check(goal, "goal")
-    return Problem(joint_space(checker), checker, start, goal, field=WitnessRepulsion(checker))
+    goals = _goal_rows(goal)
+    first = checker.group.check(goals[0], "goal")
+    more = [checker.group.check(g, f"goal {k + 1}") for k, g in enumerate(goals[1:], 1)]
+    return Problem(
+        joint_space(checker),
+        checker,
+        start,
+        first,
+        field=WitnessRepulsion(checker),
+        more_goals=np.array(more).reshape(-1, checker.group.size),
+    )
+
+
+def _goal_rows(goal: object) -> list:
+    """A goal (dof,) or a goal set (k, dof) as a list of rows (checked by the caller)."""
+    array = np.asarray(goal, dtype=object)
+    if array.ndim == 2 and array.shape[0] >= 1:
+        return list(np.asarray(goal, dtype=np.float64))
+    return [goal]
 
 
 def member_blocks(robot: RobotModel, group: str) -> list[np.ndarray] | None:
@@ -411,7 +429,9 @@ def plan_arm(
     Args:
         scene: the scene (obstacles, margin).
         group: joint group name (``main``, ``slave``, ``both``).
-        start, goal: group configurations, rad.
+        start, goal: group configurations, rad; ``goal`` may be a goal set (k, dof), e.g.
+            a pose's inverse kinematics solutions: the goal tree is rooted at each of them
+            and the path ends at the one reached (``result.path[-1]``).
         options: the planner's options (their type picks the planner; lengths in rad);
             None: :func:`default_options`.
         rng: ``numpy.random.Generator``, seed or None.
@@ -451,7 +471,12 @@ def plan_arm(
     if options is None:
         options = default_options(joints=size)
     blocks = member_blocks(scene.robot, checker.group.name)
-    if blocks is not None and (staged is True or (staged == "auto" and size > MANY_JOINTS)):
+    many = len(problem.more_goals) > 0  # a goal set: one search rooted at all of them
+    if (
+        blocks is not None
+        and not many
+        and (staged is True or (staged == "auto" and size > MANY_JOINTS))
+    ):
         result = plan_staged(problem, options, blocks, rng)
     else:
         result = plan(problem, options, rng)

@@ -300,9 +300,10 @@ def plan_group(
 ) -> DualPlan:
     """One joint group of any robot planned, time-parameterised and replay-validated, as
     :func:`plan_dual` does for two arms (mode ``"single"``; limits from
-    :func:`bpfps.trajectory.group_limits`). ``goal`` may be a :class:`~bpfps.ik.PoseTarget`:
-    its goal set is planned to nearest first, up to :data:`POSE_GOALS` goals
-    (``DualPlan.goals`` says which was reached).
+    :func:`bpfps.trajectory.group_limits`). ``goal`` may be a goal set (k, dof): one goal
+    tree rooted at each valid one, the path ending at the one reached; or a
+    :class:`~bpfps.ik.PoseTarget`: its goal set (the :data:`GOAL_SET` solutions nearest the
+    start) planned so, ``DualPlan.goals`` saying which was reached.
 
     Returns:
         A :class:`DualPlan` whose ``arms`` and ``trajectories`` hold ``group``.
@@ -320,20 +321,28 @@ def plan_group(
         gen = make_rng(rng)
         q0 = g.check(start, f"{group} start")
         found = solve_ik(scene, group, goal, start=q0, fixed=base, seeds=POSE_SEEDS, rng=gen)
-        last = None
-        chosen = zip(found.configurations[:POSE_GOALS], found.errors, strict=False)
-        for k, (q, err) in enumerate(chosen):
-            last = plan_group(
-                scene, group, q0, q, base, options, gen, replay_step_s, replay_max_step_rad
-            )
-            last.goals[group] = _reached(goal, q, err, k, len(found))
-            if last.success:
-                break
-        if last is None:
+        if not found:
             why = f"no goal for {group}: {found.reason} ({found.detail})"
-            last = DualPlan(DualStatus.INVALID_GOAL, why, "single")
-        last.timings_s["total"] = time.perf_counter() - t_start
-        return last
+            result = DualPlan(DualStatus.INVALID_GOAL, why, "single")
+            return _finish(result, t_start)
+        chosen = found.configurations[:GOAL_SET]
+        result = plan_group(
+            scene, group, q0, chosen, base, options, gen, replay_step_s, replay_max_step_rad
+        )
+        if result.arms.get(group) is not None and result.arms[group].success:
+            end = result.arms[group].path[-1]
+            k = int(np.argmin(np.abs(chosen - end).max(axis=1)))
+            result.goals[group] = _reached(goal, chosen[k], found.errors[k], k, len(found))
+        result.timings_s["total"] = time.perf_counter() - t_start
+        return result
+    goal_rows = np.asarray(goal, dtype=np.float64)
+    if goal_rows.ndim == 2:  # a goal set: one search rooted at every valid one
+        goals = [g.check(row, f"{group} goal {k}") for k, row in enumerate(goal_rows)]
+        if not goals:
+            raise OptionError("goal", "an empty goal set", "at least one configuration")
+        goal = goals[0]
+    else:
+        goals = None
     full = {}
     for which, q in (("start", start), ("goal", goal)):
         f = base.copy()
@@ -345,6 +354,11 @@ def plan_group(
     # compiled warm-up are set-up, not planning (0.5 s for Baxter's 679 pairs). It checks
     # every pair the group moves and, once, those it cannot: the whole robot's validity
     checker = _timed(result, "setup", scene.checker, group, fixed=base)
+    if goals is not None:  # the valid goals of the set; the first one's reason otherwise
+        valid = [q for q in goals if checker.is_valid(q)]
+        if valid:
+            goals = valid
+            full["goal"][g.q_indices] = valid[0]
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
         if checker.is_valid(full[which][g.q_indices]):  # the kernel's answer
             continue
@@ -365,7 +379,7 @@ def plan_group(
         scene,
         group,
         full["start"][g.q_indices],
-        full["goal"][g.q_indices],
+        full["goal"][g.q_indices] if goals is None else np.array(goals),
         options,
         rng,
         base,
@@ -390,6 +404,9 @@ def plan_group(
 
 #: Goals of each arm's goal set tried by :func:`plan_dual` for pose goals, nearest first.
 POSE_GOALS = 3
+#: Goals of a pose's goal set (nearest the start first) that root one goal tree
+#: (:func:`plan_group`; composite :func:`plan_dual`: pairs of them).
+GOAL_SET = 8
 #: IK seeds of a numeric goal set (the PUMA's closed form needs none).
 POSE_SEEDS = 32
 

@@ -93,8 +93,8 @@ APPROACH_M = 0.05
 MAX_TASK_BYTES = 1_000_000
 #: Most steps in a task.
 MAX_STEPS = 100
-#: A pose goal's configurations tried by a free motion, nearest first.
-POSE_GOALS = 3
+#: A pose goal's configurations that root a free motion's goal tree, nearest first.
+GOAL_SET = 8
 #: Configurations this far (rad) inside every joint range are tried first.
 LIMIT_MARGIN_RAD = 0.1
 #: Configurations of a pick's or a place's end pose tried for its straight line.
@@ -609,10 +609,10 @@ class _Run:
 
     def free(self, name: str, arm: str, goal) -> None:
         """A planned motion of ``arm`` (or a group) to a frame's pose (a
-        :class:`~bpfps.ik.PoseTarget`) or a configuration. A pose's goal set is tried
-        nearest first, those at least :data:`LIMIT_MARGIN_RAD` inside every joint range
-        before the others (what comes next, a retreat or a handover, needs room to move),
-        up to :data:`POSE_GOALS` of them."""
+        :class:`~bpfps.ik.PoseTarget`) or a configuration. A pose's goal set roots one
+        goal tree: the solutions at least :data:`LIMIT_MARGIN_RAD` inside every joint
+        range where there are any (what comes next, a retreat or a handover, needs room
+        to move), else all of them; nearest the start first, up to :data:`GOAL_SET`."""
         g = self.robot.group(arm)
         t0 = time.perf_counter()
         start = self.q[g.q_indices]
@@ -620,26 +620,21 @@ class _Run:
             found = solve_ik(self.scene, arm, goal, start=start, fixed=self.q, rng=self.gen)
             if not found:
                 raise _Failed(f"{name}: no goal for {arm}: {found.reason} ({found.detail})")
-            inside = [
-                bool(np.all(np.minimum(q - g.lower, g.upper - q) >= LIMIT_MARGIN_RAD))
+            roomy = [
+                q
                 for q in found.configurations
+                if np.all(np.minimum(q - g.lower, g.upper - q) >= LIMIT_MARGIN_RAD)
             ]
-            order = sorted(range(len(found)), key=lambda k: not inside[k])  # stable
-            goals = [found.configurations[k] for k in order[:POSE_GOALS]]
-        else:
-            goals = [goal]
-        for q_goal in goals:
-            result = plan_group(
-                self.scene,
-                arm,
-                start,
-                q_goal,
-                fixed=self.q,
-                rng=self.gen,
-                replay_step_s=self.replay_step_s,
-            )
-            if result.success:
-                break
+            goal = np.array(roomy or list(found.configurations))[:GOAL_SET]
+        result = plan_group(
+            self.scene,
+            arm,
+            start,
+            goal,
+            fixed=self.q,
+            rng=self.gen,
+            replay_step_s=self.replay_step_s,
+        )
         if not result.success:
             raise _Failed(f"{name}: {result.message}")
         figures = {"seconds": time.perf_counter() - t0}

@@ -52,6 +52,8 @@ class ArrayTree:
     False) and cut off a node whose edge then fails, with its subtree (:meth:`prune`): a cut
     node's row becomes NaN, which no nearest-neighbour query ever picks.
 
+    A goal tree may have several roots (a goal set): nodes added with parent -1.
+
     Args:
         root: the root state, shape (dim,).
         capacity: initial number of node slots (>= 1).
@@ -87,7 +89,7 @@ class ArrayTree:
         self.nodes[n] = q
         self.parents[n] = parent
         self.proven[n] = proven
-        self.careful[n] = self.careful[parent]
+        self.careful[n] = self.careful[parent] if parent >= 0 else False  # -1: a root
         self.n = n + 1
         return n
 
@@ -95,14 +97,14 @@ class ArrayTree:
         """Cut node ``i`` (not the root) and every node below it out of the tree; return
         how many. Their rows become NaN (parents come before children, so one pass finds
         them); their indices stay, so per-node data of the planners stay aligned."""
-        if i <= 0:
-            raise ValueError(f"node {i}: only a node other than the root can be pruned")
+        if i <= 0 or self.parents[i] < 0:
+            raise ValueError(f"node {i}: only a node other than a root can be pruned")
         n = self.n
         cut = np.zeros(n, dtype=np.bool_)
         cut[i] = True
         parents = self.parents
         for k in range(i + 1, n):
-            cut[k] = cut[parents[k]]
+            cut[k] = parents[k] >= 0 and cut[parents[k]]  # -1: another root
         self.nodes[:n][cut] = np.nan
         count = int(cut.sum())
         self.pruned += count

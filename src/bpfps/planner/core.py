@@ -182,6 +182,11 @@ class Problem:
 
     ``field`` is the clearance field of BPFPS-RRT's optional obstacle repulsion (None: the
     checker itself when it has ``repulsion``, else none).
+
+    ``more_goals`` (k, dim): further goal states (a goal *set*, e.g. the inverse
+    kinematics solutions of a pose): reaching any goal solves the query. Bidirectional
+    planners root their goal tree at every valid goal (each a root), one-tree planners
+    bias toward and connect to each; the path ends at the goal reached.
     """
 
     space: BoxSpace
@@ -189,12 +194,22 @@ class Problem:
     start: np.ndarray
     goal: np.ndarray
     field: ClearanceField | None = None
+    more_goals: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", self.space.check_state(self.start, "start"))
         object.__setattr__(self, "goal", self.space.check_state(self.goal, "goal"))
+        more = () if self.more_goals is None else self.more_goals
+        rows = [self.space.check_state(g, f"goal {k + 1}") for k, g in enumerate(more)]
+        value = np.array(rows).reshape(-1, self.space.dim)
+        object.__setattr__(self, "more_goals", value)
         if self.field is None and isinstance(self.checker, ClearanceField):
             object.__setattr__(self, "field", self.checker)
+
+    @property
+    def goals(self) -> np.ndarray:
+        """Every goal state, (1 + len(more_goals), dim): ``goal`` first."""
+        return np.vstack([self.goal[None], self.more_goals])
 
 
 class PlanStatus(enum.Enum):

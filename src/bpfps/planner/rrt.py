@@ -275,8 +275,8 @@ class _NodeSteps:
 
     __slots__ = ("factor", "least")
 
-    def __init__(self, least: float) -> None:
-        self.factor = [1.0]
+    def __init__(self, least: float, roots: int = 1) -> None:
+        self.factor = [1.0] * roots  # one per root (a goal set roots a tree at each)
         self.least = least
 
     def refused(self, i: int) -> None:
@@ -373,7 +373,17 @@ _NO_SHORTENING = _Shortening()
 class _Run:
     """Bookkeeping shared by all planners: clock, query counter, endpoint checks, result."""
 
-    __slots__ = ("checker", "deadline", "gen", "name", "problem", "q0", "shortening", "t0")
+    __slots__ = (
+        "checker",
+        "deadline",
+        "gen",
+        "goals",
+        "name",
+        "problem",
+        "q0",
+        "shortening",
+        "t0",
+    )
 
     def __init__(
         self,
@@ -391,13 +401,25 @@ class _Run:
         self.q0 = self.checker.queries
         self.gen = make_rng(rng)
         self.shortening = shortening
+        self.goals = problem.goals
 
     def endpoints(self) -> PlanResult | None:
+        """The start and the goals checked (the valid goals kept in :attr:`goals`); a
+        result when the start, or every goal, is invalid."""
         if not self.checker.is_valid(self.problem.start):
             return self.finish(PlanStatus.INVALID_START, None, [], 0, optimize=False)
-        if not self.checker.is_valid(self.problem.goal):
+        valid = [g for g in self.problem.goals if self.checker.is_valid(g)]
+        if not valid:
             return self.finish(PlanStatus.INVALID_GOAL, None, [], 0, optimize=False)
+        self.goals = np.array(valid)
         return None
+
+    def goal_tree(self, capacity: int) -> ArrayTree:
+        """A tree rooted at every valid goal (each root's parent is -1)."""
+        tree = ArrayTree(self.goals[0], capacity)
+        for goal in self.goals[1:]:
+            tree.add(goal, -1)
+        return tree
 
     def finish(
         self,
@@ -495,7 +517,7 @@ def _plan_single_tree(
         return early
     draws = _Draws(run.gen, problem.space.lower, problem.space.upper)
     extend = _Extend(problem.checker, step_rule)
-    goal = problem.goal
+    goals = run.goals
     tree = ArrayTree(problem.start, _capacity(max_iterations))
     steps = [step_of(problem.start)] if step_of is not None else []
     conn2 = connect_distance * connect_distance
@@ -507,7 +529,7 @@ def _plan_single_tree(
             break
         it += 1
         gamma, uniform = draws.next()
-        q_rand = goal if gamma < goal_probability else uniform
+        q_rand = goals[it % len(goals)] if gamma < goal_probability else uniform  # in turn
         i, d2 = tree.nearest(q_rand)
         if d2 == 0.0:
             continue
@@ -518,8 +540,10 @@ def _plan_single_tree(
         j = tree.add(q_new, i)
         if step_of is not None:
             steps.append(step_of(q_new))
-        dg = goal - q_new
-        dg2 = float(dg @ dg)
+        gaps = goals - q_new
+        dg2s = np.einsum("ij,ij->i", gaps, gaps)
+        nearest = int(np.argmin(dg2s))
+        goal, dg2 = goals[nearest], float(dg2s[nearest])
         if dg2 == 0.0:
             return run.finish(PlanStatus.SOLVED, tree.branch(j), [tree], it, optimize)
         if dg2 <= conn2 and problem.checker.check_motion(q_new, goal):
@@ -660,7 +684,8 @@ def _plan_bidirectional(
     lazy = _lazy(o.lazy_resolution, checker)
     extend = _Extend(checker, o.step_rule, lazy)
     cap = _capacity(o.max_iterations)
-    trees = [ArrayTree(problem.start, cap), ArrayTree(problem.goal, cap)]
+    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
+    roots = len(run.goals)  # the goal tree's first nodes
     delta = o.step_size
     conn = o.connect_distance if o.connect_distance is not None else delta
     conn2 = conn * conn
@@ -684,7 +709,7 @@ def _plan_bidirectional(
     failures = [np.zeros(cap, dtype=np.int64) for _ in trees] if o.node_failures else []
     stall = _Stall(o.stall_iterations, o.fallback_iterations)
     # adaptive step: each node's share of δ (see _NodeSteps)
-    steps = [_NodeSteps(o.min_step_fraction) for _ in trees] if o.adaptive_step else None
+    steps = [_NodeSteps(o.min_step_fraction, t.n) for t in trees] if o.adaptive_step else None
     # lazy trees: stuck later, and CONNECT at full steps (a refused lazy step costs a few
     # state checks, a short one a node and more CONNECT targets)
     stuck_min = STUCK_MIN if lazy is None else LAZY_STUCK_MIN
@@ -699,7 +724,7 @@ def _plan_bidirectional(
         a = trees[side]
         b = trees[1 - side]
         forward = side == 0
-        goal = b.nodes[0]
+        goal = b.nodes[it % roots] if forward else b.nodes[0]  # goals in turn
         gamma, uniform = draws.next()
         if use_rep:
             reps[side] = _fit(reps[side], a.nodes.shape[0], np.nan)
@@ -976,7 +1001,7 @@ def plan_rrt_connect(
     space = problem.space
     lower, extent, dim = space.lower, space.upper - space.lower, space.dim
     cap = _capacity(o.max_iterations)
-    trees = [ArrayTree(problem.start, cap), ArrayTree(problem.goal, cap)]
+    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
     delta = o.step_size
     status = PlanStatus.ITERATION_CAP
     it = 0
