@@ -169,7 +169,7 @@ def test_every_planner_reaches_one_goal_of_a_goal_set(name):
 
     scenario = load_scenario("paper-table5")
     scene = scenario.scene
-    start, goal, fixed = scenario.endpoints("main")
+    start, _, fixed = scenario.endpoints("main")
     checker = scene.checker("main", fixed=fixed)
     rng = np.random.default_rng(3)
     free = []

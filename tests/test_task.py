@@ -340,3 +340,73 @@ def test_a_task_plan_exports_for_a_controller_on_one_clock(handover, tmp_path):
         np.testing.assert_allclose(
             [p["positions"] for p in points], data["sampled"][f"{arm}_rad"], atol=1e-12
         )
+
+
+def test_a_task_without_an_object_chains_a_planned_motion_and_a_straight_insert(tmp_path):
+    """An approach pose, then straight down 8 cm (the tests' own forward kinematics: the
+    flange's orientation kept, its path a straight line within 1 mm every millisecond),
+    then a configuration, all on one clock."""
+    path = tmp_path / "insert.toml"
+    path.write_text(
+        """
+name = "insert"
+scenario = "paper-table5"
+[[steps]]
+kind = "move"
+arm = "main"
+to = { position = [0.45, 0.45, -0.05], rpy_deg = [180, 0, 0] }
+[[steps]]
+kind = "line"
+arm = "main"
+by = [0.0, 0.0, -0.08]
+[[steps]]
+kind = "move"
+arm = "slave"
+to_deg = [-150, -225, 0, 180, 135, -30]
+"""
+    )
+    plan = plan_task(load_task(str(path)), rng=0)
+    assert plan.solved, plan.message
+    assert [s.kind for s in plan.segments] == ["free", "straight", "free"] and not plan.events
+    model = plan.task.scenario.robot.model
+    data = model.createData()
+    flange = model.getFrameId("main_flange")
+    line = plan.segments[1]
+    times = np.arange(0.0, line.duration, 0.001)
+    points, rotations = [], []
+    for q in line.motion.configurations(np.append(times, line.duration)):
+        pin.framesForwardKinematics(model, data, q)
+        points.append(data.oMf[flange].translation.copy())
+        rotations.append(data.oMf[flange].rotation.copy())
+    a, b = points[0], points[-1]
+    np.testing.assert_allclose(a, [0.45, 0.45, -0.05], atol=1e-6)
+    np.testing.assert_allclose(b - a, [0.0, 0.0, -0.08], atol=1e-6)
+    d = (b - a) / np.linalg.norm(b - a)
+    off = max(np.linalg.norm((p - a) - ((p - a) @ d) * d) for p in points)
+    assert off <= 1e-3
+    np.testing.assert_allclose(rotations[-1], pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0), atol=1e-6)
+    end = plan.motion.configurations(np.array([plan.duration_s]))[0]
+    np.testing.assert_allclose(
+        np.degrees(end[plan.task.scenario.robot.group("slave").q_indices]),
+        [-150, -225, 0, 180, 135, -30],
+        atol=1e-9,
+    )
+
+
+@pytest.mark.parametrize(
+    ("steps", "match"),
+    [
+        ('[[steps]]\nkind = "move"\narm = "main"\n', r"needs to \(a pose\) or to_deg"),
+        ('[[steps]]\nkind = "move"\narm = "main"\nto_deg = [0, 0]\n', "to_deg must be 6"),
+        ('[[steps]]\nkind = "line"\narm = "main"\nby = [0, 0, 0]\n', "more than 0"),
+        (
+            '[[steps]]\nkind = "pick"\narm = "main"\ngrasp = { position = [0, 0, 0] }\n',
+            r"needs an \[object\]",
+        ),
+    ],
+)
+def test_bad_motion_steps_are_refused(tmp_path, steps, match):
+    path = tmp_path / "t.toml"
+    path.write_text(f'name = "t"\nscenario = "paper-table5"\n{steps}')
+    with pytest.raises(ModelFileError, match=match):
+        load_task(str(path))

@@ -292,7 +292,9 @@ def task_plan_to_dict(plan, seed: int | None) -> dict[str, object]:
         "task": {
             "name": task.name,
             "path": None if shipped else str(task.path),
-            "object": {
+            "object": None
+            if task.object_name is None
+            else {
                 "name": task.object_name,
                 "shape": _shape(task.shape),
                 "pose": task.pose.homogeneous.tolist(),
@@ -309,7 +311,6 @@ def task_plan_to_dict(plan, seed: int | None) -> dict[str, object]:
         times = np.arange(0.0, motion.duration + 0.5 / SAMPLE_RATE_HZ, 1.0 / SAMPLE_RATE_HZ)
         times = np.minimum(times, motion.duration)
         q = motion.configurations(times)
-        poses = motion.object_poses(times)
         robot = scenario.robot
         data["sampled"] = {
             "rate_hz": SAMPLE_RATE_HZ,
@@ -319,8 +320,11 @@ def task_plan_to_dict(plan, seed: int | None) -> dict[str, object]:
                 for arm in ("main", "slave")
                 if arm in robot.groups
             },
-            "object_pose": [pin.SE3ToXYZQUAT(pin.SE3(T)).tolist() for T in poses],
         }
+        if task.object_name is not None:
+            data["sampled"]["object_pose"] = [
+                pin.SE3ToXYZQUAT(pin.SE3(T)).tolist() for T in motion.object_poses(times)
+            ]
     return data
 
 
@@ -357,11 +361,12 @@ def _load_task(data: dict, where: str):
     scenario = task.scenario
     robot = scenario.robot
     body = info["object"]
-    if body["name"] != task.object_name:
+    if (body and body["name"]) != task.object_name:
         raise ModelFileError(
-            where, f"task/object: {body['name']!r} is not the task's object {task.object_name!r}"
+            where,
+            f"task/object: {body and body['name']!r} is not the task's object {task.object_name!r}",
         )
-    _, shape = _obstacle({"name": body["name"], **body["shape"]}, where)
+    shape = None if body is None else _obstacle({"name": body["name"], **body["shape"]}, where)[1]
 
     def pose(value, what: str) -> pin.SE3:
         m = np.asarray(value, dtype=np.float64)
@@ -393,7 +398,7 @@ def _load_task(data: dict, where: str):
             if not robot.model.existFrame(h.frame):
                 raise ModelFileError(where, f"{what}/holders: no frame {h.frame!r}")
         rest = None if entry["rest"] is None else pose(entry["rest"], f"{what}/rest")
-        if rest is None and not holders:
+        if rest is None and not holders and shape is not None:
             raise ModelFileError(where, f"{what}: the object neither rests nor is held")
         fixed = scenario.scene.check_full(entry["fixed_rad"], f"{what}/fixed_rad")
         motion = Motion(scenario.scene, {group: trajectory}, fixed)

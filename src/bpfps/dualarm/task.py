@@ -38,6 +38,21 @@ Two hands can also hold at once: ``grasp`` (the second hand takes hold, nobody l
 ``carry`` with ``arm = "both"`` (a closed chain: :mod:`bpfps.dualarm.carry`), and
 ``release`` (one hand lets go and retreats).
 
+Without an object (no ``[object]``) a task chains motions: ``move`` (a free motion of the
+arm's frame to a pose, ``to = { position, rpy_deg }``, or of the arm to joint angles,
+``to_deg = [...]``) and ``line`` (the frame straight by ``by = [dx, dy, dz]`` m in the world,
+its orientation kept); both work with an object in hand too. An approach pose, then a
+straight insert::
+
+    [[steps]]
+    kind = "move"
+    arm = "main"
+    to = { position = [0.4, 0.1, 0.1], rpy_deg = [180, 0, 0] }
+    [[steps]]
+    kind = "line"
+    arm = "main"
+    by = [0.0, 0.0, -0.08]
+
 :func:`plan_task` plans the steps in order, one segment at a time: free motions by
 :func:`~bpfps.dualarm.plan.plan_group` to pose goals (the closed form on the PUMA), straight
 approaches and retreats by :func:`~bpfps.cartesian.cartesian_move`. The object is a body of
@@ -64,7 +79,7 @@ import pinocchio as pin
 from bpfps.cartesian import cartesian_move
 from bpfps.dualarm.plan import plan_group
 from bpfps.dualarm.replay import REPLAY_MAX_STEP_RAD, REPLAY_STEP_S, Motion, Replay, replay
-from bpfps.errors import ModelFileError, OptionError
+from bpfps.errors import BpfpsError, ModelFileError, OptionError
 from bpfps.files import read_text
 from bpfps.ik import PoseTarget, solve_ik
 from bpfps.planner.core import RngLike, make_rng
@@ -86,7 +101,9 @@ __all__ = [
 ]
 
 #: The kinds of step a task has.
-STEP_KINDS = ("pick", "carry", "handover", "grasp", "release", "place", "home")
+STEP_KINDS = ("pick", "carry", "handover", "grasp", "release", "place", "home", "move", "line")
+#: The kinds that need an object.
+OBJECT_KINDS = ("pick", "carry", "handover", "grasp", "release", "place")
 #: Default approach and retreat distance, m.
 APPROACH_M = 0.05
 #: Largest task file read, bytes.
@@ -126,19 +143,21 @@ class Step:
     to: pin.SE3 | None = None
     approach_m: float = APPROACH_M
     allowed: tuple[str, ...] = ()
+    joints: np.ndarray | None = None
+    by: np.ndarray | None = None
 
 
 @dataclass
 class Task:
-    """A loaded task: its scenario, the object (shape in its own frame, pose in the world)
-    and the steps."""
+    """A loaded task: its scenario, the object (shape in its own frame, pose in the world;
+    None for a task of motions alone) and the steps."""
 
     name: str
     description: str
     scenario: Scenario
-    object_name: str
-    shape: Obstacle
-    pose: pin.SE3
+    object_name: str | None
+    shape: Obstacle | None
+    pose: pin.SE3 | None
     steps: list[Step]
     path: Path | None = None
 
@@ -244,8 +263,11 @@ class TaskMotion:
         return out[0], out[1], out[2]
 
     def object_poses(self, times: np.ndarray) -> np.ndarray:
-        """The object's pose in the world at each time, shape (len(times), 4, 4)."""
+        """The object's pose in the world at each time, shape (len(times), 4, 4) (NaN for a
+        task without an object)."""
         times = np.asarray(times, dtype=np.float64)
+        if self.segments and self.segments[0].rest is None and not self.segments[0].holders:
+            return np.full((len(times), 4, 4), np.nan)
         model = self.scene.robot.model
         data = model.createData()
         qs = self.configurations(times)
@@ -324,7 +346,9 @@ def place_object(
 ) -> None:
     """Make the object ``name`` a body of ``scene`` as a segment has it: attached to the
     first holder's flange with its grasp, or fixed in the world at ``rest``; checked
-    against everything but ``allowed``."""
+    against everything but ``allowed``. No name: no object (nothing to do)."""
+    if name is None:
+        return
     if name in scene.attached:
         scene.detach(name, configuration)
         scene.remove_obstacle(name)
@@ -398,57 +422,77 @@ def load_task(name_or_path: str | Path) -> Task:
     scenario = load_scenario(source)
     robot = scenario.robot
     body = data.get("object")
-    if not isinstance(body, dict):
-        raise ModelFileError(where, "[object] must be a table: name, a shape, pose")
-    if "pose" not in body:
-        raise ModelFileError(where, "object.pose is required: { position = [x, y, z], rpy_deg }")
-    name, shape = _obstacle({k: v for k, v in body.items() if k != "pose"}, where)
-    pose = _pose(body["pose"], where, "object.pose")
+    name = shape = pose = None
+    if body is not None:
+        if not isinstance(body, dict):
+            raise ModelFileError(where, "[object] must be a table: name, a shape, pose")
+        if "pose" not in body:
+            raise ModelFileError(
+                where, "object.pose is required: { position = [x, y, z], rpy_deg }"
+            )
+        name, shape = _obstacle({k: v for k, v in body.items() if k != "pose"}, where)
+        pose = _pose(body["pose"], where, "object.pose")
     steps = data.get("steps")
     if not isinstance(steps, list) or not steps or len(steps) > MAX_STEPS:
         raise ModelFileError(where, f"steps must be 1 to {MAX_STEPS} [[steps]] tables")
     parsed = [_step(entry, k, robot, where) for k, entry in enumerate(steps)]
+    for k, step in enumerate(parsed):
+        if step.kind in OBJECT_KINDS and name is None:
+            raise ModelFileError(
+                where,
+                f"steps[{k}] ({step.kind}) needs an [object]; this "
+                "task has none (move and line steps do without)",
+            )
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ModelFileError(where, "description must be a string")
     return Task(data["name"], description, scenario, name, shape, pose, parsed, path)
 
 
-_STEP_KEYS = {
-    "pick": {"grasp"},
-    "carry": {"to"},
-    "handover": {"grasp"},
-    "grasp": {"grasp"},
-    "release": set(),
-    "place": {"to"},
-    "home": set(),
+#: Per kind of step: the keys it needs, and those it may have (besides kind and arm).
+_HAND = {"approach_m", "allowed", "frame"}
+_STEP_KEYS: dict[str, tuple[set[str], set[str]]] = {
+    "pick": ({"grasp"}, _HAND),
+    "carry": ({"to"}, set()),
+    "handover": ({"grasp"}, _HAND),
+    "grasp": ({"grasp"}, _HAND),
+    "release": (set(), {"approach_m"}),
+    "place": ({"to"}, {"approach_m"}),
+    "home": (set(), set()),
+    "move": (set(), {"to", "to_deg", "frame"}),
+    "line": ({"by"}, {"frame"}),
 }
-_OPTIONAL = {"approach_m", "allowed", "frame"}
 
 
 def _step(entry: object, k: int, robot, where: str) -> Step:
+    from bpfps.scenario import _is_number
+
     what = f"steps[{k}]"
     if not isinstance(entry, dict):
         raise ModelFileError(where, f"{what} must be a table")
     kind = entry.get("kind")
     if kind not in STEP_KINDS:
         raise ModelFileError(where, f"{what}.kind is {kind!r}; allowed: {', '.join(STEP_KINDS)}")
-    required = _STEP_KEYS[kind]
-    extra = set(entry) - {"kind", "arm"} - required - _OPTIONAL
+    required, optional = _STEP_KEYS[kind]
+    extra = set(entry) - {"kind", "arm"} - required - optional
     if extra:
-        allowed = sorted({"kind", "arm"} | required | _OPTIONAL)
+        allowed = sorted({"kind", "arm"} | required | optional)
         raise ModelFileError(
             where, f"{what} ({kind}): unknown keys {sorted(extra)}; allowed: {', '.join(allowed)}"
         )
     missing = required - set(entry)
     if missing:
         raise ModelFileError(where, f"{what} ({kind}) needs {', '.join(sorted(missing))}")
+    if kind == "move" and ("to" in entry) == ("to_deg" in entry):
+        raise ModelFileError(where, f"{what} (move) needs to (a pose) or to_deg (angles)")
     arm = entry.get("arm")
     if not isinstance(arm, str) or arm not in robot.groups:
         groups = ", ".join(g for g in robot.groups if g != "all")
         raise ModelFileError(where, f"{what}.arm is {arm!r}; the robot's groups: {groups}")
+    group = robot.group(arm)
     tips = robot.tip_frames(arm)
-    hand = kind not in ("home",) and not (kind == "carry" and len(tips) > 1)
+    hand = kind in ("pick", "handover", "grasp", "line") or (kind == "move" and "to" in entry)
+    hand = hand or (kind == "carry" and len(tips) == 1)
     frame = entry.get("frame")
     if frame is None and hand:
         if len(tips) != 1:
@@ -461,7 +505,7 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
         if not isinstance(frame, str) or not model.existFrame(frame):
             raise ModelFileError(where, f"{what}.frame: no frame {frame!r} on the robot")
         moved = model.supports[model.frames[model.getFrameId(frame)].parentJoint]
-        if not set(moved) & set(robot.group(arm).joint_ids):
+        if not set(moved) & set(group.joint_ids):
             raise ModelFileError(where, f"{what}.frame: group {arm!r} does not move {frame!r}")
     approach = entry.get("approach_m", APPROACH_M)
     if (
@@ -476,13 +520,36 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
         )
     allowed = entry.get("allowed")
     if allowed is None:
-        allowed = _hand_links(robot, frame) if frame else ()
+        allowed = _hand_links(robot, frame) if frame and kind in _PICKING else ()
     if not isinstance(allowed, list | tuple) or not all(isinstance(a, str) for a in allowed):
         raise ModelFileError(where, f"{what}.allowed must be a list of link names")
     links = {f.name for f in robot.model.frames}
     for link in allowed:
         if link not in links:
             raise ModelFileError(where, f"{what}.allowed: no link {link!r} on the robot")
+    joints = None
+    if "to_deg" in entry:
+        values = entry["to_deg"]
+        if not (
+            isinstance(values, list) and len(values) == group.size and all(map(_is_number, values))
+        ):
+            raise ModelFileError(
+                where, f"{what}.to_deg must be {group.size} numbers (deg, {arm}'s joints)"
+            )
+        try:
+            joints = group.check(np.radians(np.asarray(values, dtype=np.float64)), what)
+        except BpfpsError as exc:
+            raise ModelFileError(where, f"{what}.to_deg: {exc}") from None
+    by = None
+    if "by" in entry:
+        values = entry["by"]
+        if not (isinstance(values, list) and len(values) == 3 and all(map(_is_number, values))):
+            raise ModelFileError(where, f"{what}.by must be three numbers (m, world axes)")
+        by = np.asarray(values, dtype=np.float64)
+        if not 0.0 < float(np.linalg.norm(by)) <= 10.0:
+            raise ModelFileError(
+                where, f"{what}.by: a displacement of more than 0 and at most 10 m"
+            )
     return Step(
         kind,
         arm,
@@ -491,7 +558,13 @@ def _step(entry: object, k: int, robot, where: str) -> Step:
         to=_pose(entry["to"], where, f"{what}.to") if "to" in entry else None,
         approach_m=float(approach),
         allowed=tuple(allowed),
+        joints=joints,
+        by=by,
     )
+
+
+#: The kinds of step whose hand takes hold (their default ``allowed``: the hand's links).
+_PICKING = ("pick", "handover", "grasp")
 
 
 def _pose(entry: object, where: str, what: str) -> pin.SE3:
@@ -830,6 +903,15 @@ def _run_step(run: _Run, step: Step) -> None:
         back = _back(run.pose_of(hold.frame), step.approach_m)
         run.straight(f"{name}: retreat", step.arm, hold.frame, back)
         run.place(())
+    elif step.kind == "move":
+        goal = step.joints if step.joints is not None else run.target(step.frame, step.to)
+        run.free(
+            f"{name}: to the {'pose' if step.joints is None else 'configuration'}", step.arm, goal
+        )
+    elif step.kind == "line":
+        here = run.pose_of(step.frame)
+        end = pin.SE3(here.rotation, here.translation + step.by)
+        run.straight(f"{name}: a straight line", step.arm, step.frame, end)
     elif step.kind == "home":
         start = run.task.scenario.full_configuration("start")
         goal = start[run.robot.group(step.arm).q_indices]

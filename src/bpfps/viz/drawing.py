@@ -310,9 +310,10 @@ def task_drawing(data: dict, scenario, motion, fps: float = DEFAULT_FPS) -> Draw
         )
     drawing = motion_drawing(motion, f"bpfps: {task['name']}", caption, fps)
     body = task["object"]
-    _, shape = _obstacle({"name": body["name"], **body["shape"]}, "plan.json")
-    poses = motion.object_poses(drawing.times)
-    drawing.bodies.append(MovingBody(body["name"], shape, poses, OBJECT_COLOR))
+    if body is not None:  # a task of motions alone has none
+        _, shape = _obstacle({"name": body["name"], **body["shape"]}, "plan.json")
+        poses = motion.object_poses(drawing.times)
+        drawing.bodies.append(MovingBody(body["name"], shape, poses, OBJECT_COLOR))
     return drawing
 
 
