@@ -222,13 +222,16 @@ def test_a_target_relative_to_the_other_flange_is_placed_where_that_flange_is(po
         )
 
 
-def test_both_arms_planned_to_pose_goals_end_at_them_and_record_them(poses, tmp_path):
+@pytest.mark.parametrize("mode", ["prioritised", "composite"])
+def test_both_arms_planned_to_pose_goals_end_at_them_and_record_them(poses, tmp_path, mode):
+    """Prioritised: the pairs of goals nearest first; composite: one goal tree rooted at
+    every pair. Either way the arms end at the poses, and the goals reached are recorded."""
     from bpfps.dualarm.io import plan_schema, plan_to_dict
-    from bpfps.dualarm.plan import plan_dual
+    from bpfps.dualarm.plan import DualArmOptions, plan_dual
 
     goals = {"main": poses.goal_poses["main"], "slave": poses.goal_poses["slave"]}
     for seed in range(3):
-        plan = plan_dual(poses.scene, poses.starts, goals, rng=seed)
+        plan = plan_dual(poses.scene, poses.starts, goals, DualArmOptions(mode=mode), rng=seed)
         assert plan.success, plan.message
         assert plan.replay.free
         end = plan.motion.configurations(np.array([plan.duration_s]))[0]

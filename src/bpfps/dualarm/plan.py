@@ -262,8 +262,18 @@ def plan_dual(
                 raise OptionError(f"{which}s", sorted(table), "configurations of main and slave")
             q[group.q_indices] = group.check(table[arm], f"{arm} {which}")
         full[which] = q
+    return _plan_full(scene, full, o, gen, t_start)
+
+
+def _plan_full(scene, full, o: DualArmOptions, gen, t_start: float, goal_set=None) -> DualPlan:
+    """:func:`plan_dual` from full start and goal configurations. ``goal_set`` (composite):
+    more full goal configurations, the goal tree rooted at each valid one."""
     timings = {"planning": 0.0, "parameterization": 0.0, "validation": 0.0}
     result = DualPlan(DualStatus.SOLVED, "", o.mode, timings_s=timings, options=o)
+    if goal_set is not None:  # the valid ones, the first of them the goal
+        everything = scene.checker("all")
+        valid = [q for q in goal_set if everything.is_valid(q)]
+        full = {**full, "goal": valid[0] if valid else goal_set[0], "goals": valid}
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
         closest = scene.checker("all").closest(full[which])
         if closest.clearance_m <= 0.0:
@@ -465,6 +475,33 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
     last: DualPlan | None = None
     why = ""
     firsts, count1, why1 = goal_set(first, full)
+    if o.mode == "composite":  # one goal tree rooted at every pair of goals
+        pairs = []
+        for q1, err1, k1 in firsts:
+            fixed = full.copy()
+            fixed[robot.group(first).q_indices] = q1
+            seconds, count2, why = goal_set(second, fixed)
+            for q2, err2, k2 in seconds:
+                end = fixed.copy()
+                end[robot.group(second).q_indices] = q2
+                pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
+        if pairs:
+            full_start = {"start": full, "goal": pairs[0][0]}
+            plan = _plan_full(scene, full_start, o, gen, t_start, [p[0] for p in pairs])
+            if plan.arms.get("both") is not None and plan.arms["both"].success:
+                reached = plan.arms["both"].path[-1]
+                both = robot.group("both").q_indices
+                k = int(np.argmin([np.abs(p[0][both] - reached).max() for p in pairs]))
+                for arm, (q, err, rank, n) in ((first, pairs[k][1]), (second, pairs[k][2])):
+                    if err is not None:
+                        plan.goals[arm] = _reached(goals[arm], q, err, rank, n)
+            plan.timings_s["total"] = time.perf_counter() - t_start
+            return plan
+        result = DualPlan(DualStatus.INVALID_GOAL, why1 or why, o.mode, options=o)
+        return _finish(result, t_start)
+    # prioritised: the pairs nearest first, one plan each (a goal tree rooted at the main's
+    # goal set reached farther goals, and the slave then had longer to go: 1.85× the joint
+    # goals' time on arms-swap-sides against 1.21× so, scripts/pose_goals.py --seeds 10)
     for q1, err1, k1 in firsts:
         fixed = full.copy()
         fixed[robot.group(first).q_indices] = q1
@@ -510,6 +547,7 @@ def _parameterize(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, o: DualA
 def _composite(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
     both = scene.robot.group("both").q_indices
     options = o.main if o.main is not None else _main_defaults()
+    goal = np.array([q[both] for q in full["goals"]]) if full.get("goals") else full["goal"][both]
     arm = _timed(
         result,
         "planning",
@@ -517,7 +555,7 @@ def _composite(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
         scene,
         "both",
         full["start"][both],
-        full["goal"][both],
+        goal,
         options,
         gen,
     )
