@@ -1,5 +1,5 @@
 """Pose goals against the equivalent joint goals on every shipped dual-arm scenario:
-``python scripts/pose_goals.py [--seeds 20]``.
+``python scripts/pose_goals.py [--seeds 20] [--mode prioritised|composite]``.
 
 Each scenario's goal configurations become pose targets: the main flange's pose in the
 world, the slave flange's held in the main flange's frame (``relative_to``), both from
@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from bpfps.dualarm.plan import plan_dual
+from bpfps.dualarm.plan import DualArmOptions, plan_dual
 from bpfps.ik import PoseTarget
 from bpfps.scenario import load_scenario, shipped_scenarios
 
@@ -40,7 +40,9 @@ def pose_goals(scenario) -> dict[str, PoseTarget]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--mode", choices=("prioritised", "composite"), default="prioritised")
     args = ap.parse_args()
+    options = DualArmOptions(mode=args.mode)
     print("| scenario | joint goals: solved, median ms | pose goals: solved, median ms | × |")
     print("|---|---|---|---|")
     for name in shipped_scenarios():
@@ -51,11 +53,11 @@ def main() -> None:
         kinds = {"joint": scenario.goals, "pose": poses}
         runs: dict[str, list[tuple[bool, float]]] = {k: [] for k in kinds}
         for goals in kinds.values():  # warm-up: checkers and compiled code
-            plan_dual(scenario.scene, scenario.starts, goals, rng=10_000)
+            plan_dual(scenario.scene, scenario.starts, goals, options, rng=10_000)
         for seed in range(args.seeds):
             for kind, goals in kinds.items():
                 t0 = time.perf_counter()
-                plan = plan_dual(scenario.scene, scenario.starts, goals, rng=seed)
+                plan = plan_dual(scenario.scene, scenario.starts, goals, options, rng=seed)
                 runs[kind].append((plan.success, time.perf_counter() - t0))
         cells = []
         for kind in kinds:

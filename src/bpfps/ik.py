@@ -208,7 +208,15 @@ def solve_ik(
     if target.relative_to is not None:
         target = target.in_world(_reference(robot, data, g, target.relative_to, full))
     frame_id = model.getFrameId(target.frame)
-    checker = scene.checker(group, fixed=full) if collision else None
+    # the whole robot's checker: one per scene, whatever the other joints' values (a
+    # group's own checker is built anew for each of them: 3 ms a goal of the other arm)
+    checker = scene.checker("all") if collision else None
+
+    def whole(q: np.ndarray) -> np.ndarray:
+        x = full.copy()
+        x[g.q_indices] = q
+        return x
+
     analytic = _puma_candidates(robot, data, g, target, full)
     if analytic is not None:  # the closed form: every branch, no seeds
         inits = list(analytic)
@@ -234,7 +242,7 @@ def solve_ik(
         if np.any(q < g.lower) or np.any(q > g.upper):
             outside.append(q)
             continue
-        if collision and not checker.is_valid(q):
+        if collision and not checker.is_valid(whole(q)):
             collided.append(q)
             continue
         if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
@@ -247,7 +255,7 @@ def solve_ik(
         result.configurations = np.array(solutions)[order]
         result.errors = np.array(errors)[order]
     elif collided:
-        closest = checker.closest(collided[0])
+        closest = checker.closest(whole(collided[0]))
         result.reason = "in collision"
         result.detail = (
             f"{len(collided)} solution(s), all in collision; the first: "

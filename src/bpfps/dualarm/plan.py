@@ -415,8 +415,10 @@ def plan_group(
 #: Goals of each arm's goal set tried by :func:`plan_dual` for pose goals, nearest first.
 POSE_GOALS = 3
 #: Goals of a pose's goal set (nearest the start first) that root one goal tree
-#: (:func:`plan_group`; composite :func:`plan_dual`: pairs of them).
+#: (:func:`plan_group`).
 GOAL_SET = 8
+#: Pairs of the arms' goals (nearest the start first) that root the composite goal tree.
+GOAL_PAIRS = 3
 #: IK seeds of a numeric goal set (the PUMA's closed form needs none).
 POSE_SEEDS = 32
 
@@ -485,7 +487,9 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
                 end = fixed.copy()
                 end[robot.group(second).q_indices] = q2
                 pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
-        if pairs:
+        if pairs:  # the nearest the start (both arms' joints, max-norm) root the tree
+            pairs.sort(key=lambda p: float(np.abs(p[0] - full).max()))
+            pairs = pairs[:GOAL_PAIRS]
             full_start = {"start": full, "goal": pairs[0][0]}
             plan = _plan_full(scene, full_start, o, gen, t_start, [p[0] for p in pairs])
             if plan.arms.get("both") is not None and plan.arms["both"].success:
