@@ -110,3 +110,24 @@ def test_bench_carry_puts_ompl_projected_beside_the_closed_chain():
     ours, theirs = report.splitlines()[-2:]
     assert ours.startswith("| ours") and "| 1/1 |" in ours
     assert theirs.startswith("| OMPL ProjectedStateSpace")
+
+
+@needs_ompl
+def test_a_pose_problem_times_the_inverse_kinematics_and_ends_at_the_pose():
+    """``main+pose``: the goal is the flange's pose at the goal configuration (the tests'
+    own forward kinematics); every planner solves it and its path passes the independent
+    re-check."""
+    import pinocchio as pin
+
+    from bpfps.benchmarks.compare import pose_of_goal
+
+    runs = run_compare([("paper-table5", "main+pose")], ("BPFPS-RRT", "OMPL RRTConnect"), runs=2)
+    assert {r.planner for r in runs} == {"BPFPS-RRT", "OMPL RRTConnect"}
+    assert all(r.solved and r.recheck_free for r in runs)
+    scenario = load_scenario("paper-table5")
+    start, goal, fixed = scenario.endpoints("main")
+    target = pose_of_goal(scenario, "main", goal, fixed)
+    data = scenario.robot.model.createData()
+    pin.framesForwardKinematics(scenario.robot.model, data, scenario.full_configuration("goal"))
+    flange = data.oMf[scenario.robot.model.getFrameId("main_flange")]
+    np.testing.assert_allclose(target.position, flange.translation, atol=1e-12)

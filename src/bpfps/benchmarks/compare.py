@@ -11,6 +11,12 @@ warm-up run each. What is timed is the call a user makes:
   discrete motion checks every ``resolution`` rad; RRT* for a fixed time budget;
 * pyroboplan (when importable): its RRT-Connect and shortcutting, same checks.
 
+A *pose problem* (group ``main+pose``: the goal is the pose of the group's tip frame at the
+goal configuration) times the inverse kinematics too: bpfps's whole
+:func:`bpfps.ik.plan_to_pose` call (the goal set, one goal tree rooted at it); OMPL given
+the same inverse kinematics' nearest solution as its goal; pyroboplan with its own
+differential inverse kinematics.
+
 Every returned path of every planner is then re-checked independently (Coal's collision
 query on the full model, every pair, every 0.005 rad; :mod:`bpfps.recheck`), outside the
 timed region. The report gives medians with p10/p90, success, joint-space and flange path
@@ -33,6 +39,7 @@ from bpfps.benchmarks import baselines
 from bpfps.benchmarks.ompl_log import STATUS_NAMES, write_log
 from bpfps.errors import OptionError
 from bpfps.files import write_text_atomically
+from bpfps.ik import PoseTarget, plan_to_pose, solve_ik
 from bpfps.jointspace import (
     RECHECK_RESOLUTION_RAD,
     default_options,
@@ -44,6 +51,39 @@ from bpfps.planner import PlanStatus
 from bpfps.progress import bar as progress_bar
 from bpfps.recheck import PathRecheck
 from bpfps.scenario import load_scenario, shipped_scenarios
+
+#: A problem's group with this suffix is a pose problem (:func:`_problem_runner`).
+POSE_SUFFIX = "+pose"
+
+
+def pose_of_goal(scenario, group: str, goal: np.ndarray, fixed: np.ndarray) -> PoseTarget:
+    """The pose problem of a joint problem: where ``goal`` puts ``group``'s tip frame."""
+    import pinocchio as pin
+
+    robot = scenario.robot
+    frame = robot.tip_frames(group)[0][1]
+    q = np.array(fixed, dtype=np.float64)
+    q[robot.group(group).q_indices] = goal
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    placement = data.oMf[robot.model.getFrameId(frame)]
+    return PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
+
+
+def _no_goal(group: str, start: np.ndarray):
+    """An unsolved ArmPlan for a pose no configuration reaches."""
+    from bpfps.jointspace import ArmPlan
+    from bpfps.planner.core import PlanResult
+
+    empty = np.empty((0, len(start)))
+    result = PlanResult(PlanStatus.INVALID_GOAL, empty, empty, 0.0, 0, [], 0, "none")
+    return ArmPlan(result, group, None, 0.0, 0.0)
+
+
+def _failed_baseline(start: np.ndarray, seconds: float) -> baselines.BaselineResult:
+    empty = np.empty((0, len(start)))
+    return baselines.BaselineResult(False, empty, empty, 0.0, 0.0, seconds, 0, "Invalid goal")
+
 
 #: The planners ``bench compare`` knows, in report order; OMPL RRTConnect is the reference.
 PLANNERS = (
@@ -95,9 +135,13 @@ def _problem_runner(
 ) -> tuple[dict[str, Callable[[int], tuple[object, float]]], object]:
     """Per planner a function seed → (result, seconds), all on one scene and checker. A
     scenario with ``[[problems]]`` gives seed s its problem s mod their number (the same
-    problem to every planner)."""
+    problem to every planner). A group named ``<group>+pose`` is a pose problem: the goal
+    is where the goal configuration puts the group's tip frame (:func:`pose_of_goal`), and
+    every planner's time includes its inverse kinematics (module docstring)."""
     scenario = load_scenario(scenario_name)
     scene = scenario.scene
+    pose = group.endswith(POSE_SUFFIX)
+    group = group.removesuffix(POSE_SUFFIX)
     count = len(scenario.problems) if group == scenario.group else 0
 
     def endpoints(seed: int):
@@ -113,6 +157,12 @@ def _problem_runner(
     def bpfps(options):
         def run(seed: int):
             start, goal, fixed = endpoints(seed)
+            if pose:  # inverse kinematics and one goal tree at its goal set
+                t0 = time.perf_counter()
+                target = pose_of_goal(scenario, group, goal, fixed)
+                found = plan_to_pose(scene, group, start, target, fixed, seed, options)
+                plan = found.plan if found.plan is not None else _no_goal(group, start)
+                return plan, time.perf_counter() - t0
             plan = plan_arm(scene, group, start, goal, options, seed, fixed)
             return plan, plan.wall_time_s
 
@@ -120,11 +170,18 @@ def _problem_runner(
 
     def ompl(name: str, budget: float):
         def run(seed: int):
-            start, goal, _ = endpoints(seed)
+            start, goal, fixed = endpoints(seed)
+            t0 = time.perf_counter()
+            if pose:  # the same inverse kinematics as ours, its nearest solution the goal
+                target = pose_of_goal(scenario, group, goal, fixed)
+                found = solve_ik(scene, group, target, start=start, fixed=fixed, rng=seed)
+                if not found:
+                    return _failed_baseline(start, time.perf_counter() - t0), 0.0
+                goal = found.configurations[0]
             r = baselines.plan_ompl(
                 lower, upper, checker.is_valid, start, goal, name, budget, resolution, seed
             )
-            return r, r.total_time_s
+            return r, (time.perf_counter() - t0) if pose else r.total_time_s
 
         return run
 
