@@ -387,6 +387,46 @@ def plan_pyroboplan(
     )
 
 
+def pyroboplan_ik(robot, group, target, fixed, is_valid, seed: int, restarts: int = 20):
+    """pyroboplan's differential inverse kinematics (``DifferentialIk``) for ``group``'s
+    joints, with ``is_valid`` as the collision check: (configuration or None, seconds).
+
+    pyroboplan has no joint groups (its frozen joints are still randomised and wrapped), so
+    it works on a model reduced to the group's joints; it takes no collision callback, so
+    each call is one descent (``max_retries=0``) from a start this function draws (the
+    first from ``fixed``'s values, then uniform in the limits from a generator seeded
+    with ``seed``), kept when within the limits and valid; its global ``np.random.seed``
+    is set from ``seed`` too, so runs repeat.
+    """
+    import pinocchio as pin
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from pyroboplan.ik.differential_ik import DifferentialIk, DifferentialIkOptions
+
+    t0 = time.perf_counter()
+    locked = [j for j in range(1, robot.model.njoints) if j not in group.joint_ids]
+    model, _ = pin.buildReducedModel(robot.model, robot.collision_model, locked, fixed)
+    options = DifferentialIkOptions(
+        max_retries=0,
+        max_translation_error=1e-6,
+        max_rotation_error=1e-6,
+        rng_seed=int(seed),
+    )
+    solver = DifferentialIk(model, collision_model=None, options=options)
+    pose = pin.SE3(np.asarray(target.rotation), np.asarray(target.position))
+    gen = np.random.default_rng(seed)
+    starts = [np.array(fixed, dtype=np.float64)[group.q_indices]]
+    for k in range(restarts + 1):
+        q0 = starts[0].copy() if k == 0 else gen.uniform(group.lower, group.upper)
+        q = solver.solve(target.frame, pose, init_state=q0)  # edits q0 in place
+        if q is None:
+            continue
+        if np.all(q >= group.lower) and np.all(q <= group.upper) and is_valid(q):
+            return np.asarray(q, dtype=np.float64), time.perf_counter() - t0
+    return None, time.perf_counter() - t0
+
+
 def path_length(path: np.ndarray) -> float:
     """Sum of the Euclidean lengths of a polyline's segments (nan when empty)."""
     if len(path) < 2:

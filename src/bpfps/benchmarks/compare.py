@@ -186,11 +186,21 @@ def _problem_runner(
         return run
 
     def pyroboplan(seed: int):
-        start, goal, _ = endpoints(seed)
+        start, goal, fixed = endpoints(seed)
+        ik_s = 0.0
+        if pose:  # its own inverse kinematics
+            target = pose_of_goal(scenario, group, goal, fixed)
+            full = np.array(fixed, dtype=np.float64)
+            full[checker.group.q_indices] = start
+            goal, ik_s = baselines.pyroboplan_ik(
+                scenario.robot, checker.group, target, full, checker.is_valid, seed
+            )
+            if goal is None:
+                return _failed_baseline(start, ik_s), ik_s
         r = baselines.plan_pyroboplan(
             lower, upper, checker.is_valid, start, goal, time_s, resolution, seed
         )
-        return r, r.total_time_s
+        return r, r.total_time_s + ik_s
 
     runners = {
         "BPFPS-RRT": bpfps(ours),
