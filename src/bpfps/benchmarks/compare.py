@@ -115,14 +115,21 @@ class Run:
 
 def shipped_problems(groups: tuple[str, ...] = ("main", "both")) -> list[tuple[str, str]]:
     """Every shipped scenario with a main-arm start and goal, for each of ``groups``; the
-    scenarios of other robots (Panda, UR5, Baxter) for their own planning group."""
+    scenarios of other robots (Panda, UR5, Baxter) for their own planning group (as a pose
+    problem too when a ``+pose`` group is asked for and that group has one tip frame)."""
     problems = []
+    poses = any(g.endswith(POSE_SUFFIX) for g in groups)
+    joints = any(not g.endswith(POSE_SUFFIX) for g in groups)
     for name in shipped_scenarios():
         scenario = load_scenario(name)
         if "main" in scenario.starts and "main" in scenario.goals:
             problems += [(name, group) for group in groups]
         elif "main" not in scenario.robot.groups:
-            problems.append((name, scenario.group))
+            own = scenario.group
+            if joints:
+                problems.append((name, own))
+            if poses and len(scenario.robot.tip_frames(own)) == 1:
+                problems.append((name, own + POSE_SUFFIX))
     return problems
 
 
