@@ -125,7 +125,7 @@ def test_a_pose_problem_times_the_inverse_kinematics_and_ends_at_the_pose():
     assert {r.planner for r in runs} == {"BPFPS-RRT", "OMPL RRTConnect"}
     assert all(r.solved and r.recheck_free for r in runs)
     scenario = load_scenario("paper-table5")
-    start, goal, fixed = scenario.endpoints("main")
+    _, goal, fixed = scenario.endpoints("main")
     target = pose_of_goal(scenario, "main", goal, fixed)
     data = scenario.robot.model.createData()
     pin.framesForwardKinematics(scenario.robot.model, data, scenario.full_configuration("goal"))

@@ -192,3 +192,64 @@ def test_every_planner_reaches_one_goal_of_a_goal_set(name):
     assert min(np.abs(end - g).max() for g in free) < 1e-12
     for a, b in zip(result.path[:-1], result.path[1:], strict=True):
         assert checker.check_motion(a, b)
+
+
+@pytest.mark.parametrize("name", ["BPFPS-RRT", "RRT-Connect", "G-RRT"])
+def test_goals_sampled_while_planning_join_the_goal_set(name):
+    """A goal sampler (OMPL's GoalLazySamples): its goals become roots of the goal tree
+    (or targets of the one tree); an invalid sample is refused; the path ends at a goal
+    the problem had or the sampler gave, free all the way."""
+    from bpfps.jointspace import arm_problem, joint_space_planners
+    from bpfps.planner import plan
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("paper-table5")
+    start, goal, fixed = scenario.endpoints("main")
+    checker = scenario.scene.checker("main", fixed=fixed)
+    near = start.copy()
+    near[0] += 0.05  # a goal next to the start: easy to reach once sampled
+    given: list[np.ndarray] = []
+
+    def sampler(gen):
+        q = near if len(given) % 2 == 0 else np.full(6, 100.0)  # every other: out of bounds
+        given.append(q)
+        return q
+
+    problem = arm_problem(scenario.scene, "main", start, goal, fixed, goal_sampler=sampler)
+    result = plan(problem, joint_space_planners(max_time_s=5.0)[name], rng=0)
+    assert result.success
+    assert given, "the sampler was asked"
+    end = result.path[-1]
+    assert np.abs(end - goal).max() < 1e-12 or np.abs(end - near).max() < 1e-12
+    for a, b in zip(result.path[:-1], result.path[1:], strict=True):
+        assert checker.check_motion(a, b)
+
+
+def test_a_plan_to_a_pose_samples_goals_where_the_solutions_are_numeric():
+    from bpfps.ik import PoseTarget, goal_sampler, plan_to_pose
+    from bpfps.scenario import load_scenario
+
+    table5 = load_scenario("paper-table5")
+    fixed = table5.full_configuration("start")
+    closed = goal_sampler(
+        table5.scene, "main", PoseTarget("main_flange", [0.4, 0.3, 0.2], np.eye(3)), fixed
+    )
+    assert closed is None  # the PUMA's closed form gives every solution
+    panda = load_scenario("panda-spheres-shelf")
+    start, goal, fixed = panda.endpoints("panda_arm", 0)
+    model = panda.robot.model
+    import pinocchio as pin
+
+    data = model.createData()
+    q = fixed.copy()
+    q[panda.robot.group("panda_arm").q_indices] = goal
+    pin.framesForwardKinematics(model, data, q)
+    frame = panda.robot.tip_frames("panda_arm")[0][1]
+    placement = data.oMf[model.getFrameId(frame)]
+    target = PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
+    sample = goal_sampler(panda.scene, "panda_arm", target, fixed)
+    found = [sample(np.random.default_rng(k)) for k in range(30)]
+    assert any(f is not None for f in found)
+    result = plan_to_pose(panda.scene, "panda_arm", start, target, fixed, rng=0)
+    assert result.success
+    assert np.abs(result.pose_error).max() < 1e-5

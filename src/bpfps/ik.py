@@ -480,6 +480,32 @@ def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | Non
     return out
 
 
+def goal_sampler(
+    scene: Scene, group: str, target: PoseTarget, fixed: object = None, max_iterations: int = 300
+):
+    """Goals of ``target`` sampled lazily while a planner plans (OMPL's
+    ``GoalLazySamples``): a function of the planner's generator that runs one damped
+    least-squares descent from a seed drawn in the joint limits and returns the
+    configuration when it reaches the target (the planner checks that it is free), else
+    None. For a target the closed form solves there is nothing to sample: None."""
+    robot = scene.robot
+    g = robot.group(group)
+    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
+    model, data = robot.model, robot.model.createData()
+    if target.relative_to is not None:
+        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    if _puma_candidates(robot, data, g, target, full) is not None:
+        return None
+    frame_id = model.getFrameId(target.frame)
+
+    def sample(gen: np.random.Generator) -> np.ndarray | None:
+        seed = gen.uniform(g.lower, g.upper)
+        q, placement = _descend(model, data, frame_id, full, g, target, seed, max_iterations)
+        return q if target.reached(placement) else None
+
+    return sample
+
+
 # --------------------------------------------------------------------------- planning to a pose
 
 
@@ -490,9 +516,11 @@ class PosePlan:
     Attributes:
         plan: the :class:`~bpfps.jointspace.ArmPlan` (None: the goal set was empty).
         goals: the goal set the target gave.
-        goal_index: which of ``goals.configurations`` the plan reaches (-1: none).
+        goal_index: which of ``goals.configurations`` the plan reaches (-1: none, or a
+            goal sampled while planning).
         pose_error: (6,) the reached goal's pose error (see :meth:`PoseTarget.error`).
         tried: how many goals rooted the goal tree.
+        sampled: the plan reached a goal sampled while it planned.
     """
 
     plan: object
@@ -501,9 +529,11 @@ class PosePlan:
     pose_error: np.ndarray | None = None
     tried: int = 0
 
+    sampled: bool = False
+
     @property
     def success(self) -> bool:
-        return self.goal_index >= 0
+        return self.goal_index >= 0 or self.sampled
 
 
 def plan_to_pose(
@@ -520,8 +550,11 @@ def plan_to_pose(
 ) -> PosePlan:
     """Plan ``group`` from ``start`` to any configuration that puts ``target.frame`` at the
     target: one :func:`~bpfps.jointspace.plan_arm` call whose goal tree is rooted at the
-    ``max_goals`` solutions of :func:`solve_ik` nearest the start (the goal set); the path
-    ends at the one it reaches first, which ``goal_index`` names.
+    ``max_goals`` solutions of :func:`solve_ik` nearest the start (the goal set), and, where
+    the solutions are numeric and fewer than ``max_goals``, more sampled while it plans
+    (:func:`goal_sampler`); the path
+    ends at the goal it reaches, which ``goal_index`` names among the goal set (-1 with
+    ``success`` still true: a sampled goal, ``pose_error`` then measured at it).
 
     Raises:
         OptionError: ``max_goals`` below 1; see :func:`solve_ik` and ``plan_arm``.
@@ -545,10 +578,25 @@ def plan_to_pose(
         rng=gen,
         fixed=fixed,
         recheck_resolution=recheck_resolution,
+        # few solutions found: more sampled while planning (a full set needs none)
+        goal_sampler=goal_sampler(scene, group, target, fixed) if len(goals) < max_goals else None,
     )
     result.tried = len(chosen)
     if result.plan.result.success:
         end = result.plan.result.path[-1]
-        result.goal_index = int(np.argmin(np.abs(chosen - end).max(axis=1)))
-        result.pose_error = goals.errors[result.goal_index]
+        gaps = np.abs(chosen - end).max(axis=1)
+        k = int(np.argmin(gaps))
+        if gaps[k] < DISTINCT_RAD:
+            result.goal_index = k
+            result.pose_error = goals.errors[k]
+        else:  # a goal sampled while planning
+            model, data = scene.robot.model, scene.robot.model.createData()
+            g = scene.robot.group(group)
+            full = scene.robot.neutral() if fixed is None else scene.check_full(fixed)
+            placed = target
+            if target.relative_to is not None:
+                placed = target.in_world(_reference(scene.robot, data, g, target.relative_to, full))
+            _, placement = _placed(model, data, model.getFrameId(target.frame), full, g, end)
+            result.sampled = True
+            result.pose_error = placed.error(placement)
     return result

@@ -270,9 +270,11 @@ def arm_problem(
     fixed: object = None,
     backend: Backend = "auto",
     ignore: tuple[str, ...] = (),
+    goal_sampler=None,
 ) -> Problem:
     """The planning problem of moving ``group`` from ``start`` to ``goal`` (rad); ``goal``
-    may be a goal set, shape (k, dof): reaching any of them solves it.
+    may be a goal set, shape (k, dof): reaching any of them solves it; ``goal_sampler``
+    adds goals while planning (:class:`~bpfps.planner.core.Problem`).
 
     Raises:
         UnknownNameError: unknown group.
@@ -291,6 +293,7 @@ def arm_problem(
         first,
         field=WitnessRepulsion(checker),
         more_goals=np.array(more).reshape(-1, checker.group.size),
+        goal_sampler=goal_sampler,
     )
 
 
@@ -423,6 +426,7 @@ def plan_arm(
     backend: Backend = "auto",
     ignore: tuple[str, ...] = (),
     staged: bool | str = "auto",
+    goal_sampler=None,
 ) -> ArmPlan:
     """Plan ``group`` of ``scene`` from ``start`` to ``goal`` with any planner.
 
@@ -447,6 +451,8 @@ def plan_arm(
             time left when that fails). ``"auto"``: for groups of more than
             :data:`MANY_JOINTS` joints made of member groups (docs/planners.md, "Staged
             arms"); True: whenever the group is made of member groups; False: never.
+        goal_sampler: goals sampled while planning, e.g. :func:`bpfps.ik.goal_sampler`
+            (a function of the planner's generator returning a configuration or None).
 
     Returns:
         An :class:`ArmPlan`.
@@ -464,14 +470,15 @@ def plan_arm(
         raise OptionError("recheck_resolution", recheck_resolution, "None or a step > 0 rad")
     if staged not in ("auto", True, False):
         raise OptionError("staged", staged, "'auto', True or False")
-    problem = arm_problem(scene, group, start, goal, fixed, backend, ignore)
+    problem = arm_problem(scene, group, start, goal, fixed, backend, ignore, goal_sampler)
     checker = problem.checker
     assert isinstance(checker, GroupChecker)
     size = checker.group.size
     if options is None:
         options = default_options(joints=size)
     blocks = member_blocks(scene.robot, checker.group.name)
-    many = len(problem.more_goals) > 0  # a goal set: one search rooted at all of them
+    # a goal set: one search rooted at all of them
+    many = len(problem.more_goals) > 0 or goal_sampler is not None
     if (
         blocks is not None
         and not many

@@ -176,6 +176,12 @@ class ClearanceField(Protocol):
         ...
 
 
+#: Iterations between two calls of a problem's goal sampler.
+GOAL_SAMPLE_EVERY = 25
+#: The most goals a problem's goal sampler brings it to.
+MAX_GOALS = 32
+
+
 @dataclass(frozen=True)
 class Problem:
     """A planning query: the space, the checker, a start and a goal state.
@@ -187,6 +193,12 @@ class Problem:
     kinematics solutions of a pose): reaching any goal solves the query. Bidirectional
     planners root their goal tree at every valid goal (each a root), one-tree planners
     bias toward and connect to each; the path ends at the goal reached.
+
+    ``goal_sampler``: goals sampled lazily while planning (OMPL's ``GoalLazySamples``): a
+    function of the planner's generator that returns a goal state or None (e.g. one
+    inverse kinematics descent from a random seed). Every :data:`GOAL_SAMPLE_EVERY`
+    iterations, until the problem holds :data:`MAX_GOALS` goals, the planner asks it for
+    one; a valid state joins the goals (a new root of the goal tree).
     """
 
     space: BoxSpace
@@ -195,6 +207,7 @@ class Problem:
     goal: np.ndarray
     field: ClearanceField | None = None
     more_goals: np.ndarray | None = None
+    goal_sampler: Callable[[np.random.Generator], np.ndarray | None] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", self.space.check_state(self.start, "start"))

@@ -41,7 +41,15 @@ import numpy as np
 from bpfps.errors import OptionError
 from bpfps.planner._arraytree import ArrayTree
 from bpfps.planner._compiled import bpfps_proposal
-from bpfps.planner.core import PlanResult, PlanStatus, Problem, RngLike, make_rng
+from bpfps.planner.core import (
+    GOAL_SAMPLE_EVERY,
+    MAX_GOALS,
+    PlanResult,
+    PlanStatus,
+    Problem,
+    RngLike,
+    make_rng,
+)
 from bpfps.planner.optimize import (
     PARTIAL_CANDIDATES,
     cut_corners,
@@ -421,6 +429,23 @@ class _Run:
             tree.add(goal, -1)
         return tree
 
+    def sampled_goal(self, it: int) -> np.ndarray | None:
+        """A goal from the problem's goal sampler at the first iteration and every
+        :data:`GOAL_SAMPLE_EVERY` after it, until there are :data:`MAX_GOALS` (a valid
+        state, kept in :attr:`goals`), or None."""
+        sampler = self.problem.goal_sampler
+        if sampler is None or (it - 1) % GOAL_SAMPLE_EVERY or len(self.goals) >= MAX_GOALS:
+            return None
+        q = sampler(self.gen)
+        if q is None:
+            return None
+        q = np.asarray(q, dtype=np.float64)
+        space = self.problem.space
+        if q.shape != (space.dim,) or not space.contains(q) or not self.checker.is_valid(q):
+            return None
+        self.goals = np.vstack([self.goals, q[None]])
+        return q
+
     def finish(
         self,
         status: PlanStatus,
@@ -528,6 +553,8 @@ def _plan_single_tree(
             status = PlanStatus.TIME_CAP
             break
         it += 1
+        if run.sampled_goal(it) is not None:
+            goals = run.goals
         gamma, uniform = draws.next()
         q_rand = goals[it % len(goals)] if gamma < goal_probability else uniform  # in turn
         i, d2 = tree.nearest(q_rand)
@@ -685,7 +712,7 @@ def _plan_bidirectional(
     extend = _Extend(checker, o.step_rule, lazy)
     cap = _capacity(o.max_iterations)
     trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
-    roots = len(run.goals)  # the goal tree's first nodes
+    roots = list(range(len(run.goals)))  # the goal tree's roots
     delta = o.step_size
     conn = o.connect_distance if o.connect_distance is not None else delta
     conn2 = conn * conn
@@ -724,7 +751,12 @@ def _plan_bidirectional(
         a = trees[side]
         b = trees[1 - side]
         forward = side == 0
-        goal = b.nodes[it % roots] if forward else b.nodes[0]  # goals in turn
+        sampled = run.sampled_goal(it)
+        if sampled is not None:  # a new root of the goal tree
+            roots.append(trees[1].add(sampled, -1))
+            if steps is not None:
+                steps[1].factor.append(1.0)
+        goal = b.nodes[roots[it % len(roots)]] if forward else b.nodes[0]  # goals in turn
         gamma, uniform = draws.next()
         if use_rep:
             reps[side] = _fit(reps[side], a.nodes.shape[0], np.nan)
@@ -1014,6 +1046,9 @@ def plan_rrt_connect(
         a = trees[side]
         b = trees[1 - side]
         forward = side == 0
+        sampled = run.sampled_goal(it)
+        if sampled is not None:  # a new root of the goal tree
+            trees[1].add(sampled, -1)
         q_rand = lower + gen.random(dim) * extent
         i_near, d2 = a.nearest(q_rand)
         if d2 > 0.0:
