@@ -31,6 +31,8 @@ DAMPING = 1e-6
 #: A solution's pose error may not exceed this (m or rad) on a constrained axis unless the
 #: target asks for more.
 CONVERGED = 1e-9
+#: Whether plans to a pose follow its Cartesian field by default (docs/planners.md).
+CARTESIAN_FIELD = False
 #: Solutions closer than this (rad, max-norm) are the same one.
 DISTINCT_RAD = 1e-3
 #: A seed is dropped when its error has not fallen below this share of what it was this
@@ -506,6 +508,43 @@ def goal_sampler(
     return sample
 
 
+def pose_attraction(scene: Scene, group: str, target: PoseTarget, fixed: object = None):
+    """The Cartesian field of a pose goal: a function of ``group``'s configuration that
+    returns the unit joint direction of one damped least-squares step toward ``target``
+    (the frame pulled toward its pose through the Jacobian, each axis weighed as the
+    target's tolerances weigh it: a free spin pulls nothing), or zeros at the target."""
+    robot = scene.robot
+    g = robot.group(group)
+    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
+    model, data = robot.model, robot.model.createData()
+    if target.relative_to is not None:
+        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    frame_id = model.getFrameId(target.frame)
+    columns = [model.joints[j].idx_v for j in g.joint_ids]
+    goal = pin.SE3(
+        target.rotation if target.rotation is not None else np.eye(3),
+        np.asarray(target.position, dtype=np.float64),
+    )
+    weights = target._weights
+    x = full.copy()
+
+    def pull(q: np.ndarray) -> np.ndarray:
+        x[g.q_indices] = q
+        pin.computeJointJacobians(model, data, x)
+        pin.updateFramePlacements(model, data)
+        here = data.oMf[frame_id]
+        error = goal.inverse() * here
+        e = weights * pin.log6(error).vector
+        jac = weights[:, None] * (
+            pin.Jlog6(error) @ pin.getFrameJacobian(model, data, frame_id, pin.LOCAL)[:, columns]
+        )
+        step = -jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(6), e)
+        norm = float(np.linalg.norm(step))
+        return step / norm if norm > 0.0 else step
+
+    return pull
+
+
 # --------------------------------------------------------------------------- planning to a pose
 
 
@@ -547,12 +586,15 @@ def plan_to_pose(
     max_goals: int = 4,
     seeds: int = 32,
     recheck_resolution: float | None = None,
+    field: bool = CARTESIAN_FIELD,
 ) -> PosePlan:
     """Plan ``group`` from ``start`` to any configuration that puts ``target.frame`` at the
     target: one :func:`~bpfps.jointspace.plan_arm` call whose goal tree is rooted at the
     ``max_goals`` solutions of :func:`solve_ik` nearest the start (the goal set), and, where
     the solutions are numeric and fewer than ``max_goals``, more sampled while it plans
-    (:func:`goal_sampler`); the path
+    (:func:`goal_sampler`); with ``field``, BPFPS-RRT's start tree follows the pose's
+    Cartesian field (:func:`pose_attraction`; the default by the sweep in
+    docs/planners.md, "The Cartesian field"); the path
     ends at the goal it reaches, which ``goal_index`` names among the goal set (-1 with
     ``success`` still true: a sampled goal, ``pose_error`` then measured at it).
 
@@ -580,6 +622,7 @@ def plan_to_pose(
         recheck_resolution=recheck_resolution,
         # few solutions found: more sampled while planning (a full set needs none)
         goal_sampler=goal_sampler(scene, group, target, fixed) if len(goals) < max_goals else None,
+        attraction=pose_attraction(scene, group, target, fixed) if field else None,
     )
     result.tried = len(chosen)
     if result.plan.result.success:

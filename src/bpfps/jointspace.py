@@ -271,10 +271,12 @@ def arm_problem(
     backend: Backend = "auto",
     ignore: tuple[str, ...] = (),
     goal_sampler=None,
+    attraction=None,
 ) -> Problem:
     """The planning problem of moving ``group`` from ``start`` to ``goal`` (rad); ``goal``
     may be a goal set, shape (k, dof): reaching any of them solves it; ``goal_sampler``
-    adds goals while planning (:class:`~bpfps.planner.core.Problem`).
+    adds goals while planning, ``attraction`` is a pose goal's Cartesian field
+    (:class:`~bpfps.planner.core.Problem`).
 
     Raises:
         UnknownNameError: unknown group.
@@ -294,6 +296,7 @@ def arm_problem(
         field=WitnessRepulsion(checker),
         more_goals=np.array(more).reshape(-1, checker.group.size),
         goal_sampler=goal_sampler,
+        attraction=attraction,
     )
 
 
@@ -427,6 +430,7 @@ def plan_arm(
     ignore: tuple[str, ...] = (),
     staged: bool | str = "auto",
     goal_sampler=None,
+    attraction=None,
 ) -> ArmPlan:
     """Plan ``group`` of ``scene`` from ``start`` to ``goal`` with any planner.
 
@@ -453,6 +457,8 @@ def plan_arm(
             arms"); True: whenever the group is made of member groups; False: never.
         goal_sampler: goals sampled while planning, e.g. :func:`bpfps.ik.goal_sampler`
             (a function of the planner's generator returning a configuration or None).
+        attraction: a pose goal's Cartesian field (:func:`bpfps.ik.pose_attraction`),
+            which BPFPS-RRT's part C follows on the start tree.
 
     Returns:
         An :class:`ArmPlan`.
@@ -470,7 +476,9 @@ def plan_arm(
         raise OptionError("recheck_resolution", recheck_resolution, "None or a step > 0 rad")
     if staged not in ("auto", True, False):
         raise OptionError("staged", staged, "'auto', True or False")
-    problem = arm_problem(scene, group, start, goal, fixed, backend, ignore, goal_sampler)
+    problem = arm_problem(
+        scene, group, start, goal, fixed, backend, ignore, goal_sampler, attraction
+    )
     checker = problem.checker
     assert isinstance(checker, GroupChecker)
     size = checker.group.size

@@ -199,6 +199,12 @@ class Problem:
     inverse kinematics descent from a random seed). Every :data:`GOAL_SAMPLE_EVERY`
     iterations, until the problem holds :data:`MAX_GOALS` goals, the planner asks it for
     one; a valid state joins the goals (a new root of the goal tree).
+
+    ``attraction``: the Cartesian field of a pose goal: a function of a state returning the
+    unit direction in the space that moves the goal's frame toward its pose (through the
+    Jacobian). BPFPS-RRT's part C then pulls its start tree along it instead of toward the
+    goal configuration (a goal set has many; the pose has one), and part B measures its
+    angle against it.
     """
 
     space: BoxSpace
@@ -208,6 +214,7 @@ class Problem:
     field: ClearanceField | None = None
     more_goals: np.ndarray | None = None
     goal_sampler: Callable[[np.random.Generator], np.ndarray | None] | None = None
+    attraction: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", self.space.check_state(self.start, "start"))

@@ -792,11 +792,18 @@ def _plan_bidirectional(
             rep = reps[side][i_near]
             if rep[0] != rep[0]:  # NaN: first use of this node
                 rep[:] = _repulsion_vector(problem.field, q_near, o.repulsion_distance)
+        target = goal
+        if field_step and forward and problem.attraction is not None:
+            # the Cartesian field: the goal's direction is where the frame's pose pulls
+            pull = problem.attraction(q_near)
+            if np.all(np.isfinite(pull)) and pull @ pull > 0.0:
+                gap = goal - q_near
+                target = q_near + pull * math.sqrt(float(gap @ gap))
         # parts B and C in one compiled call: S, the field's target and whether it is usable
         step, dot, ng, proposed, _nf, usable = bpfps_proposal(
             q_near,
             q_rand,
-            goal,
+            target,
             d2,
             gamma,
             delta_a,
