@@ -311,3 +311,25 @@ def test_the_replay_draws_the_target_frames_of_pose_goals(poses):
     np.testing.assert_allclose(
         axes["main target z"][1] - axes["main target z"][0], 0.08 * main[:3, 2], atol=1e-6
     )
+
+
+def test_a_slowly_converging_pose_is_polished_to_a_solution():
+    """The spherized Panda deep in MotionBenchMaker's bin (problem 1's goal pose): with
+    these seeds no descent converges within its budget (the nearest stop 2e-5 to 6e-3
+    away); the nearest few go on and reach it."""
+    import pinocchio as pin
+
+    bin_ = load_scenario("panda-spheres-bin")
+    start, goal, fixed = bin_.endpoints("panda_arm", 1)
+    model = bin_.robot.model
+    data = model.createData()
+    q = fixed.copy()
+    q[bin_.robot.group("panda_arm").q_indices] = goal
+    pin.framesForwardKinematics(model, data, q)
+    frame = bin_.robot.tip_frames("panda_arm")[0][1]
+    placement = data.oMf[model.getFrameId(frame)]
+    target = PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
+    for seed in (2, 3):
+        found = solve_ik(bin_.scene, "panda_arm", target, start=start, fixed=fixed, rng=seed)
+        assert found, found.detail
+        assert np.abs(found.errors).max() <= 1e-6

@@ -43,6 +43,10 @@ DISTINCT_RAD = 1e-3
 #: exit alone, without the second run).
 STALL_WINDOW = 10
 STALL_RATIO = 0.8
+#: When no seed reaches the target, the :data:`POLISHED` nearest go on for :data:`POLISH`
+#: times the iterations.
+POLISHED = 4
+POLISH = 5
 
 
 @dataclass(frozen=True)
@@ -234,6 +238,17 @@ def solve_ik(
             found = [
                 _descend(model, data, frame_id, full, g, target, init, max_iterations)
                 for init in inits
+            ]
+        if not any(target.reached(placement) for _, placement in found):
+            # none converged: the nearest few go on (slow convergence near a joint limit
+            # or a singularity, e.g. a Panda deep in a bin: 5 of 10 seeds came within
+            # 2e-5..6e-3 and stopped; polished, all 5 reached)
+            nearest = np.argsort([np.abs(target.error(p)).max() for _, p in found])
+            found = found + [
+                _descend(
+                    model, data, frame_id, full, g, target, found[k][0], POLISH * max_iterations
+                )
+                for k in nearest[:POLISHED]
             ]
     solutions, errors, outside, collided, best = [], [], [], [], np.inf
     for q, placement in found:
