@@ -21,9 +21,9 @@ import argparse
 import time
 
 import numpy as np
-import pinocchio as pin
 
-from bpfps.ik import PoseTarget, plan_to_pose, pose_attraction
+from bpfps.benchmarks.compare import pose_of_goal
+from bpfps.ik import plan_to_pose, pose_attraction
 from bpfps.jointspace import plan_arm
 from bpfps.scenario import load_scenario, shipped_scenarios
 
@@ -38,17 +38,6 @@ def _problems(scenario, count: int):
     if group in scenario.starts and group in scenario.goals:
         return group, [scenario.endpoints(group)]
     return group, []
-
-
-def _tip_pose(scenario, group, goal, fixed) -> PoseTarget:
-    robot = scenario.robot
-    frame = robot.tip_frames(group)[0][1]
-    q = np.array(fixed, dtype=np.float64)
-    q[robot.group(group).q_indices] = goal
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    placement = data.oMf[robot.model.getFrameId(frame)]
-    return PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
 
 
 def main() -> None:
@@ -69,7 +58,7 @@ def main() -> None:
         scene = scenario.scene
         runs = {("pose", f): [] for f in (False, True)} | {("joint", f): [] for f in (0, 1)}
         for start, goal, fixed in problems:
-            target = _tip_pose(scenario, group, goal, fixed)
+            target = pose_of_goal(scenario, group, goal, fixed)
             field = pose_attraction(scene, group, target, fixed)
             plan_to_pose(scene, group, start, target, fixed, rng=10_000)  # warm-up
             for seed in range(args.seeds):

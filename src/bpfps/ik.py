@@ -497,6 +497,18 @@ def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | Non
     return out
 
 
+def _in_world(scene: Scene, group: str, target: PoseTarget, fixed: object):
+    """(robot, group, full configuration, model data, the target in the world) of a pose
+    goal of ``group`` with the other joints at ``fixed``."""
+    robot = scene.robot
+    g = robot.group(group)
+    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
+    data = robot.model.createData()
+    if target.relative_to is not None:
+        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    return robot, g, full, data, target
+
+
 def goal_sampler(
     scene: Scene, group: str, target: PoseTarget, fixed: object = None, max_iterations: int = 300
 ):
@@ -505,12 +517,8 @@ def goal_sampler(
     least-squares descent from a seed drawn in the joint limits and returns the
     configuration when it reaches the target (the planner checks that it is free), else
     None. For a target the closed form solves there is nothing to sample: None."""
-    robot = scene.robot
-    g = robot.group(group)
-    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
-    model, data = robot.model, robot.model.createData()
-    if target.relative_to is not None:
-        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    robot, g, full, data, target = _in_world(scene, group, target, fixed)
+    model = robot.model
     if _puma_candidates(robot, data, g, target, full) is not None:
         return None
     frame_id = model.getFrameId(target.frame)
@@ -528,12 +536,8 @@ def pose_attraction(scene: Scene, group: str, target: PoseTarget, fixed: object 
     returns the unit joint direction of one damped least-squares step toward ``target``
     (the frame pulled toward its pose through the Jacobian, each axis weighed as the
     target's tolerances weigh it: a free spin pulls nothing), or zeros at the target."""
-    robot = scene.robot
-    g = robot.group(group)
-    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
-    model, data = robot.model, robot.model.createData()
-    if target.relative_to is not None:
-        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    robot, g, full, data, target = _in_world(scene, group, target, fixed)
+    model = robot.model
     frame_id = model.getFrameId(target.frame)
     columns = [model.joints[j].idx_v for j in g.joint_ids]
     goal = pin.SE3(
@@ -648,12 +652,8 @@ def plan_to_pose(
             result.goal_index = k
             result.pose_error = goals.errors[k]
         else:  # a goal sampled while planning
-            model, data = scene.robot.model, scene.robot.model.createData()
-            g = scene.robot.group(group)
-            full = scene.robot.neutral() if fixed is None else scene.check_full(fixed)
-            placed = target
-            if target.relative_to is not None:
-                placed = target.in_world(_reference(scene.robot, data, g, target.relative_to, full))
+            robot, g, full, data, placed = _in_world(scene, group, target, fixed)
+            model = robot.model
             _, placement = _placed(model, data, model.getFrameId(target.frame), full, g, end)
             result.sampled = True
             result.pose_error = placed.error(placement)

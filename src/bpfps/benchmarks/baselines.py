@@ -83,6 +83,18 @@ def _require_ompl():
     return ob, og, ou
 
 
+def _box_space(ob, lower: np.ndarray, upper: np.ndarray):
+    """OMPL's ``RealVectorStateSpace`` with the box [lower, upper]."""
+    dim = len(lower)
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    return space
+
+
 def _callback(is_valid: Callable[[np.ndarray], bool], dim: int, counter: list[int]):
     """A validity callback for OMPL states: an unrolled tuple into ``np.array`` is the
     cheapest conversion (about 1 µs); the result must be a Python bool (a numpy bool makes
@@ -128,12 +140,7 @@ def plan_ompl(
     ou.RNG.setSeed(int(seed) + 1)  # OMPL refuses 0
     dim = len(lower)
     t0 = time.perf_counter()
-    space = ob.RealVectorStateSpace(dim)
-    bounds = ob.RealVectorBounds(dim)
-    for i in range(dim):
-        bounds.setLow(i, float(lower[i]))
-        bounds.setHigh(i, float(upper[i]))
-    space.setBounds(bounds)
+    space = _box_space(ob, lower, upper)
     setup = og.SimpleSetup(space)
     counter = [0]
     setup.setStateValidityChecker(_callback(is_valid, dim, counter))
@@ -205,12 +212,7 @@ def plan_ompl_projected(
             out[:, :] = jacobian(x)
 
     t0 = time.perf_counter()
-    space = ob.RealVectorStateSpace(dim)
-    bounds = ob.RealVectorBounds(dim)
-    for i in range(dim):
-        bounds.setLow(i, float(lower[i]))
-        bounds.setHigh(i, float(upper[i]))
-    space.setBounds(bounds)
+    space = _box_space(ob, lower, upper)
     projected = ob.ProjectedStateSpace(space, _Constraint())
     info = ob.ConstrainedSpaceInformation(projected)
     setup = og.SimpleSetup(info)

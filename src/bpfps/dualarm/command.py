@@ -106,7 +106,8 @@ def run(
     straight = replay(straight_motion_)
     flange = _flange_lengths(scenario, plan)
     data = plan_to_dict(plan, scenario, planner, seed, straight, flange)
-    written = _write_atomically(out_dir, data, plan)
+    title = f"{scenario.name}: {data['mode']}, {data['planner']}, seed {data['seed']}"
+    written = _write_atomically(out_dir, data, plan.motion, title)
     status = EXIT_SOLVED if plan.success else EXIT_NOT_FOUND
     return status, _summary(scenario, plan, planner, seed, straight, flange, written)
 
@@ -144,9 +145,9 @@ def _flange_lengths(scenario, plan) -> dict[str, float]:
     return out
 
 
-def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
-    """plan.json and joints.png in ``out_dir``, both or neither (SIGINT and SIGTERM wait
-    until they are, a fraction of a second)."""
+def _write_atomically(out_dir: Path, data: dict, motion, title: str) -> list[Path]:
+    """plan.json and (with a motion) joints.png in ``out_dir``, both or neither (SIGINT and
+    SIGTERM wait until they are, a fraction of a second)."""
     from bpfps.dualarm.figure import plot_joint_angles
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -154,10 +155,8 @@ def _write_atomically(out_dir: Path, data: dict, plan) -> list[Path]:
         staging = Path(tempfile.mkdtemp(prefix=".bpfps-plan-", dir=out_dir.parent))
         try:
             names = [write_plan(staging / "plan.json", data).name]
-            if plan.motion is not None:
-                scenario = data["scenario"]["name"]
-                title = f"{scenario}: {data['mode']}, {data['planner']}, seed {data['seed']}"
-                plot_joint_angles(plan.motion, staging / "joints.png", title)
+            if motion is not None:
+                plot_joint_angles(motion, staging / "joints.png", title)
                 names.append("joints.png")
             return publish(staging, out_dir, names)
         finally:
@@ -230,7 +229,8 @@ def run_task(task_name: str, seed: int = 0, out: str | Path = "out/task") -> tup
     _check_writable(out_dir)
     plan = plan_task(task, seed)
     data = task_plan_to_dict(plan, seed)
-    written = _write_task(out_dir, data, plan)
+    motion = plan.motion if plan.segments else None
+    written = _write_atomically(out_dir, data, motion, f"{task.name}: seed {seed}")
     lines = [
         f"bpfps task {task.name} ({task.scenario.name}, seed {seed}): "
         f"{'solved' if plan.solved else 'failed'} -- {plan.message}",
@@ -256,21 +256,3 @@ def run_task(task_name: str, seed: int = 0, out: str | Path = "out/task") -> tup
     lines.append(f"time: total {plan.timings_s['total'] * 1e3:.1f} ms")
     lines.append("wrote " + ", ".join(str(p) for p in written))
     return (EXIT_SOLVED if plan.solved else EXIT_NOT_FOUND), "\n".join(lines)
-
-
-def _write_task(out_dir: Path, data: dict, plan) -> list[Path]:
-    """plan.json and (with a motion) joints.png in ``out_dir``, both or neither."""
-    from bpfps.dualarm.figure import plot_joint_angles
-
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    with signals_deferred():
-        staging = Path(tempfile.mkdtemp(prefix=".bpfps-task-", dir=out_dir.parent))
-        try:
-            names = [write_plan(staging / "plan.json", data).name]
-            if plan.segments:
-                title = f"{plan.task.name}: seed {data['seed']}"
-                plot_joint_angles(plan.motion, staging / "joints.png", title)
-                names.append("joints.png")
-            return publish(staging, out_dir, names)
-        finally:
-            shutil.rmtree(staging, ignore_errors=True)
