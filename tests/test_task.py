@@ -410,3 +410,31 @@ def test_bad_motion_steps_are_refused(tmp_path, steps, match):
     path.write_text(f'name = "t"\nscenario = "paper-table5"\n{steps}')
     with pytest.raises(ModelFileError, match=match):
         load_task(str(path))
+
+
+def test_a_scenario_with_steps_is_planned_by_bpfps_plan_and_replays(tmp_path, capsys):
+    """A scenario file's [[steps]] (paper-table5-insert: an approach pose, a straight line
+    down, home) run by ``bpfps plan``; the plan.json is a task plan that replays."""
+    from bpfps.cli import main
+
+    out = tmp_path / "out"
+    assert main(["plan", "paper-table5-insert", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "3 segments" in text and "straight" in text
+    data = json.loads((out / "plan.json").read_text())
+    assert data["mode"] == "task" and data["task"]["object"] is None
+    assert [s["kind"] for s in data["task"]["segments"]] == ["free", "straight", "free"]
+    loaded, _, motion = load_plan(out / "plan.json")
+    assert loaded["validation"]["free"] and motion.duration == pytest.approx(
+        data["figures"]["duration_s"]
+    )
+
+
+def test_a_scenarios_steps_move_nothing_in_hand(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        'name = "s"\n[groups.main]\nstart_deg = [0, -45, 0, 0, 0, 0]\n'
+        '[[steps]]\nkind = "pick"\narm = "main"\ngrasp = { position = [0, 0, 0] }\n'
+    )
+    with pytest.raises(ModelFileError, match="move, line and home"):
+        load_task(str(path))

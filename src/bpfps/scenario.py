@@ -26,6 +26,14 @@ reproduces). Format::
     [[problems]]                 # optional: more start/goal pairs of the planned group,
     start_deg = [...]            # degrees (a benchmark's problem set; the first is the
     goal_deg = [...]             # group's start and goal when [groups] gives none)
+    [[steps]]                    # optional: motions chained on one clock from the starts,
+    kind = "move"                # which `bpfps plan` runs instead of the goals: a task's
+    arm = "main"                 # move, line and home steps (bpfps.dualarm.task), e.g. an
+    to = { position = [0.4, 0.1, 0.1], rpy_deg = [180, 0, 0] }   # approach pose, then
+    [[steps]]                    # a straight insert
+    kind = "line"
+    arm = "main"
+    by = [0.0, 0.0, -0.08]
 
 The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherwise::
 
@@ -72,6 +80,7 @@ _TOP_KEYS = {
     "obstacles",
     "groups",
     "problems",
+    "steps",
 }
 _ROBOT_KEYS = {
     "generated",
@@ -115,6 +124,8 @@ class Scenario:
         group: the group to plan (``[robot] group``; default ``main``, or the only group
             with a start and a goal).
         problems: the ``[[problems]]``: (start, goal) pairs of ``group``, rad.
+        has_steps: the file has ``[[steps]]`` (motions chained from the starts, which
+            :func:`bpfps.dualarm.task.load_task` reads and ``bpfps plan`` runs).
     """
 
     name: str
@@ -128,6 +139,7 @@ class Scenario:
     path: Path | None = None
     group: str = "main"
     problems: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    has_steps: bool = False
 
     @property
     def robot(self) -> RobotModel:
@@ -330,6 +342,7 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
         step_rad=None if step is None else float(step),
         limits_deg=limits,
         path=path,
+        has_steps="steps" in data,
     )
     section = data.get("robot", {})
     for group_name, entry in _table(data, "groups", where).items():

@@ -74,6 +74,8 @@ def run(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise OptionError("seed", seed, "an int >= 0")
     scenario = load_scenario(scenario_name)
+    if scenario.has_steps:  # motions chained from the starts: planned as a task
+        return run_task(str(scenario.path), seed, out)
     goals = {**scenario.goals, **scenario.goal_poses}  # a pose goal: a PoseTarget
     dual = all(arm in scenario.starts and arm in goals for arm in ("main", "slave"))
     group = scenario.group

@@ -237,7 +237,7 @@ def task_plan_to_dict(plan, seed: int | None) -> dict[str, object]:
 
     task = plan.task
     scenario = task.scenario
-    shipped = task.path is not None and task.path.parent.name == "tasks"
+    shipped = task.path is not None and task.path.parent.name in ("tasks", "scenarios")
     segments = []
     for segment in plan.segments:
         ((group, trajectory),) = segment.motion.trajectories.items()

@@ -386,7 +386,8 @@ def shipped_tasks() -> list[str]:
 
 
 def load_task(name_or_path: str | Path) -> Task:
-    """Load a shipped task by name or a task file by path (module docstring).
+    """Load a shipped task by name or a task file by path (module docstring); a scenario
+    file with ``[[steps]]`` (shipped, by name, or a path) is a task of its own scene.
 
     Raises:
         UnknownNameError: no shipped task of that name.
@@ -395,31 +396,48 @@ def load_task(name_or_path: str | Path) -> Task:
     from importlib import resources
 
     from bpfps.errors import UnknownNameError
-    from bpfps.scenario import _obstacle
+    from bpfps.scenario import _obstacle, shipped_scenarios
 
     path = Path(name_or_path)
     if path.suffix != ".toml":
-        if str(name_or_path) not in shipped_tasks():
-            raise UnknownNameError("task", str(name_or_path), shipped_tasks())
-        path = Path(str(resources.files("bpfps") / "tasks" / f"{name_or_path}.toml"))
+        name = str(name_or_path)
+        if name in shipped_tasks():
+            path = Path(str(resources.files("bpfps") / "tasks" / f"{name}.toml"))
+        elif name in shipped_scenarios():  # a shipped scenario with [[steps]]
+            path = Path(str(resources.files("bpfps") / "scenarios" / f"{name}.toml"))
+        else:
+            raise UnknownNameError("task", name, shipped_tasks())
     where = str(path)
     try:
         data = tomllib.loads(read_text(path, MAX_TASK_BYTES))
     except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(where, f"not valid TOML: {exc}") from None
-    extra = set(data) - {"name", "description", "scenario", "object", "steps"}
-    if extra:
-        raise ModelFileError(
-            where,
-            f"unknown keys {sorted(extra)}; allowed: name, description, scenario, object, steps",
-        )
-    for key in ("name", "scenario"):
-        if not isinstance(data.get(key), str) or not data[key]:
-            raise ModelFileError(where, f"{key} must be a non-empty string")
-    source = data["scenario"]
-    if source.endswith(".toml"):
-        source = str((path.parent / source).resolve())
-    scenario = load_scenario(source)
+    if "scenario" not in data and "steps" in data:  # a scenario file with its own steps
+        scenario = load_scenario(path)
+        listed = data["steps"] if isinstance(data["steps"], list) else []
+        if any(isinstance(e, dict) and e.get("kind") in OBJECT_KINDS for e in listed):
+            raise ModelFileError(where, "a scenario's steps are move, line and home steps")
+        data = {
+            "name": data.get("name"),
+            "description": data.get("description", ""),
+            "steps": data["steps"],
+        }
+    else:
+        extra = set(data) - {"name", "description", "scenario", "object", "steps"}
+        if extra:
+            raise ModelFileError(
+                where,
+                f"unknown keys {sorted(extra)}; allowed: name, description, scenario, object, "
+                "steps",
+            )
+        if not isinstance(data.get("scenario"), str) or not data["scenario"]:
+            raise ModelFileError(where, "scenario must be a non-empty string")
+        source = data["scenario"]
+        if source.endswith(".toml"):
+            source = str((path.parent / source).resolve())
+        scenario = load_scenario(source)
+    if not isinstance(data.get("name"), str) or not data["name"]:
+        raise ModelFileError(where, "name must be a non-empty string")
     robot = scenario.robot
     body = data.get("object")
     name = shape = pose = None
