@@ -1,5 +1,5 @@
 """Numeric IK on random reachable poses: ``python scripts/ik_bench.py [ROBOT GROUP [POSES]]``
-(default: panda arm 30; e.g. ``ur5 all 30``).
+(default: panda arm 30; e.g. ``ur5 all 30``, or a scenario's robot: ``baxter-shelf left_arm``).
 
 Each pose is the tip frame's, by forward kinematics of a seeded random valid configuration
 (full orientation). Prints how many poses have a solution, how many solutions were found,
@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from bpfps.ik import PoseTarget, solve_ik
 from bpfps.model import load_example_robot
+from bpfps.scenario import load_scenario, shipped_scenarios
 from bpfps.scene import Scene
 
 
@@ -23,7 +24,10 @@ def main() -> None:
     name = sys.argv[1] if len(sys.argv) > 1 else "panda"
     group = sys.argv[2] if len(sys.argv) > 2 else "arm"
     poses = int(sys.argv[3]) if len(sys.argv) > 3 else 30
-    robot = load_example_robot(name, convex=True)
+    if name in shipped_scenarios():  # a scenario's robot, with its groups (baxter-shelf)
+        robot = load_scenario(name).robot
+    else:
+        robot = load_example_robot(name, convex=True)
     scene = Scene(robot, 0.0)
     g = robot.group(group)
     model = robot.model

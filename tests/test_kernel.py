@@ -173,17 +173,24 @@ def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
     import os
     from pathlib import Path
 
-    folder = Path(kernel.__file__).resolve().parent / "__pycache__"
-    folder.mkdir(exist_ok=True)
-    stale = folder / "march.stale-test.py311.nbi"
-    stale.write_bytes(b"")
-    os.utime(stale, (0, 0))  # 1970: older than every source
+    from bpfps import jit
+
+    here = Path(kernel.__file__).resolve().parent
+    stale = []
+    for module in ("march", "frames"):  # frames inlines the kernel's forward kinematics
+        folder = jit.cache_path(here / f"{module}.py")
+        folder.mkdir(parents=True, exist_ok=True)
+        stale.append(folder / f"{module}.stale-test.py311.nbi")
+        stale[-1].write_bytes(b"")
+        os.utime(stale[-1], (0, 0))  # 1970: older than every source
     try:
-        assert stale.name in kernel.drop_stale_march_cache()
-        assert not stale.exists()
+        dropped = kernel.drop_stale_march_cache()
+        assert {s.name for s in stale} <= set(dropped)
+        assert not any(s.exists() for s in stale)
         assert kernel.drop_stale_march_cache() == []  # what import left is current
     finally:
-        stale.unlink(missing_ok=True)
+        for s in stale:
+            s.unlink(missing_ok=True)
 
 
 def test_an_install_that_cannot_be_written_caches_the_kernels_per_user(tmp_path):

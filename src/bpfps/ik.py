@@ -228,27 +228,19 @@ def solve_ik(
         inits = list(analytic)
         found = [_placed(model, data, frame_id, full, g, q) for q in inits]
     else:
+        descend = _descender(robot, data, frame_id, full, g, target)
         inits = [q0, *gen.uniform(g.lower, g.upper, size=(seeds - 1, g.size))]
-        found = [
-            _descend(model, data, frame_id, full, g, target, init, max_iterations, stall=True)
-            for init in inits
-        ]
+        found = [descend(init, max_iterations, True) for init in inits]
         if not any(target.reached(placement) for _, placement in found):
             # every seed stalled or failed: give each its whole budget before saying why
-            found = [
-                _descend(model, data, frame_id, full, g, target, init, max_iterations)
-                for init in inits
-            ]
+            found = [descend(init, max_iterations, False) for init in inits]
         if not any(target.reached(placement) for _, placement in found):
             # none converged: the nearest few go on (slow convergence near a joint limit
             # or a singularity, e.g. a Panda deep in a bin: 5 of 10 seeds came within
             # 2e-5..6e-3 and stopped; polished, all 5 reached)
             nearest = np.argsort([np.abs(target.error(p)).max() for _, p in found])
             found = found + [
-                _descend(
-                    model, data, frame_id, full, g, target, found[k][0], POLISH * max_iterations
-                )
-                for k in nearest[:POLISHED]
+                descend(found[k][0], POLISH * max_iterations, False) for k in nearest[:POLISHED]
             ]
     solutions, errors, outside, collided, best = [], [], [], [], np.inf
     for q, placement in found:
@@ -314,6 +306,65 @@ def _placed(model, data, frame_id, full, group, q):
     x[group.q_indices] = q
     pin.framesForwardKinematics(model, data, x)
     return q, data.oMf[frame_id].copy()
+
+
+def _descender(robot, data, frame_id, full, group, target):
+    """A function (seed, iterations, stall) → (q, placement) of the damped least-squares
+    descent: compiled (:func:`bpfps.collision.frames.descend`, the same steps) where the
+    kernel models the robot's joints, :func:`_descend` otherwise. The placement is
+    Pinocchio's, so what is accepted is measured outside the compiled code."""
+    from bpfps.collision.frames import descend
+    from bpfps.collision.kernel import KernelUnsupported, joint_rows
+
+    model = robot.model
+    try:
+        jt = joint_rows(model)
+    except KernelUnsupported:
+        jt = None
+
+    if jt is None:
+
+        def python(q, iterations, stall):
+            return _descend(model, data, frame_id, full, group, target, q, iterations, stall)
+
+        return python
+    frame = model.frames[frame_id]
+    placement = np.ascontiguousarray(frame.placement.homogeneous)
+    rows = np.array([j - 1 for j in group.joint_ids], dtype=np.int64)
+    idx = np.asarray(group.q_indices, dtype=np.int64)
+    rotation = np.eye(3) if target.rotation is None else np.asarray(target.rotation, float)
+    tol = np.concatenate(
+        [
+            np.minimum(target.position_tolerance_m, CONVERGED),
+            np.minimum(target.rotation_tolerance_rad, CONVERGED),
+        ]
+    )
+    base = np.ascontiguousarray(full, dtype=np.float64)
+    position = np.asarray(target.position, dtype=np.float64)
+
+    def compiled(q, iterations, stall):
+        q = descend(
+            jt,
+            base,
+            idx,
+            rows,
+            frame.parentJoint - 1,
+            placement,
+            np.ascontiguousarray(rotation),
+            position,
+            target._weights,
+            tol,
+            group.lower,
+            group.upper,
+            np.asarray(q, dtype=np.float64),
+            int(iterations),
+            STALL_WINDOW if stall else 0,
+            STALL_RATIO,
+            DAMPING,
+        )
+        return _placed(model, data, frame_id, full, group, q)
+
+    return compiled
 
 
 def _descend(model, data, frame_id, full, group, target, q, iterations, stall=False):
@@ -521,11 +572,10 @@ def goal_sampler(
     model = robot.model
     if _puma_candidates(robot, data, g, target, full) is not None:
         return None
-    frame_id = model.getFrameId(target.frame)
+    descend = _descender(robot, data, model.getFrameId(target.frame), full, g, target)
 
     def sample(gen: np.random.Generator) -> np.ndarray | None:
-        seed = gen.uniform(g.lower, g.upper)
-        q, placement = _descend(model, data, frame_id, full, g, target, seed, max_iterations)
+        q, placement = descend(gen.uniform(g.lower, g.upper), max_iterations, False)
         return q if target.reached(placement) else None
 
     return sample

@@ -18,7 +18,7 @@ import pinocchio as pin
 from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision.kernel import KernelUnsupported, forward, joint_rows
 
-__all__ = ["FrameTable", "frame_poses"]
+__all__ = ["FrameTable", "descend", "frame_poses"]
 
 
 @nb.njit(cache=True)
@@ -105,3 +105,143 @@ def frame_poses(table: FrameTable, qs: np.ndarray) -> tuple[np.ndarray, np.ndarr
             joints = [int(o) + 1 for o in row[1:] if o >= 0]
             lever[m, f] = sum(np.linalg.norm(pos[m, f] - data.oMi[j].translation) for j in joints)
     return pos, rot, lever
+
+
+@nb.njit(cache=True, inline="always")
+def _log3(m, out):  # pragma: no cover - compiled
+    """The rotation vector of the 3×3 rotation ``m`` (angle in [0, π]) into ``out``."""
+    c = 0.5 * (m[0, 0] + m[1, 1] + m[2, 2] - 1.0)
+    c = min(1.0, max(-1.0, c))
+    theta = math.acos(c)
+    vx, vy, vz = m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]
+    if theta < 1e-6:
+        out[0], out[1], out[2] = 0.5 * vx, 0.5 * vy, 0.5 * vz
+    elif theta < math.pi - 1e-6:
+        f = theta / (2.0 * math.sin(theta))
+        out[0], out[1], out[2] = f * vx, f * vy, f * vz
+    else:  # near π: the axis from the diagonal, its sign from the skew part
+        ax = math.sqrt(max(0.0, (m[0, 0] + 1.0) / 2.0))
+        ay = math.sqrt(max(0.0, (m[1, 1] + 1.0) / 2.0))
+        az = math.sqrt(max(0.0, (m[2, 2] + 1.0) / 2.0))
+        if vx < 0.0:
+            ax = -ax
+        if vy < 0.0:
+            ay = -ay
+        if vz < 0.0:
+            az = -az
+        out[0], out[1], out[2] = theta * ax, theta * ay, theta * az
+    return theta
+
+
+@nb.njit(cache=True)
+def descend(
+    jt,
+    full,
+    idx,
+    rows,
+    frame_row,
+    frame,
+    target_r,
+    target_p,
+    weights,
+    tol,
+    lower,
+    upper,
+    q0,
+    iterations,
+    stall_window,
+    stall_ratio,
+    damping,
+):  # pragma: no cover - compiled
+    """Damped least squares of one frame toward a pose, compiled: the same steps as
+    :func:`bpfps.ik._descend` (the weighted error: position in the world's axes, rotation
+    ``log3(R*ᵀR)`` in the target's; the Jacobian's rotation rows through ``Jlog3``; steps
+    projected back into [lower, upper]; a stalled descent given up when ``stall_window``
+    > 0). ``idx``: the group's columns of ``full``; ``rows``: its joints' rows of ``jt``;
+    ``frame``: the frame in its joint's (row ``frame_row``) coordinates. Returns the group's
+    configuration (the caller measures where it puts the frame)."""
+    k = idx.shape[0]
+    x = full.copy()
+    q = q0.copy()
+    rot = np.empty((jt.shape[0], 3, 3))
+    pos = np.empty((jt.shape[0], 3))
+    r = np.empty((3, 3))
+    rel = np.empty((3, 3))
+    p = np.empty(3)
+    e = np.empty(6)
+    v = np.empty(3)
+    jac = np.zeros((6, k))
+    history = np.empty(iterations)
+    for it in range(iterations):
+        for i in range(k):
+            x[idx[i]] = q[i]
+        forward(jt, x, rot, pos)
+        fr = frame_row
+        for a in range(3):
+            p[a] = pos[fr, a]
+            for b in range(3):
+                r[a, b] = 0.0
+                for c in range(3):
+                    r[a, b] += rot[fr, a, c] * frame[c, b]
+            for c in range(3):
+                p[a] += rot[fr, a, c] * frame[c, 3]
+        for a in range(3):
+            for b in range(3):
+                rel[a, b] = 0.0
+                for c in range(3):
+                    rel[a, b] += target_r[c, a] * r[c, b]
+        theta = _log3(rel, v)
+        worst = 0.0
+        done = True
+        for a in range(3):
+            e[a] = weights[a] * (p[a] - target_p[a])
+            e[3 + a] = weights[3 + a] * v[a]
+        for a in range(6):
+            worst = max(worst, abs(e[a]))
+            if abs(e[a]) > tol[a]:
+                done = False
+        if done:
+            break
+        history[it] = worst
+        if stall_window > 0 and it >= stall_window:
+            if worst > stall_ratio * history[it - stall_window]:
+                break
+        # Jlog3 of rel (the inverse right Jacobian) for the rotation rows
+        if theta < 1e-6:
+            coef = 1.0 / 12.0
+        else:
+            coef = 1.0 / (theta * theta) - (1.0 + math.cos(theta)) / (2.0 * theta * math.sin(theta))
+        sk = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+        jl = np.eye(3) + 0.5 * sk + coef * (sk @ sk)
+        for i in range(k):
+            row = rows[i]
+            ax = np.zeros(3)
+            for a in range(3):
+                for c in range(3):
+                    ax[a] += rot[row, a, c] * jt[row, 3 + c]
+            if jt[row, 0] == 1.0:  # prismatic: moves the frame along its axis
+                for a in range(3):
+                    jac[a, i] = weights[a] * ax[a]
+                    jac[3 + a, i] = 0.0
+                continue
+            d0, d1, d2 = p[0] - pos[row, 0], p[1] - pos[row, 1], p[2] - pos[row, 2]
+            jac[0, i] = weights[0] * (ax[1] * d2 - ax[2] * d1)
+            jac[1, i] = weights[1] * (ax[2] * d0 - ax[0] * d2)
+            jac[2, i] = weights[2] * (ax[0] * d1 - ax[1] * d0)
+            # the frame's angular velocity in its own axes (Rᵀ·axis), through Jlog3
+            loc = np.zeros(3)
+            for a in range(3):
+                for c in range(3):
+                    loc[a] += r[c, a] * ax[c]
+            for a in range(3):
+                acc = 0.0
+                for c in range(3):
+                    acc += jl[a, c] * loc[c]
+                jac[3 + a, i] = weights[3 + a] * acc
+        m = jac @ jac.T
+        for a in range(6):
+            m[a, a] += damping
+        step = jac.T @ np.linalg.solve(m, e)
+        for i in range(k):
+            q[i] = min(upper[i], max(lower[i], q[i] - step[i]))
+    return q

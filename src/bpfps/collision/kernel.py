@@ -987,23 +987,30 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
 
 
 def drop_stale_march_cache() -> list[str]:
-    """Delete numba's cache of :mod:`bpfps.collision.march` where it is older than a source
-    that it inlines. numba keys a cached function by its own file only, but the compiled
-    march inlines this module's and :mod:`~bpfps.collision.kernel_bounded`'s queries: after
-    an edit of either, the old march would still load. Returns the files deleted."""
+    """Delete numba's cache of :mod:`bpfps.collision.march` and
+    :mod:`bpfps.collision.frames` where it is older than a source that it inlines. numba
+    keys a cached function by its own file only, but the compiled march inlines this
+    module's and :mod:`~bpfps.collision.kernel_bounded`'s queries, and the frames' passes
+    this module's forward kinematics: after an edit of one, the old compiled code would
+    still load. Returns the files deleted."""
     from pathlib import Path
 
     here = Path(__file__).resolve().parent
-    sources = [here / name for name in ("march.py", "kernel.py", "kernel_bounded.py")]
-    newest = max(p.stat().st_mtime for p in sources if p.exists())
+    inlines = {  # a compiled module → the sources its cached functions inline
+        "march": ("march.py", "kernel.py", "kernel_bounded.py"),
+        "frames": ("frames.py", "kernel.py"),  # the kernel's forward kinematics
+    }
     dropped = []
-    for cached in jit.cache_path(here / "march.py").glob("march.*.nb[ic]"):
-        try:
-            if cached.stat().st_mtime < newest:
-                cached.unlink()
-                dropped.append(cached.name)
-        except OSError:  # another process got there first, or a read-only install
-            continue
+    for module, names in inlines.items():
+        sources = [here / name for name in names]
+        newest = max(p.stat().st_mtime for p in sources if p.exists())
+        for cached in jit.cache_path(here / f"{module}.py").glob(f"{module}.*.nb[ic]"):
+            try:
+                if cached.stat().st_mtime < newest:
+                    cached.unlink()
+                    dropped.append(cached.name)
+            except OSError:  # another process got there first, or a read-only install
+                continue
     return dropped
 
 
