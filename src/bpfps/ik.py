@@ -40,7 +40,8 @@ DISTINCT_RAD = 1e-3
 #: every seed is dropped so, they are run again with their whole budget. Measured on 30
 #: random reachable poses (``scripts/ik_bench.py``, Panda and UR5): 30/30 each, as
 #: without the exit, at about a third of the time a solution (29/30 on the UR5 with the
-#: exit alone, without the second run).
+#: exit alone, without the second run). Compiled since: 1.3 ms a solution on the Panda,
+#: 0.86 on the UR5 (docs/dual-arm.md).
 STALL_WINDOW = 10
 STALL_RATIO = 0.8
 #: When no seed reaches the target, the :data:`POLISHED` nearest go on for :data:`POLISH`
