@@ -333,3 +333,17 @@ def test_a_slowly_converging_pose_is_polished_to_a_solution():
         found = solve_ik(bin_.scene, "panda_arm", target, start=start, fixed=fixed, rng=seed)
         assert found, found.detail
         assert np.abs(found.errors).max() <= 1e-6
+
+
+def test_fresh_seeds_are_tried_when_every_solution_found_collides():
+    """The UR5 among its crates: with these seed sets every solution found is in collision
+    (or none converges); fresh rounds of seeds find a free one."""
+    from bpfps.benchmarks.compare import pose_of_goal
+
+    crates = load_scenario("ur5-crates")
+    start, goal, fixed = crates.endpoints(crates.group)
+    target = pose_of_goal(crates, crates.group, goal, fixed)
+    for seed in (2, 3, 5):
+        found = solve_ik(crates.scene, crates.group, target, start=start, fixed=fixed, rng=seed)
+        assert found, found.detail
+        assert crates.scene.checker(crates.group, fixed=fixed).is_valid(found.configurations[0])

@@ -48,6 +48,8 @@ STALL_RATIO = 0.8
 #: times the iterations.
 POLISHED = 4
 POLISH = 5
+#: Rounds of fresh seeds when no free solution is found.
+RETRIES = 3
 
 
 @dataclass(frozen=True)
@@ -244,21 +246,34 @@ def solve_ik(
                 descend(found[k][0], POLISH * max_iterations, False) for k in nearest[:POLISHED]
             ]
     solutions, errors, outside, collided, best = [], [], [], [], np.inf
-    for q, placement in found:
-        err = target.error(placement)
-        best = min(best, float(np.abs(err).max()))
-        if not target.reached(placement):
-            continue
-        if np.any(q < g.lower) or np.any(q > g.upper):
-            outside.append(q)
-            continue
-        if collision and not checker.is_valid(whole(q)):
-            collided.append(q)
-            continue
-        if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
-            continue
-        solutions.append(q)
-        errors.append(err)
+
+    def sort(found) -> None:
+        nonlocal best
+        for q, placement in found:
+            err = target.error(placement)
+            best = min(best, float(np.abs(err).max()))
+            if not target.reached(placement):
+                continue
+            if np.any(q < g.lower) or np.any(q > g.upper):
+                outside.append(q)
+                continue
+            if collision and not checker.is_valid(whole(q)):
+                collided.append(q)
+                continue
+            if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
+                continue
+            solutions.append(q)
+            errors.append(err)
+
+    sort(found)
+    rounds = 0
+    while analytic is None and not solutions and rounds < RETRIES:
+        # none free (every one found in collision, or none converged): fresh seeds (a
+        # UR5 among crates: 3 of 10 seed sets found only colliding branches)
+        rounds += 1
+        fresh = gen.uniform(g.lower, g.upper, size=(seeds, g.size))
+        inits.extend(fresh)
+        sort([descend(init, max_iterations, True) for init in fresh])
     result = GoalSet(group, target, np.zeros((0, g.size)), np.zeros((0, 6)), seeds=len(inits))
     if solutions:
         order = np.argsort([np.linalg.norm(s - q0) for s in solutions], kind="stable")
