@@ -217,14 +217,9 @@ def solve_ik(
     if target.relative_to is not None:
         target = target.in_world(_reference(robot, data, g, target.relative_to, full))
     frame_id = model.getFrameId(target.frame)
-    # the whole robot's checker: one per scene, whatever the other joints' values (a
-    # group's own checker is built anew for each of them: 3 ms a goal of the other arm)
-    checker = scene.checker("all") if collision else None
-
-    def whole(q: np.ndarray) -> np.ndarray:
-        x = full.copy()
-        x[g.q_indices] = q
-        return x
+    # the group's checker: the one its planning and its Cartesian moves use in this scene
+    # (the whole robot's, one per scene, cost a task 30 ms more in checkers built)
+    checker = scene.checker(group, fixed=full) if collision else None
 
     analytic = _puma_candidates(robot, data, g, target, full)
     if analytic is not None:  # the closed form: every branch, no seeds
@@ -257,7 +252,7 @@ def solve_ik(
             if np.any(q < g.lower) or np.any(q > g.upper):
                 outside.append(q)
                 continue
-            if collision and not checker.is_valid(whole(q)):
+            if collision and not checker.is_valid(q):
                 collided.append(q)
                 continue
             if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
@@ -280,7 +275,7 @@ def solve_ik(
         result.configurations = np.array(solutions)[order]
         result.errors = np.array(errors)[order]
     elif collided:
-        closest = checker.closest(whole(collided[0]))
+        closest = checker.closest(collided[0])
         result.reason = "in collision"
         result.detail = (
             f"{len(collided)} solution(s), all in collision; the first: "
