@@ -211,11 +211,9 @@ def solve_ik(
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise OptionError(name, value, "an int >= 1")
     gen = make_rng(rng)
-    full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
+    _, _, full, data, target = _in_world(scene, group, target, fixed)
     q0 = full[g.q_indices] if start is None else as_configuration(start, g.size, "start")
-    model, data = robot.model, robot.model.createData()
-    if target.relative_to is not None:
-        target = target.in_world(_reference(robot, data, g, target.relative_to, full))
+    model = robot.model
     frame_id = model.getFrameId(target.frame)
     # the group's checker: the one its planning and its Cartesian moves use in this scene
     # (the whole robot's, one per scene, cost a task 30 ms more in checkers built)

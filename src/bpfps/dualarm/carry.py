@@ -383,9 +383,7 @@ def plan_carry(
 def carry_segment(run, name: str, group: str, to: pin.SE3) -> None:
     """The two-handed carry step of a task (:mod:`bpfps.dualarm.task`): ``group`` holds
     exactly the two holding arms' joints."""
-    from bpfps.dualarm.replay import Motion, replay
     from bpfps.dualarm.task import _Failed
-    from bpfps.trajectory import group_limits, parameterize
 
     leader, follower = run.holders[0], run.holders[1]
     robot = run.robot
@@ -408,12 +406,8 @@ def carry_segment(run, name: str, group: str, to: pin.SE3) -> None:
     )
     if not result.success:
         raise _Failed(f"{name}: {result.message}")
-    vmax, amax = group_limits(robot, group)
-    motion = Motion(run.scene, {group: parameterize(result.path, vmax, amax)}, run.q)
-    check = replay(motion, run.replay_step_s)
     figures = {
-        "seconds": result.planning_s,
         "relative_error_bound_m": result.relative_error_bound[0],
         "relative_error_bound_rad": result.relative_error_bound[1],
     }
-    run.record(name, "carry", group, motion, check, figures)
+    run.timed(name, "carry", group, result.path, figures, result.planning_s)

@@ -733,6 +733,7 @@ class _Run:
 
     def straight(self, name: str, arm: str, frame: str, end: pin.SE3) -> None:
         """A straight move of ``arm``'s ``frame`` to ``end`` (certified, deviation bounded)."""
+        t0 = time.perf_counter()
         g = self.robot.group(arm)
         move = cartesian_move(self.scene, arm, self.q[g.q_indices], {frame: end}, fixed=self.q)
         if not move.complete:
@@ -740,16 +741,21 @@ class _Run:
                 f"{name}: the straight move stopped at {100 * move.fraction:.0f} % "
                 f"({move.reason}: {move.detail})"
             )
-        self.line(name, arm, move.path, move.deviation_bound_m)
+        figures = {"deviation_bound_m": move.deviation_bound_m}
+        self.timed(name, "straight", arm, move.path, figures, time.perf_counter() - t0)
 
-    def line(self, name: str, arm: str, path: np.ndarray, deviation: float) -> None:
-        """The joint path of a straight move, timed and replayed."""
+    def timed(
+        self, name: str, kind: str, group: str, path: np.ndarray, figures: dict, seconds: float
+    ) -> None:
+        """A joint path found (a straight move, a closed chain) timed along its lines,
+        replayed and recorded; ``figures["seconds"]``: ``seconds`` spent finding it and
+        the time to time and replay it."""
         t0 = time.perf_counter()
-        vmax, amax = group_limits(self.robot, arm)
-        motion = Motion(self.scene, {arm: parameterize(path, vmax, amax)}, self.q)
+        vmax, amax = group_limits(self.robot, group)
+        motion = Motion(self.scene, {group: parameterize(path, vmax, amax)}, self.q)
         check = replay(motion, self.replay_step_s)
-        figures = {"seconds": time.perf_counter() - t0, "deviation_bound_m": deviation}
-        self.record(name, "straight", arm, motion, check, figures)
+        figures = {"seconds": seconds + time.perf_counter() - t0, **figures}
+        self.record(name, kind, group, motion, check, figures)
 
     @staticmethod
     def target(frame: str, pose: pin.SE3) -> PoseTarget:
@@ -797,7 +803,9 @@ def _via(
     for q_end in goals.configurations[:VIA_GOALS]:
         fixed = run.q.copy()
         fixed[g.q_indices] = q_end
+        t0 = time.perf_counter()
         back = cartesian_move(run.scene, arm, q_end, {frame: before}, fixed=fixed, whole=True)
+        line_s = time.perf_counter() - t0
         if not back.complete:
             why = (
                 f"the straight move got {100 * back.fraction:.0f} % of the way "
@@ -813,7 +821,8 @@ def _via(
             continue
         run.free(free_name, arm, start)
         run.place(allowed)
-        run.line(line_name, arm, back.path[::-1], back.deviation_bound_m)
+        figures = {"deviation_bound_m": back.deviation_bound_m}
+        run.timed(line_name, "straight", arm, back.path[::-1], figures, line_s)
         return
     raise _Failed(
         f"{line_name}: no straight line from any of the "

@@ -755,7 +755,7 @@ def _plan_bidirectional(
         if sampled is not None:  # a new root of the goal tree
             roots.append(trees[1].add(sampled, -1))
             if steps is not None:
-                steps[1].factor.append(1.0)
+                steps[1].added(-1)
         goal = b.nodes[roots[it % len(roots)]] if forward else b.nodes[0]  # goals in turn
         gamma, uniform = draws.next()
         if use_rep:

@@ -266,11 +266,7 @@ def plan_drawing(
         f"{data.get('status')}; motion {motion.duration:.2f} s",
     ]
     if validation:
-        state = "free" if validation.get("free") else "COLLIDES"
-        caption.append(
-            f"replay every {1e3 * (validation.get('step_s') or 0):.2f} ms: {state}, smallest "
-            f"clearance {1e3 * (validation.get('min_clearance_m') or 0):.1f} mm"
-        )
+        caption.append(_replay_line("replay", validation))
     drawing = motion_drawing(motion, f"bpfps: {scenario.name}", caption, fps)
     fixed = scenario.full_configuration("start")
     for arm, info in (data.get("arms") or {}).items():
@@ -282,6 +278,15 @@ def plan_drawing(
     for arm, goal in (data.get("goals") or {}).items():  # pose goals: the frames reached
         drawing.traces += target_traces(scenario, arm, goal, fixed)
     return drawing
+
+
+def _replay_line(what: str, validation: dict) -> str:
+    """The caption line of a plan's replay (``plan.json``'s ``validation``)."""
+    state = "free" if validation.get("free") else "COLLIDES"
+    return (
+        f"{what} every {1e3 * (validation.get('step_s') or 0):.2f} ms: {state}, smallest "
+        f"clearance {1e3 * (validation.get('min_clearance_m') or 0):.1f} mm"
+    )
 
 
 #: Colour of an object in hand (amber: apart from the arms' hues and the obstacles' red).
@@ -303,11 +308,7 @@ def task_drawing(data: dict, scenario, motion, fps: float = DEFAULT_FPS) -> Draw
         "; ".join(f"{e['time_s']:.1f} s {e['kind']} ({e['arm']})" for e in task.get("events", [])),
     ]
     if validation:
-        state = "free" if validation.get("free") else "COLLIDES"
-        caption.append(
-            f"every segment replayed every {1e3 * (validation.get('step_s') or 0):.2f} ms: "
-            f"{state}, smallest clearance {1e3 * (validation.get('min_clearance_m') or 0):.1f} mm"
-        )
+        caption.append(_replay_line("every segment replayed", validation))
     drawing = motion_drawing(motion, f"bpfps: {task['name']}", caption, fps)
     body = task["object"]
     if body is not None:  # a task of motions alone has none
