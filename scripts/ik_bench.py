@@ -1,5 +1,8 @@
 """Numeric IK on random reachable poses: ``python scripts/ik_bench.py [ROBOT GROUP [POSES]]``
 (default: panda arm 30; e.g. ``ur5 all 30``, or a scenario's robot: ``baxter-shelf left_arm``).
+``python scripts/ik_bench.py puma560 [POSES]`` times the PUMA560's closed form instead: all
+eight branches of a pose, and the worst pose error of the branches reached (the tests' own
+DH product).
 
 Each pose is the tip frame's, by forward kinematics of a seeded random valid configuration
 (full orientation). Prints how many poses have a solution, how many solutions were found,
@@ -20,8 +23,40 @@ from bpfps.scenario import load_scenario, shipped_scenarios
 from bpfps.scene import Scene
 
 
+def puma(poses: int) -> None:
+    """The closed form: median µs for all branches of a pose, worst error of a branch."""
+    from bpfps.ik import puma560_ik
+    from bpfps.urdf.dh import PUMA560_DH, dh_transform
+
+    def fk(q):
+        pose = np.eye(4)
+        for theta, row in zip(q, PUMA560_DH):
+            pose = pose @ dh_transform(theta, row)
+        return pose
+
+    rng = np.random.default_rng(0)
+    targets = [fk(rng.uniform(-np.pi, np.pi, 6)) for _ in range(poses)]
+    puma560_ik(targets[0])  # the compiled branches load once
+    spent, position, rotation = [], 0.0, 0.0
+    for pose in targets:
+        t0 = time.perf_counter()
+        branches = puma560_ik(pose)
+        spent.append(time.perf_counter() - t0)
+        for q in branches[~np.isnan(branches).any(axis=1)]:
+            reached = fk(q)
+            position = max(position, float(np.linalg.norm(reached[:3, 3] - pose[:3, 3])))
+            rotation = max(rotation, float(np.linalg.norm(pin.log3(reached[:3, :3].T @ pose[:3, :3]))))
+    print(
+        f"puma560 closed form: {np.median(spent) * 1e6:.1f} µs for all branches of a pose "
+        f"(median of {poses}); worst branch error {position:.1e} m, {rotation:.1e} rad"
+    )
+
+
 def main() -> None:
     name = sys.argv[1] if len(sys.argv) > 1 else "panda"
+    if name == "puma560":
+        puma(int(sys.argv[2]) if len(sys.argv) > 2 else 200)
+        return
     group = sys.argv[2] if len(sys.argv) > 2 else "arm"
     poses = int(sys.argv[3]) if len(sys.argv) > 3 else 30
     if name in shipped_scenarios():  # a scenario's robot, with its groups (baxter-shelf)

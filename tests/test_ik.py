@@ -254,6 +254,21 @@ def test_both_arms_planned_to_pose_goals_end_at_them_and_record_them(poses, tmp_
         assert data["goals"]["slave"]["relative_to"] == "main_flange"
 
 
+def test_composite_pose_goals_fall_back_to_each_first_goals_own_goal_set(poses, monkeypatch):
+    """When no pair of the once-solved goal sets is free, each first goal's goal set is
+    solved with collisions rejected, and the plan still ends at the poses."""
+    from bpfps.dualarm import plan as dual
+    from bpfps.dualarm.plan import DualArmOptions, plan_dual
+
+    monkeypatch.setattr(dual, "_goal_pairs", lambda *args: [])
+    goals = {"main": poses.goal_poses["main"], "slave": poses.goal_poses["slave"]}
+    plan = plan_dual(poses.scene, poses.starts, goals, DualArmOptions(mode="composite"), rng=0)
+    assert plan.success, plan.message
+    end = plan.motion.configurations(np.array([plan.duration_s]))[0]
+    main = _main_flange(end[poses.robot.group("main").q_indices])
+    assert np.allclose(main[:3, 3], goals["main"].position, atol=1e-6)
+
+
 def test_bpfps_plan_runs_a_scenario_with_pose_goals(tmp_path, capsys):
     import json
 

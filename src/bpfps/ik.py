@@ -132,11 +132,15 @@ class PoseTarget:
 
     def reached(self, placement: pin.SE3) -> bool:
         """True when the frame at ``placement`` is within the tolerances."""
-        err = np.abs(self.error(placement))
-        return bool(
-            np.all(err[:3] <= self.position_tolerance_m)
-            and np.all(err[3:] <= self.rotation_tolerance_rad)
-        )
+        return bool(self.within(self.error(placement)))
+
+    def within(self, error: np.ndarray) -> bool | np.ndarray:
+        """True when ``error`` (from :meth:`error`) is within the tolerances; for
+        (n, 6) errors, (n,) booleans."""
+        err = np.abs(error)
+        return (err[..., :3] <= self.position_tolerance_m).all(axis=-1) & (
+            err[..., 3:] <= self.rotation_tolerance_rad
+        ).all(axis=-1)
 
 
 @dataclass
@@ -242,21 +246,24 @@ def solve_ik(
 
     def sort(found) -> None:
         nonlocal best
-        for q, placement in found:
-            err = target.error(placement)
-            best = min(best, float(np.abs(err).max()))
-            if not target.reached(placement):
-                continue
-            if np.any(q < g.lower) or np.any(q > g.upper):
+        if not found:
+            return
+        qs = np.array([q for q, _ in found])
+        errs = np.array([target.error(placement) for _, placement in found])
+        best = min(best, float(np.abs(errs).max(axis=1).min()))
+        inside = ((qs >= g.lower) & (qs <= g.upper)).all(axis=1)
+        for k in np.flatnonzero(target.within(errs)):
+            q = qs[k]
+            if not inside[k]:
                 outside.append(q)
                 continue
+            if solutions and np.abs(np.asarray(solutions) - q).max(axis=1).min() < DISTINCT_RAD:
+                continue  # a solution already kept (checked before the costlier collision)
             if collision and not checker.is_valid(q):
                 collided.append(q)
                 continue
-            if any(np.max(np.abs(q - s)) < DISTINCT_RAD for s in solutions):
-                continue
             solutions.append(q)
-            errors.append(err)
+            errors.append(errs[k])
 
     sort(found)
     rounds = 0
@@ -417,7 +424,16 @@ def _descend(model, data, frame_id, full, group, target, q, iterations, stall=Fa
 _TAU = 2.0 * math.pi
 #: A closed-form angle this close beyond a joint's range (rad) is taken as on it.
 _ON_LIMIT = 1e-9
-_UNREACHED = [math.nan] * 6
+
+
+def _puma_lengths() -> tuple[float, float, float, float]:
+    from bpfps.urdf.dh import PUMA560_DH
+
+    return PUMA560_DH[1].a, PUMA560_DH[2].a, PUMA560_DH[2].d, PUMA560_DH[3].d
+
+
+#: The DH lengths the closed form takes: a2, a3, d3, d4 (m).
+_PUMA_LENGTHS = _puma_lengths()
 
 
 def puma560_ik(pose: np.ndarray) -> np.ndarray:
@@ -431,52 +447,14 @@ def puma560_ik(pose: np.ndarray) -> np.ndarray:
         flip/no flip (Paul and Zhang's solution, as in Corke's ``ikine6s``). A branch the
         pose lies beyond (out of reach) is a row of NaN.
     """
-    from bpfps.urdf.dh import PUMA560_DH
+    from bpfps.collision.frames import puma560_branches
 
-    a2, a3 = PUMA560_DH[1].a, PUMA560_DH[2].a
-    d3, d4 = PUMA560_DH[2].d, PUMA560_DH[3].d
-    px, py, pz = float(pose[0, 3]), float(pose[1, 3]), float(pose[2, 3])
-    ox, oy, oz = float(pose[0, 1]), float(pose[1, 1]), float(pose[2, 1])
-    ax, ay, az = float(pose[0, 2]), float(pose[1, 2]), float(pose[2, 2])
-    rows = [_UNREACHED] * 8
-    row = 0
-    reach = math.hypot(px, py)
-    for left in (True, False):
-        if reach < abs(d3):
-            row += 4
-            continue
-        shoulder = math.asin(d3 / reach)
-        t1 = math.atan2(py, px) + (shoulder if left else math.pi - shoulder)
-        c1, s1 = math.cos(t1), math.sin(t1)
-        v114 = px * c1 + py * s1
-        r = math.hypot(v114, pz)
-        cos_psi = (a2 * a2 - d4 * d4 - a3 * a3 + v114 * v114 + pz * pz) / (2.0 * a2 * r)
-        if not -1.0 <= cos_psi <= 1.0:
-            row += 4
-            continue
-        psi = math.acos(cos_psi)
-        for elbow in (1.0, -1.0):
-            t2 = math.atan2(pz, v114) + elbow * psi
-            c2, s2 = math.cos(t2), math.sin(t2)
-            t3 = math.atan2(a3, d4) - math.atan2(c2 * v114 + s2 * pz - a2, c2 * pz - s2 * v114)
-            c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
-            v113 = c1 * ax + s1 * ay
-            v323 = c1 * ay - s1 * ax
-            v313 = c23 * v113 + s23 * az
-            v112 = c1 * ox + s1 * oy
-            v132 = s1 * ox - c1 * oy
-            v312 = v112 * c23 + oz * s23
-            v322 = -v112 * s23 + oz * c23
-            for wrist in (1.0, -1.0):
-                t4 = math.atan2(wrist * v323, wrist * v313)
-                c4, s4 = math.cos(t4), math.sin(t4)
-                t5 = math.atan2(-c4 * v313 - v323 * s4, -v113 * s23 + az * c23)
-                v412 = v312 * c4 - v132 * s4
-                v432 = v312 * s4 + v132 * c4
-                t6 = math.atan2(-v412 * math.cos(t5) - v322 * math.sin(t5), -v432)
-                rows[row] = [math.remainder(t, _TAU) for t in (t1, t2, t3, t4, t5, t6)]
-                row += 1
-    return np.array(rows)
+    pose = np.asarray(pose, dtype=float)
+    if pose.shape != (4, 4):
+        raise ValueError(f"puma560_ik takes a (4, 4) pose, not shape {pose.shape}")
+    out = np.empty((8, 6))
+    puma560_branches(pose, *_PUMA_LENGTHS, out)
+    return out
 
 
 #: The reflection across the world's y = 0 plane: the slave PUMA is the main one mirrored.
@@ -493,25 +471,33 @@ def _puma_flange(robot, group) -> str | None:
     return frames.get(robot.name, {}).get(group.name)
 
 
-def puma_base(robot, group, full: np.ndarray) -> np.ndarray | None:
+def puma_base(robot, group, full: np.ndarray, data=None) -> np.ndarray | None:
     """Where ``full`` puts the base (DH frame 0) of ``group``'s arm, (4, 4), in the
     (mirrored, for the slave) frame the closed form works in; None where the closed form
     does not apply (not the generated PUMA560 or its dual)."""
-    from bpfps.urdf.dh import PUMA560_DH, dh_transform
-
     frame = _puma_flange(robot, group)
     if frame is None:
         return None
-    data = robot.model.createData()
+    data = robot.model.createData() if data is None else data
     frame_id = robot.model.getFrameId(frame)
     at_zero = _placed(robot.model, data, frame_id, full, group, np.zeros(group.size))[1]
     at_zero = at_zero.homogeneous
+    if group.name == "slave":
+        at_zero = _MIRROR @ at_zero @ _MIRROR
+    return at_zero @ _PUMA_ZERO_INVERSE
+
+
+def _puma_zero_inverse() -> np.ndarray:
+    """The inverse of the DH chain's flange at zero angles (frame 6 in frame 0)."""
+    from bpfps.urdf.dh import PUMA560_DH, dh_transform
+
     chain = np.eye(4)
     for row in PUMA560_DH:
         chain = chain @ dh_transform(0.0, row)
-    if group.name == "slave":
-        at_zero = _MIRROR @ at_zero @ _MIRROR
-    return at_zero @ np.linalg.inv(chain)
+    return np.linalg.inv(chain)
+
+
+_PUMA_ZERO_INVERSE = _puma_zero_inverse()
 
 
 def puma_branches(
@@ -539,22 +525,23 @@ def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | Non
     if target.rotation is None or target.free_axis is not None:
         return None
     pose = pin.SE3(target.rotation, np.asarray(target.position, dtype=np.float64))
-    rows = puma_branches(robot, group, pose, full)
-    out = []
-    for q in rows:
-        if np.isnan(q).any():
-            continue
-        aliases = [  # a value a rounding error beyond its range is at the range's end
-            [
-                min(max(v + k * _TAU, lo), hi)
-                for k in (-1, 0, 1)
-                if lo - _ON_LIMIT <= v + k * _TAU <= hi + _ON_LIMIT
-            ]
-            or [v]
-            for v, lo, hi in zip(q, group.lower, group.upper, strict=True)
+    base = puma_base(robot, group, full, data)
+    rows = puma_branches(robot, group, pose, full, base)
+    rows = rows[~np.isnan(rows).any(axis=1)]
+    # each angle and its 2π aliases, (branches, dof, 3); a value a rounding error beyond
+    # its range is at the range's end
+    values = rows[:, :, None] + _TAU * np.array([-1.0, 0.0, 1.0])
+    lo, hi = group.lower[None, :, None], group.upper[None, :, None]
+    inside = (values >= lo - _ON_LIMIT) & (values <= hi + _ON_LIMIT)
+    values = np.clip(values, lo, hi).tolist()
+    combos = []
+    for q, v, ok in zip(rows.tolist(), values, inside.tolist(), strict=True):
+        choices = [
+            [a for a, keep in zip(vj, okj, strict=True) if keep] or [qj]
+            for qj, vj, okj in zip(q, v, ok, strict=True)
         ]
-        out.extend(np.array(c) for c in itertools.product(*aliases))
-    return out
+        combos.extend(itertools.product(*choices))
+    return list(np.array(combos).reshape(-1, group.size))
 
 
 def _in_world(scene: Scene, group: str, target: PoseTarget, fixed: object):

@@ -18,7 +18,7 @@ import pinocchio as pin
 from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision.kernel import KernelUnsupported, forward, joint_rows
 
-__all__ = ["FrameTable", "descend", "frame_poses"]
+__all__ = ["FrameTable", "descend", "frame_poses", "puma560_branches"]
 
 
 @nb.njit(cache=True)
@@ -245,3 +245,66 @@ def descend(
         for i in range(k):
             q[i] = min(upper[i], max(lower[i], q[i] - step[i]))
     return q
+
+
+@nb.njit(cache=True)
+def _wrap(t):  # pragma: no cover - compiled
+    """``t`` in [−π, π] (``math.remainder(t, 2π)``)."""
+    return t - 2.0 * math.pi * np.round(t / (2.0 * math.pi))
+
+
+@nb.njit(cache=True)
+def puma560_branches(pose, a2, a3, d3, d4, out):  # pragma: no cover - compiled
+    """The eight closed-form branches of a PUMA560 wrist-partitioned arm into ``out`` (8, 6).
+
+    ``pose`` is the flange (DH frame 6) in the arm's base (DH frame 0); ``a2, a3, d3, d4``
+    are its DH lengths. Row ``4·shoulder + 2·elbow + wrist`` holds shoulder left/right ×
+    elbow up/down × wrist flip/no flip (Paul and Zhang, as in Corke's ``ikine6s``); a
+    branch beyond reach is a row of NaN. :func:`bpfps.ik.puma560_ik` is the documented
+    entry point.
+    """
+    px, py, pz = pose[0, 3], pose[1, 3], pose[2, 3]
+    ox, oy, oz = pose[0, 1], pose[1, 1], pose[2, 1]
+    ax, ay, az = pose[0, 2], pose[1, 2], pose[2, 2]
+    out[:] = np.nan
+    reach = math.hypot(px, py)
+    for shoulder_row in range(2):
+        if reach < abs(d3):
+            continue
+        shoulder = math.asin(d3 / reach)
+        t1 = math.atan2(py, px) + (shoulder if shoulder_row == 0 else math.pi - shoulder)
+        c1, s1 = math.cos(t1), math.sin(t1)
+        v114 = px * c1 + py * s1
+        r = math.hypot(v114, pz)
+        cos_psi = (a2 * a2 - d4 * d4 - a3 * a3 + v114 * v114 + pz * pz) / (2.0 * a2 * r)
+        if not -1.0 <= cos_psi <= 1.0:
+            continue
+        psi = math.acos(cos_psi)
+        v113 = c1 * ax + s1 * ay
+        v323 = c1 * ay - s1 * ax
+        v112 = c1 * ox + s1 * oy
+        v132 = s1 * ox - c1 * oy
+        for elbow_row in range(2):
+            elbow = 1.0 if elbow_row == 0 else -1.0
+            t2 = math.atan2(pz, v114) + elbow * psi
+            c2, s2 = math.cos(t2), math.sin(t2)
+            t3 = math.atan2(a3, d4) - math.atan2(c2 * v114 + s2 * pz - a2, c2 * pz - s2 * v114)
+            c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+            v313 = c23 * v113 + s23 * az
+            v312 = v112 * c23 + oz * s23
+            v322 = -v112 * s23 + oz * c23
+            for wrist_row in range(2):
+                wrist = 1.0 if wrist_row == 0 else -1.0
+                t4 = math.atan2(wrist * v323, wrist * v313)
+                c4, s4 = math.cos(t4), math.sin(t4)
+                t5 = math.atan2(-c4 * v313 - v323 * s4, -v113 * s23 + az * c23)
+                v412 = v312 * c4 - v132 * s4
+                v432 = v312 * s4 + v132 * c4
+                t6 = math.atan2(-v412 * math.cos(t5) - v322 * math.sin(t5), -v432)
+                row = 4 * shoulder_row + 2 * elbow_row + wrist_row
+                out[row, 0] = _wrap(t1)
+                out[row, 1] = _wrap(t2)
+                out[row, 2] = _wrap(t3)
+                out[row, 3] = _wrap(t4)
+                out[row, 4] = _wrap(t5)
+                out[row, 5] = _wrap(t6)

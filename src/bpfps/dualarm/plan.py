@@ -460,14 +460,21 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
         if set(robot.model.supports[moved]) & set(robot.group("slave").joint_ids):
             first, second = "slave", "main"  # main's target moves with the slave
 
-    def goal_set(arm: str, fixed: np.ndarray):
+    def goal_set(arm: str, fixed: np.ndarray, collision: bool = True):
         goal = goals[arm]
         group = robot.group(arm)
         if not _is_pose(goal):
             q = group.check(goal, f"{arm} goal")
             return [(q, None, 0)], 1, ""
         found = solve_ik(
-            scene, arm, goal, start=full[group.q_indices], fixed=fixed, seeds=POSE_SEEDS, rng=gen
+            scene,
+            arm,
+            goal,
+            start=full[group.q_indices],
+            fixed=fixed,
+            seeds=POSE_SEEDS,
+            rng=gen,
+            collision=collision,
         )
         if not found:
             return [], found.seeds, f"no goal for {arm}: {found.reason} ({found.detail})"
@@ -478,15 +485,17 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
     why = ""
     firsts, count1, why1 = goal_set(first, full)
     if o.mode == "composite":  # one goal tree rooted at every pair of goals
-        pairs = []
-        for q1, err1, k1 in firsts:
-            fixed = full.copy()
-            fixed[robot.group(first).q_indices] = q1
-            seconds, count2, why = goal_set(second, fixed)
-            for q2, err2, k2 in seconds:
-                end = fixed.copy()
-                end[robot.group(second).q_indices] = q2
-                pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
+        pairs = _goal_pairs(scene, goal_set, goals[second], first, second, firsts, count1, full)
+        if not pairs:  # none free so: each first goal's own goal set, collisions rejected
+            pairs = []
+            for q1, err1, k1 in firsts:
+                fixed = full.copy()
+                fixed[robot.group(first).q_indices] = q1
+                seconds, count2, why = goal_set(second, fixed)
+                for q2, err2, k2 in seconds:
+                    end = fixed.copy()
+                    end[robot.group(second).q_indices] = q2
+                    pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
         if pairs:  # the nearest the start (both arms' joints, max-norm) root the tree
             pairs.sort(key=lambda p: float(np.abs(p[0] - full).max()))
             pairs = pairs[:GOAL_PAIRS]
@@ -527,6 +536,42 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
         return last
     result = DualPlan(DualStatus.INVALID_GOAL, why1 or why, o.mode, options=o)
     return _finish(result, t_start)
+
+
+def _goal_pairs(scene, goal_set, second_goal, first, second, firsts, count1, full) -> list:
+    """The free pairs of the arms' goals (full configuration, first's, second's), the
+    second arm's goal set solved once for every first goal that puts its target at the
+    same place (a target relative to the first's flange, which every first goal puts at
+    the same pose), collisions checked on the pair; empty when no pair is free."""
+    from bpfps.ik import _reference
+
+    robot = scene.robot
+    g1, g2 = robot.group(first), robot.group(second)
+    data = robot.model.createData()
+    everything = scene.checker("all")
+    solved: list[tuple[np.ndarray | None, tuple]] = []  # (reference placement, goal set)
+    pairs = []
+    for q1, err1, k1 in firsts:
+        fixed = full.copy()
+        fixed[g1.q_indices] = q1
+        reference = None
+        if _is_pose(second_goal) and second_goal.relative_to is not None:
+            reference = _reference(robot, data, g2, second_goal.relative_to, fixed).homogeneous
+        for where, found in solved:  # the same place to 1e-12: the same goal set
+            if (where is None) == (reference is None) and (
+                where is None or np.abs(where - reference).max() < 1e-12
+            ):
+                break
+        else:
+            found = goal_set(second, fixed, collision=False)
+            solved.append((reference, found))
+        seconds, count2, _ = found
+        for q2, err2, k2 in seconds:
+            end = fixed.copy()
+            end[g2.q_indices] = q2
+            if everything.is_valid(end):
+                pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
+    return pairs
 
 
 def _finish(result: DualPlan, t_start: float) -> DualPlan:
