@@ -152,3 +152,27 @@ def test_import_bpfps_gives_the_starting_names_lazily():
         if name in bpfps._NAMES:
             assert value is getattr(importlib.import_module(bpfps._NAMES[name]), name)
     assert set(dir(bpfps)) >= set(bpfps.__all__)
+
+
+def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
+    """load_toppra defers scipy.interpolate and matplotlib.pyplot (about 0.9 s) and leaves
+    no stand-in behind: later imports get the real modules, and toppra's own splines still
+    work through the deferred names."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from bpfps.trajectory import load_toppra, parameterize\n"
+        "load_toppra()\n"
+        "print(sorted(m for m in ('scipy.interpolate', 'matplotlib.pyplot') if m in sys.modules))\n"
+        "t = parameterize(np.array([[0.0, 0.0], [1.0, 0.5]]), np.ones(2), np.ones(2))\n"
+        "print(round(t.duration, 6) > 0)\n"
+        "import toppra\n"
+        "path = toppra.SplineInterpolator(np.linspace(0, 1, 4), np.arange(8.0).reshape(4, 2))\n"
+        "print(np.allclose(path(1.0), [6.0, 7.0]))\n"
+        "import matplotlib.pyplot as plt, scipy.interpolate as si\n"
+        "print(type(plt).__name__, type(si).__name__, hasattr(plt, 'figure'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:4] == ["[]", "True", "True", "module module True"], out.stdout
