@@ -493,6 +493,11 @@ def test_inscribed_capsules_lie_inside_their_hulls():
     flat = rng.normal(size=(50, 3))
     flat[:, 2] = 0.0
     assert inscribed_capsule(flat) is None
+    # computed once a process for the same points; each caller gets its own placement
+    again = inscribed_capsule(points)
+    assert again[:2] == (radius, half) and np.allclose(again[2].homogeneous, placement.homogeneous)
+    again[2].translation = np.zeros(3)
+    assert np.allclose(inscribed_capsule(points)[2].homogeneous, placement.homogeneous)
     # solids get inner capsules, triangle meshes (surfaces for Coal) none
     model = pin.GeometryModel()
     for k, shape in enumerate(

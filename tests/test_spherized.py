@@ -219,6 +219,42 @@ def test_a_new_scene_of_the_same_robot_reuses_the_robots_range_culled_pairs(bin_
     }
 
 
+def test_a_scenario_loaded_again_shares_its_robots_checker_set_up(monkeypatch):
+    """Another load of a robot (another object, the same joints and bodies) evaluates no
+    range-culled pair again and culls the same ones; a robot with other bodies or other
+    ranges does not share the verdicts."""
+    from bpfps.collision import pairs as pairs_module
+    from bpfps.model import robot_signature
+
+    evaluated: list[tuple[str, str]] = []
+    real = pairs_module.range_cull
+
+    def counting(model, geometry_model, pairs, margin, *args):
+        evaluated.extend(pairs.names)
+        return real(model, geometry_model, pairs, margin, *args)
+
+    monkeypatch.setattr(pairs_module, "range_cull", counting)
+    first = load_scenario("panda-spheres-bin")
+    first.scene.checker("panda_arm")
+    again = load_scenario("panda-spheres-bin")
+    assert again.robot is not first.robot
+    assert again.robot.checker_cache is first.robot.checker_cache
+    evaluated.clear()
+    culled = again.scene.checker("panda_arm").culled_pairs
+    assert evaluated == []
+    assert culled == first.scene.checker("panda_arm").culled_pairs
+    mesh = load_scenario("panda-shelf").robot  # the same arm on its meshes: other bodies
+    assert robot_signature(mesh.model, mesh.collision_model) != robot_signature(
+        first.robot.model, first.robot.collision_model
+    )
+    assert mesh.checker_cache is not first.robot.checker_cache
+    narrower = load_scenario("panda-spheres-bin")
+    narrower.robot.model.upperPositionLimit[0] -= 0.5
+    assert robot_signature(narrower.robot.model, narrower.robot.collision_model) != (
+        robot_signature(first.robot.model, first.robot.collision_model)
+    )
+
+
 def test_scenario_problems_are_validated(tmp_path):
     path = tmp_path / "s.toml"
     body = '[robot]\nspherized = "panda"\ngroup = "panda_arm"\n'

@@ -8,6 +8,7 @@ XML input is screened before any parser sees it: size cap, no DTD or entity decl
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 import weakref
@@ -309,8 +310,10 @@ class RobotModel:
         self._visual_model: pin.GeometryModel | None = None
         self._scenes: weakref.WeakSet = weakref.WeakSet()  # told when the limits change
         #: Robot-side results of checker set-up, reused by every scene of this robot (the
-        #: range-culled self pairs; keyed by group, ranges, the other joints and margin).
-        self.checker_cache: dict[tuple, object] = {}
+        #: range-culled self pairs; keyed by group, ranges, the other joints and margin),
+        #: and shared by every robot of this process with the same joints and bodies
+        #: (:func:`robot_signature`: a scenario loaded again, another scene of a robot).
+        self.checker_cache: dict[tuple, object] = _shared_checker_cache(model, collision)
         self._end_effectors = _srdf_end_effectors(srdf_root)
         self.named_configurations = {key: _reduce(full, model, q) for key, q in named_full.items()}
         self.groups: dict[str, JointGroup] = {}
@@ -764,6 +767,54 @@ def _elements(shape, points: np.ndarray) -> tuple[np.ndarray, Callable]:
     return faces, hull_depth
 
 
+def robot_signature(model: pin.Model, collision: pin.GeometryModel) -> bytes:
+    """A digest of everything a robot's checker set-up depends on: each joint's name,
+    type, parent, placement and range, and each body's name, joint, placement and shape
+    (its kind, sizes and points). Two robots with the same signature have the same
+    range-culled pairs, whatever objects they are."""
+    import coal
+
+    digest = hashlib.blake2b(digest_size=20)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        digest.update(f"{model.names[j]}|{joint.shortname()}|{model.parents[j]}|".encode())
+        digest.update(model.jointPlacements[j].homogeneous.tobytes())
+    digest.update(np.asarray(model.lowerPositionLimit, dtype=np.float64).tobytes())
+    digest.update(np.asarray(model.upperPositionLimit, dtype=np.float64).tobytes())
+    for g in collision.geometryObjects:
+        shape = g.geometry
+        digest.update(f"{g.name}|{g.parentJoint}|{type(shape).__name__}|".encode())
+        digest.update(g.placement.homogeneous.tobytes())
+        digest.update(np.asarray(g.meshScale, dtype=np.float64).tobytes())
+        if isinstance(shape, coal.Capsule | coal.Cylinder | coal.Cone):
+            sizes = [shape.radius, shape.halfLength]
+        elif isinstance(shape, coal.Sphere):
+            sizes = [shape.radius]
+        elif isinstance(shape, coal.Box):
+            sizes = list(shape.halfSide)
+        else:
+            sizes = []
+        digest.update(np.asarray(sizes, dtype=np.float64).tobytes())
+        if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
+            digest.update(_shape_points(shape).tobytes())
+        elif not sizes:  # a shape whose sizes this does not read: never shared
+            digest.update(str(id(shape)).encode())
+    return digest.digest()
+
+
+#: The robot-side checker caches of this process, by :func:`robot_signature` (at most
+#: :data:`_SHARED_KEPT` robots, the oldest dropped first).
+_SHARED_CACHES: dict[bytes, dict] = {}
+_SHARED_KEPT = 32
+
+
+def _shared_checker_cache(model: pin.Model, collision: pin.GeometryModel) -> dict:
+    key = robot_signature(model, collision)
+    if key not in _SHARED_CACHES and len(_SHARED_CACHES) >= _SHARED_KEPT:
+        _SHARED_CACHES.pop(next(iter(_SHARED_CACHES)))
+    return _SHARED_CACHES.setdefault(key, {})
+
+
 def bounding_geometry(collision: pin.GeometryModel) -> pin.GeometryModel:
     """Bodies the compiled kernel measures, each containing the body it stands for: as
     :func:`bounding_capsules`, but fixed spheres and capsules stay as they are (obstacles
@@ -862,9 +913,26 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
     whole capsule is); over a grid of ρ the largest volume is kept. A tiny slack (1e-9 m)
     is taken off the radius for rounding.
     """
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    key = hashlib.blake2b(points.tobytes(), digest_size=16).digest()
+    if key not in _INSCRIBED:  # a body of a robot loaded again: its capsule once a process
+        if len(_INSCRIBED) >= _INSCRIBED_KEPT:
+            _INSCRIBED.pop(next(iter(_INSCRIBED)))
+        _INSCRIBED[key] = _inscribed_capsule(points)
+    found = _INSCRIBED[key]
+    return None if found is None else (found[0], found[1], pin.SE3(found[2]))
+
+
+#: Inscribed capsules computed in this process, by their points' digest (at most
+#: :data:`_INSCRIBED_KEPT`, the oldest dropped first).
+_INSCRIBED: dict[bytes, tuple[float, float, pin.SE3] | None] = {}
+_INSCRIBED_KEPT = 4096
+
+
+def _inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None:
+    """:func:`inscribed_capsule`, computed."""
     from scipy.spatial import ConvexHull, QhullError
 
-    points = np.asarray(points, dtype=np.float64)
     try:
         faces = ConvexHull(points).equations  # unit normals, n·x + o <= 0 inside
     except QhullError:
