@@ -124,6 +124,43 @@ def test_kernel_batch_min_clearance_matches_the_per_configuration_query(dual_arm
             assert exact[k].min_distance - checker.margin == pytest.approx(value, abs=1e-9)
 
 
+def test_a_replay_measures_only_what_can_matter_and_finds_what_measuring_all_finds(dual_arm):
+    """Along smooth motions through a cluttered scene (some in contact): the smallest
+    clearance, its sample and pair, and every contact are those of measuring every sample;
+    a sample left unmeasured has a lower bound above both zero and that smallest; most
+    samples are left unmeasured; a rate that is not a number measures every sample."""
+    from bpfps.dualarm.replay import _rate
+
+    rng = np.random.default_rng(11)
+    scene = _cluttered(dual_arm, rng)
+    tables = scene_geometry(
+        dual_arm.model, scene.geometry_model, 0.005, dual_arm.collision_model.ngeoms
+    )
+    rate = _rate(tables.geo, dual_arm.model.nq)
+    assert np.all(np.isfinite(rate)) and np.all(rate >= 0.0)
+    lower, upper = dual_arm.model.lowerPositionLimit, dual_arm.model.upperPositionLimit
+    skipped, contacts = 0, 0
+    for _ in range(12):
+        a, b = rng.uniform(lower, upper), rng.uniform(lower, upper)
+        s = np.linspace(0.0, 1.0, 2000)
+        qs = np.ascontiguousarray(a + (0.5 - 0.5 * np.cos(np.pi * s))[:, None] * (b - a))
+        full, rows = kernel.batch_min_clearance(tables.geo, qs)
+        values, which, measured, step = kernel.replay_min_clearance(tables.geo, qs, rate)
+        assert step == np.abs(np.diff(qs, axis=0)).max()
+        k = int(np.argmin(full))
+        assert int(np.argmin(values)) == k and values[k] == full[k] and which[k] == rows[k]
+        np.testing.assert_array_equal(values <= 0.0, full <= 0.0)
+        np.testing.assert_array_equal(values[measured], full[measured])
+        left = ~measured
+        assert np.all(values[left] <= full[left] + 1e-12)
+        assert np.all(values[left] > 0.0) and np.all(values[left] > full[k])
+        skipped += int(left.sum())
+        contacts += int((full <= 0.0).any())
+    assert skipped > 0.3 * 12 * 2000 and 0 < contacts < 12, (skipped, contacts)
+    _, _, measured, _ = kernel.replay_min_clearance(tables.geo, qs, np.full_like(rate, np.nan))
+    assert measured.all()
+
+
 def test_kernel_raises_KernelUnsupported_for_a_mesh_and_the_checker_falls_back_to_coal():
     from bpfps.model import load_dual_arm
 

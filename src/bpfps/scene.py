@@ -211,6 +211,7 @@ class Scene:
         self._attached: dict[str, Attached] = {}
         self._version = 0
         self._geometry: tuple[int, pin.GeometryModel] | None = None
+        self._memo: tuple[int, dict] = (0, {})
         self._checkers: dict[tuple, GroupChecker] = {}
         robot._scenes.add(self)
 
@@ -382,6 +383,18 @@ class Scene:
         for checker in self._checkers.values():
             checker._mark_stale()
         self._checkers.clear()
+
+    def memo(self, key: tuple, build):
+        """``build()``, computed once for the scene as it is now and kept until it changes
+        (an obstacle, an attachment, the robot's ranges): e.g. a replay's kernel tables,
+        which every replay in this state shares. ``key`` names what is built and anything
+        else it depends on (the margin)."""
+        if self._memo[0] != self._version:
+            self._memo = (self._version, {})
+        store = self._memo[1]
+        if key not in store:
+            store[key] = build()
+        return store[key]
 
     # ------------------------------------------------------------------ geometry
     @property

@@ -139,6 +139,10 @@ class Trajectory:
         Outside [0, T] the path rests at its first/last waypoint. qdd is right-continuous at
         phase boundaries (it jumps there by design); at t >= T it is zero.
         """
+        return self._evaluate(t, True)
+
+    def _evaluate(self, t, derivatives: bool):
+        """:meth:`state`; without ``derivatives``, (q, None, None)."""
         t_arr = np.asarray(t, dtype=float)
         scalar = t_arr.ndim == 0
         tt = np.atleast_1d(t_arr).ravel()
@@ -156,24 +160,23 @@ class Trajectory:
         k = self.line_of_phase[idx]
         D = self.line_delta[k]
         q = self.line_start[k] + s[:, None] * D
-        qd = v[:, None] * D
-        qdd = u[:, None] * D
         before = tt < 0.0
         after = tt >= self.duration
-        if before.any():
-            q[before] = self.waypoints[0]
-            qd[before] = 0.0
-            qdd[before] = 0.0
-        if after.any():
-            q[after] = self.waypoints[-1]
-            qd[after] = 0.0
-            qdd[after] = 0.0
+        q[before] = self.waypoints[0]
+        q[after] = self.waypoints[-1]
+        if not derivatives:
+            return (q[0] if scalar else q), None, None
+        qd = v[:, None] * D
+        qdd = u[:, None] * D
+        for rest in (before, after):
+            qd[rest] = 0.0
+            qdd[rest] = 0.0
         if scalar:
             return q[0], qd[0], qdd[0]
         return q, qd, qdd
 
     def position(self, t):
-        return self.state(t)[0]
+        return self._evaluate(t, False)[0]
 
     def velocity(self, t):
         return self.state(t)[1]

@@ -653,55 +653,121 @@ def _apart(balls, a, b, low):  # pragma: no cover - compiled
     return gap >= low and gap < math.inf
 
 
+@nb.njit(cache=True, inline="always")
+def _sample_min(geo, q, rot, pos, world, balls, fixed_done, closest):  # pragma: no cover
+    """(smallest distance at ``q``, its pair row, its class): a class is refined unless
+    its bound balls already put it farther than the smallest found so far, and so is a pair
+    inside it; class ``closest`` is computed first. A distance that is not a number is
+    taken as the smallest (fail closed). ``fixed_done``: the fixed rows' balls are placed."""
+    bd, pr, cls = geo.bd, geo.pr, geo.cls
+    forward(geo.jt, q, rot, pos)
+    place_bodies(bd, rot, pos, world)
+    _balls(bd, world, balls, fixed_done)
+    low = math.inf
+    arg = -1
+    first = closest
+    for step in range(cls.shape[0] + 1):
+        c = first if step == 0 else step - 1
+        if (step > 0 and c == first) or c >= cls.shape[0]:
+            continue
+        if low != low:  # a distance that is not a number: it stays the answer
+            break
+        start, end = cls[c, 2], cls[c, 3]
+        if end - start > 1 and _apart(balls, cls[c, 0], cls[c, 1], low):
+            continue  # one pair: its own test below
+        for p in range(start, end):
+            a, b = pr[p, 0], pr[p, 1]
+            if _apart(balls, a, b, low):
+                continue
+            d = body_distance(bd, world, a, b)
+            if not d >= low:
+                low = d
+                arg = p
+                closest = c
+                if d != d:
+                    break
+    return low, arg, closest
+
+
 @nb.njit(cache=True)
 def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     """Smallest clearance of each configuration ``qs[n]`` and the pair row (in ``geo.pr``)
-    that has it.
-
-    Exact: a class is refined unless its bound balls already put it farther than the
-    smallest distance found so far at that configuration, and so is a pair inside it (the
-    class that was closest at the previous configuration is computed first). A distance
-    that is not a number is taken as the smallest (fail closed).
-    """
-    bd, pr, cls, margin = geo.bd, geo.pr, geo.cls, geo.margin
+    that has it (exact, see :func:`_sample_min`; the class that was closest at the
+    previous configuration is computed first)."""
     n = qs.shape[0]
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
-    balls = np.empty((bd.shape[0], 4))
+    world = np.empty((geo.bd.shape[0], 6))
+    balls = np.empty((geo.bd.shape[0], 4))
     best = np.empty(n)
     which = np.empty(n, dtype=np.int64)
     closest = 0
     for m in range(n):
-        forward(geo.jt, qs[m], rot, pos)
-        place_bodies(bd, rot, pos, world)
-        _balls(bd, world, balls, m > 0)  # the fixed rows' balls once
-        low = math.inf
-        arg = -1
-        first = closest
-        for step in range(cls.shape[0] + 1):
-            c = first if step == 0 else step - 1
-            if (step > 0 and c == first) or c >= cls.shape[0]:
-                continue
-            if low != low:  # a distance that is not a number: it stays the answer
-                break
-            start, end = cls[c, 2], cls[c, 3]
-            if end - start > 1 and _apart(balls, cls[c, 0], cls[c, 1], low):
-                continue  # one pair: its own test below
-            for p in range(start, end):
-                a, b = pr[p, 0], pr[p, 1]
-                if _apart(balls, a, b, low):
-                    continue
-                d = body_distance(bd, world, a, b)
-                if not d >= low:
-                    low = d
-                    arg = p
-                    closest = c
-                    if d != d:
-                        break
-        best[m] = low - margin
+        low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, m > 0, closest)
+        best[m] = low - geo.margin
         which[m] = arg
     return best, which
+
+
+@nb.njit(cache=True)
+def replay_min_clearance(geo, qs, rate):  # pragma: no cover - compiled
+    """:func:`batch_min_clearance` measured only where it can matter: along a sequence of
+    configurations (a replay's samples), the smallest clearance, its pair, and every
+    contact.
+
+    ``rate[j]`` bounds how fast (m per unit) any pair's distance changes with joint value
+    ``j`` anywhere (the classes' static rate coefficients, :attr:`KernelGeometry.coef`).
+    From the last measured sample, with clearance ``c``, a later sample's clearance is at
+    least ``c − Σ_k Σ_j rate[j]·|Δq_j|`` over the steps between them. A sample whose bound
+    is above both zero and the smallest clearance measured so far can be neither the
+    smallest nor a contact: it gets that bound (and the last measured pair) without being
+    measured. Every other sample is measured exactly. So the smallest clearance (and its
+    sample and pair) and the contacts are :func:`batch_min_clearance`'s. A bound or a
+    clearance that is not a number never lets a sample pass unmeasured (fail closed).
+
+    Returns:
+        (values, pair rows, measured, largest step): per sample the clearance or its lower
+        bound, the pair row, and whether it was measured; the largest joint motion between
+        two samples.
+    """
+    n = qs.shape[0]
+    rot = np.empty((geo.jt.shape[0], 3, 3))
+    pos = np.empty((geo.jt.shape[0], 3))
+    world = np.empty((geo.bd.shape[0], 6))
+    balls = np.empty((geo.bd.shape[0], 4))
+    values = np.empty(n)
+    which = np.empty(n, dtype=np.int64)
+    measured = np.zeros(n, dtype=np.bool_)
+    closest = 0
+    base = math.nan
+    drift = 0.0
+    least = math.inf
+    last = -1
+    largest = 0.0
+    for m in range(n):
+        if m > 0:
+            step = 0.0
+            for j in range(qs.shape[1]):
+                moved = abs(qs[m, j] - qs[m - 1, j])
+                step += rate[j] * moved
+                if not moved <= largest:
+                    largest = moved
+            drift += step
+            bound = base - drift
+            if bound > least and bound > 0.0:
+                values[m] = bound
+                which[m] = last
+                continue
+        low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, m > 0, closest)
+        values[m] = low - geo.margin
+        which[m] = arg
+        measured[m] = True
+        base = values[m]
+        drift = 0.0
+        last = arg
+        if not values[m] >= least:  # smaller, or not a number: nothing passes after it
+            least = values[m]
+    return values, which, measured, largest
 
 
 @nb.njit(cache=True)

@@ -10,7 +10,10 @@ and so that no joint moves more than ``max_step_rad`` between samples -- and che
 pair of the scene's collision model (arm–arm, arm–obstacle, within each arm), with no
 culling and on the full model. It reports the smallest clearance, when it occurs and for
 which pair, and, for a motion that collides, its first contact (time, pair, penetration
-depth from Coal). The pair distances come from the compiled kernel where it covers the scene
+depth from Coal). On the kernel a sample is measured unless the clearance of the last one
+measured, less how far the motion since can have brought any pair closer (the static rate
+bounds), already proves it neither in contact nor the smallest: the answer is the same as
+measuring every sample, at a fraction of the cost (``Replay.measured``). The pair distances come from the compiled kernel where it covers the scene
 (validated against Coal to 1e-9 m in the tests), from Coal otherwise.
 """
 
@@ -19,15 +22,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 
+from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
 from bpfps.scene import Scene
 from bpfps.trajectory import Trajectory
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import numba as nb
 
 #: Replay sampling: at most this long between samples, s.
 REPLAY_STEP_S = 0.001
@@ -75,11 +85,30 @@ class Motion:
         return max((t.duration for t in self.trajectories.values()), default=0.0)
 
     def configurations(self, times: np.ndarray) -> np.ndarray:
-        """Full configurations at each time, shape (len(times), nq)."""
-        times = np.asarray(times, dtype=np.float64)
+        """Full configurations at each time, shape (len(times), nq) (each trajectory's
+        :meth:`~bpfps.trajectory.Trajectory.position`, evaluated in one compiled pass)."""
+        times = np.ascontiguousarray(times, dtype=np.float64).ravel()
         out = np.repeat(self.fixed[None], len(times), axis=0)
-        for name, trajectory in self.trajectories.items():
-            out[:, self.indices[name]] = trajectory.position(times)
+        for name, t in self.trajectories.items():
+            if len(t.dt) == 0:
+                out[:, self.indices[name]] = t.waypoints[0]
+                continue
+            _positions_into(
+                out,
+                np.ascontiguousarray(self.indices[name], dtype=np.int64),
+                times,
+                t.t0,
+                t.dt,
+                t.s0,
+                t.v0,
+                t.u,
+                np.ascontiguousarray(t.line_of_phase, dtype=np.int64),
+                t.line_start,
+                t.line_delta,
+                t.waypoints[0],
+                t.waypoints[-1],
+                t.duration,
+            )
         return out
 
     def states(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -108,6 +137,39 @@ class Motion:
         return np.linspace(0.0, end, n + 1)
 
 
+@nb.njit(cache=True)
+def _positions_into(
+    out, columns, times, t0, dt, s0, v0, u, line_of_phase, line_start, line_delta, first, last, end
+):  # pragma: no cover - compiled
+    """``out[m, columns]`` = a trajectory's position at ``times[m]``, as
+    :meth:`~bpfps.trajectory.Trajectory.state` computes it (the phase holding the time,
+    its constant path acceleration; at rest before 0 and from the end on)."""
+    phases = t0.shape[0]
+    for m in range(times.shape[0]):
+        t = times[m]
+        if t >= end:
+            for c in range(columns.shape[0]):
+                out[m, columns[c]] = last[c]
+            continue
+        lo, hi = 0, phases  # the last phase starting at or before t (searchsorted, right)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if t < t0[mid]:
+                hi = mid
+            else:
+                lo = mid + 1
+        i = min(max(lo - 1, 0), phases - 1)
+        tau = min(max(t - t0[i], 0.0), dt[i])
+        s = s0[i] + v0[i] * tau + 0.5 * u[i] * tau * tau
+        k = line_of_phase[i]
+        for c in range(columns.shape[0]):
+            out[m, columns[c]] = line_start[k, c] + s * line_delta[k, c]
+        if t < 0.0:
+            for c in range(columns.shape[0]):
+                out[m, columns[c]] = first[c]
+    return out
+
+
 @dataclass(frozen=True)
 class Contact:
     """The first sample of a motion in contact: time (s), pair, penetration depth (m)."""
@@ -132,6 +194,10 @@ class Replay:
         first_contact: the first sample in contact (None when free).
         backend: ``"kernel"``, ``"coal-bounded"`` (Coal where the kernel's bounding bodies
             leave it open) or ``"coal"``.
+        measured: samples whose pairs were measured; on the kernel, a sample that the
+            clearance of the last one measured and the motion since prove to be neither
+            in contact nor the smallest is bounded, not measured (see
+            :func:`bpfps.collision.kernel.replay_min_clearance`).
     """
 
     free: bool
@@ -143,6 +209,7 @@ class Replay:
     max_joint_step_rad: float
     first_contact: Contact | None
     backend: str
+    measured: int = 0
 
     def summary(self) -> str:
         """One line for people."""
@@ -184,12 +251,16 @@ def replay(
     names = [g.name for g in gm.geometryObjects]
     used = "coal"
     values = which = None
+    measured = None  # every sample measured (Coal)
     if backend != "coal":
         try:
-            tables = scene_geometry(
-                robot.model, gm, scene.safety_margin_m, robot.collision_model.ngeoms
+            tables, rate = scene.memo(
+                ("replay tables", scene.safety_margin_m),
+                lambda: _replay_tables(scene, gm),
             )
-            values, rows = kernel.batch_min_clearance(tables.geo, np.ascontiguousarray(qs))
+            values, rows, measured, steps = kernel.replay_min_clearance(
+                tables.geo, np.ascontiguousarray(qs), rate
+            )
             which = tables.pair_rows[np.maximum(rows, 0)]
             used = "kernel"
         except KernelUnsupported:
@@ -204,7 +275,8 @@ def replay(
     if values is None:
         values, which = _coal_min_clearance(scene, qs)
     k = int(np.argmin(values))
-    steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
+    if measured is None:  # the kernel's pass gives the largest step
+        steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
     contact = None
     hits = np.flatnonzero(values <= 0.0)
     if hits.size:
@@ -224,7 +296,27 @@ def replay(
         max_joint_step_rad=float(steps),
         first_contact=contact,
         backend=used,
+        measured=len(times) if measured is None else int(measured.sum()),
     )
+
+
+def _replay_tables(scene: Scene, gm: pin.GeometryModel):
+    """(the kernel's tables of every pair of the scene, their rate bound per joint)."""
+    robot = scene.robot
+    tables = scene_geometry(robot.model, gm, scene.safety_margin_m, robot.collision_model.ngeoms)
+    return tables, _rate(tables.geo, robot.model.nq)
+
+
+def _rate(geo: kernel.KernelGeometry, nq: int) -> np.ndarray:
+    """Per joint, how fast any pair's distance can change (m per unit): the largest of the
+    classes' static rate coefficients (infinite, so that every sample is measured, when
+    they do not cover the configuration)."""
+    coef = np.asarray(geo.coef, dtype=np.float64)
+    if coef.ndim != 2 or coef.shape[1] != nq:
+        return np.full(nq, np.inf)
+    if coef.shape[0] == 0:
+        return np.zeros(nq)
+    return np.ascontiguousarray(coef.max(axis=0))
 
 
 def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
