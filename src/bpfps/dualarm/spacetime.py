@@ -100,43 +100,22 @@ class SpaceTimeChecker:
         self.time_scale = float(time_scale)
         self.margin = scene.safety_margin_m
         full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
-        moving = set(self.group.joint_ids) | set(self.other.joint_ids)
-        locked = [j for j in range(1, robot.model.njoints) if j not in moving]
-        if locked:
-            self.model, self.geometry_model = pin.buildReducedModel(
-                robot.model, scene.geometry_model, locked, full
-            )
-        else:
-            self.model, self.geometry_model = robot.model, scene.geometry_model
-        ids = lambda g: [self.model.getJointId(j) for j in g.joints]  # noqa: E731
-        self.mine = np.array([self.model.joints[j].idx_q for j in ids(self.group)], np.int64)
-        self.theirs = np.array([self.model.joints[j].idx_q for j in ids(self.other)], np.int64)
-        pairs = classify_pairs(self.model, self.geometry_model, self.margin)
-        mine_cols = np.zeros(self.model.nq, dtype=bool)
-        mine_cols[self.mine] = True
-        involves_me = np.any(pairs.coef[:, mine_cols] > 0, axis=1)
-        moving = np.union1d(self.group.q_indices, self.other.q_indices)
-        key = (
-            "range_cull:spacetime",
-            self.group.joints,
-            self.other.joints,
-            robot.model.lowerPositionLimit[moving].tobytes(),
-            robot.model.upperPositionLimit[moving].tobytes(),
-            np.delete(full, moving).tobytes(),
-            self.margin,
+        moving_q = np.union1d(self.group.q_indices, self.other.q_indices)
+        # what does not depend on the other arm's motion: once per scene state
+        tables = scene.memo(
+            (
+                "spacetime tables",
+                self.group.name,
+                self.other.name,
+                np.delete(full, moving_q).tobytes(),
+                self.margin,
+                backend != "coal",
+            ),
+            lambda: _tables(scene, self.group, self.other, full, self.margin, backend != "coal"),
         )
-        pairs = range_cull_cached(
-            robot.checker_cache,
-            key,
-            self.model,
-            self.geometry_model,
-            pairs.subset(involves_me),
-            self.margin,
-            scene.body_identities,
+        self.model, self.geometry_model, self.mine, self.theirs, self.pairs, geo, unsupported = (
+            tables
         )
-        # the Coal back-end's two classes: the pairs with the other arm (dynamic) and the rest
-        dynamic = np.any(pairs.coef[:, ~mine_cols] > 0, axis=1)
-        self.pairs = pairs.subset(np.ones(pairs.size, dtype=bool), internal=dynamic)
         self.counter = QueryCounter()
         self._in_range = range_check(self.group.lower, self.group.upper)
         self._q = np.array(full[_model_order(robot, self.model)], dtype=np.float64)
@@ -155,22 +134,12 @@ class SpaceTimeChecker:
         #: Its own extension (each new state gets a time); never lazy; for the path stages,
         #: a part of a certified edge is not itself certified.
         self.capabilities = Capabilities(extend=self.extend, subsegments_inherit=False)
-        if backend != "coal":
-            try:
-                self._geo = kernel_geometry(
-                    self.model,
-                    self.geometry_model,
-                    self.pairs,
-                    self.margin,
-                    robot_bodies=robot.collision_model.ngeoms,
-                ).geo
-                self.backend_name = "kernel"
-                self._warm_up()
-            except KernelUnsupported as exc:
-                if backend == "kernel":
-                    raise OptionError(
-                        "backend", backend, f"the kernel does not cover {exc}"
-                    ) from None
+        if geo is not None:
+            self._geo = geo
+            self.backend_name = "kernel"
+            self._warm_up()
+        elif backend == "kernel":
+            raise OptionError("backend", backend, f"the kernel does not cover {unsupported}")
 
     @property
     def coal(self) -> CoalBackend:
@@ -415,3 +384,57 @@ class _CoalSpaceTime:
 
     def probe(self, u: float) -> bool:
         return not self.checker.coal.is_collision_free(self._config(u))
+
+
+def _tables(scene: Scene, group, other, full: np.ndarray, margin: float, compiled: bool):
+    """What a space-time checker of ``group`` against ``other`` needs that does not depend
+    on the other arm's motion: (reduced model, its geometry, the group's and the other's
+    configuration columns, the checked pairs, the kernel's geometry or None, why the kernel
+    does not cover the scene or "")."""
+    robot = scene.robot
+    moving = set(group.joint_ids) | set(other.joint_ids)
+    locked = [j for j in range(1, robot.model.njoints) if j not in moving]
+    if locked:
+        model, geometry_model = pin.buildReducedModel(
+            robot.model, scene.geometry_model, locked, full
+        )
+    else:
+        model, geometry_model = robot.model, scene.geometry_model
+    ids = lambda g: [model.getJointId(j) for j in g.joints]  # noqa: E731
+    mine = np.array([model.joints[j].idx_q for j in ids(group)], np.int64)
+    theirs = np.array([model.joints[j].idx_q for j in ids(other)], np.int64)
+    pairs = classify_pairs(model, geometry_model, margin)
+    mine_cols = np.zeros(model.nq, dtype=bool)
+    mine_cols[mine] = True
+    involves_me = np.any(pairs.coef[:, mine_cols] > 0, axis=1)
+    moving_q = np.union1d(group.q_indices, other.q_indices)
+    key = (
+        "range_cull:spacetime",
+        group.joints,
+        other.joints,
+        robot.model.lowerPositionLimit[moving_q].tobytes(),
+        robot.model.upperPositionLimit[moving_q].tobytes(),
+        np.delete(full, moving_q).tobytes(),
+        margin,
+    )
+    pairs = range_cull_cached(
+        robot.checker_cache,
+        key,
+        model,
+        geometry_model,
+        pairs.subset(involves_me),
+        margin,
+        scene.body_identities,
+    )
+    # the Coal back-end's two classes: the pairs with the other arm (dynamic) and the rest
+    dynamic = np.any(pairs.coef[:, ~mine_cols] > 0, axis=1)
+    pairs = pairs.subset(np.ones(pairs.size, dtype=bool), internal=dynamic)
+    geo, unsupported = None, ""
+    if compiled:
+        try:
+            geo = kernel_geometry(
+                model, geometry_model, pairs, margin, robot_bodies=robot.collision_model.ngeoms
+            ).geo
+        except KernelUnsupported as exc:
+            unsupported = str(exc)
+    return model, geometry_model, mine, theirs, pairs, geo, unsupported
