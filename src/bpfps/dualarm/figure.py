@@ -33,7 +33,17 @@ def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz
     arms = [a for a in ("main", "slave") if a in robot.groups]
     if not arms or not set(motion.groups) <= {"main", "slave", "both"}:
         arms = list(motion.groups)  # another robot: one panel per planned group
-    fig = Figure(figsize=(8, 2.6 * len(arms)), dpi=80, constrained_layout=True)
+    height = 2.6 * len(arms)
+    fig = Figure(figsize=(8, height), dpi=80)
+    # fixed margins (in inches) instead of a constrained layout, which measures every label
+    # again and again (about 0.1 s of a 0.3 s figure)
+    fig.subplots_adjust(
+        left=0.75 / 8,
+        right=1 - 0.15 / 8,
+        bottom=0.5 / height,
+        top=1 - 0.45 / height,
+        hspace=0.35 / 2.6,
+    )
     axes = fig.subplots(len(arms), 1, sharex=True, squeeze=False)[:, 0]
     for ax, arm in zip(axes, arms, strict=True):
         group = robot.group(arm)
