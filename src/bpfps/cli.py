@@ -61,18 +61,40 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_plan(args: argparse.Namespace) -> int:
-    from bpfps.dualarm.command import run
+def _painter(args: argparse.Namespace):
+    """The figure's child process, started before the planners are imported (only as the
+    process's own command: ``main()`` called from Python draws in its own process)."""
+    if not getattr(args, "entry_point", False):
+        return None
+    from bpfps.figures import Painter
 
-    status, text = run(args.scenario, args.planner, args.mode, args.seed, args.out, args.time)
+    return Painter.start()
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    painter = _painter(args)
+    try:
+        from bpfps.dualarm.command import run
+
+        status, text = run(
+            args.scenario, args.planner, args.mode, args.seed, args.out, args.time, painter
+        )
+    finally:
+        if painter is not None:
+            painter.close()
     print(text, file=sys.stdout if status == 0 else sys.stderr)
     return status
 
 
 def _cmd_task(args: argparse.Namespace) -> int:
-    from bpfps.dualarm.command import run_task
+    painter = _painter(args)
+    try:
+        from bpfps.dualarm.command import run_task
 
-    status, text = run_task(args.task, args.seed, args.out)
+        status, text = run_task(args.task, args.seed, args.out, painter)
+    finally:
+        if painter is not None:
+            painter.close()
     print(text, file=sys.stdout if status == 0 else sys.stderr)
     return status
 
@@ -525,6 +547,7 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, or a bad command line (its one line is printed)
         return int(exc.code or 0)
+    args.entry_point = argv is None  # the process's own command (a child may draw)
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)

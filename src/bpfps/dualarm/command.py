@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bpfps.dualarm.figure import joint_angle_curves
 from bpfps.dualarm.io import plan_to_dict, write_plan
 from bpfps.dualarm.plan import (
     DualArmOptions,
@@ -29,7 +30,7 @@ from bpfps.dualarm.plan import (
 )
 from bpfps.dualarm.replay import replay
 from bpfps.errors import OptionError, UnknownNameError
-from bpfps.files import publish, signals_deferred
+from bpfps.files import publish, signals_deferred, write_atomically
 from bpfps.jointspace import flange_path_length, joint_space_planners
 from bpfps.scenario import load_scenario
 
@@ -63,10 +64,12 @@ def run(
     seed: int = 0,
     out: str | Path = "out/plan",
     max_time_s: float = 5.0,
+    painter=None,
 ) -> tuple[int, str]:
     """Plan, validate and write the files; return (exit status, summary text).
 
-    ``max_time_s`` caps each arm's planning (the slave's at most 2 s).
+    ``max_time_s`` caps each arm's planning (the slave's at most 2 s). ``painter``: a
+    :class:`~bpfps.dualarm.figure.Painter` that draws the figure (None: drawn here).
 
     Raises:
         UnknownNameError, ModelFileError, JointLimitError, OptionError: bad input.
@@ -75,7 +78,7 @@ def run(
         raise OptionError("seed", seed, "an int >= 0")
     scenario = load_scenario(scenario_name)
     if scenario.has_steps:  # motions chained from the starts: planned as a task
-        return run_task(str(scenario.path), seed, out)
+        return run_task(str(scenario.path), seed, out, painter)
     goals = {**scenario.goals, **scenario.goal_poses}  # a pose goal: a PoseTarget
     dual = all(arm in scenario.starts and arm in goals for arm in ("main", "slave"))
     group = scenario.group
@@ -98,6 +101,9 @@ def run(
         plan = plan_group(scenario.scene, group, start, goal, fixed, options.main, seed)
     if plan.status in (DualStatus.INVALID_START, DualStatus.INVALID_GOAL):
         return EXIT_INPUT, f"bpfps: error: {scenario.name}: {plan.message}"
+    title = f"{scenario.name}: {plan.mode}, {planner}, seed {seed}"
+    if painter is not None and plan.motion is not None:
+        painter.submit(*joint_angle_curves(plan.motion), title)  # drawn meanwhile
     reached = {arm: np.array(g["configuration_rad"]) for arm, g in plan.goals.items()}
     if dual:
         ends = {**scenario.goals, **reached}
@@ -108,8 +114,7 @@ def run(
     straight = replay(straight_motion_)
     flange = _flange_lengths(scenario, plan)
     data = plan_to_dict(plan, scenario, planner, seed, straight, flange)
-    title = f"{scenario.name}: {data['mode']}, {data['planner']}, seed {data['seed']}"
-    written = _write_atomically(out_dir, data, plan.motion, title)
+    written = _write_atomically(out_dir, data, plan.motion, title, painter)
     status = EXIT_SOLVED if plan.success else EXIT_NOT_FOUND
     return status, _summary(scenario, plan, planner, seed, straight, flange, written)
 
@@ -147,9 +152,10 @@ def _flange_lengths(scenario, plan) -> dict[str, float]:
     return out
 
 
-def _write_atomically(out_dir: Path, data: dict, motion, title: str) -> list[Path]:
+def _write_atomically(out_dir: Path, data: dict, motion, title: str, painter=None) -> list[Path]:
     """plan.json and (with a motion) joints.png in ``out_dir``, both or neither (SIGINT and
-    SIGTERM wait until they are, a fraction of a second)."""
+    SIGTERM wait until they are, a fraction of a second). The figure is ``painter``'s when
+    it rendered it, else drawn here."""
     from bpfps.dualarm.figure import plot_joint_angles
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -158,7 +164,11 @@ def _write_atomically(out_dir: Path, data: dict, motion, title: str) -> list[Pat
         try:
             names = [write_plan(staging / "plan.json", data).name]
             if motion is not None:
-                plot_joint_angles(motion, staging / "joints.png", title)
+                png = painter.png() if painter is not None else None
+                if png is not None:
+                    write_atomically(staging / "joints.png", png)
+                else:
+                    plot_joint_angles(motion, staging / "joints.png", title)
                 names.append("joints.png")
             return publish(staging, out_dir, names)
         finally:
@@ -213,10 +223,13 @@ def _summary(scenario, plan, planner, seed, straight, flange, written) -> str:
     return "\n".join(lines)
 
 
-def run_task(task_name: str, seed: int = 0, out: str | Path = "out/task") -> tuple[int, str]:
+def run_task(
+    task_name: str, seed: int = 0, out: str | Path = "out/task", painter=None
+) -> tuple[int, str]:
     """Plan a task file's steps, validate, write ``plan.json`` and ``joints.png``; return
     (exit status, summary): 0 solved, 3 a segment could not be planned (the summary names
-    it and says why; ``plan.json`` holds the segments before it).
+    it and says why; ``plan.json`` holds the segments before it). ``painter`` as for
+    :func:`run`.
 
     Raises:
         UnknownNameError, ModelFileError, OptionError: bad input.
@@ -230,9 +243,12 @@ def run_task(task_name: str, seed: int = 0, out: str | Path = "out/task") -> tup
     out_dir = Path(out)
     _check_writable(out_dir)
     plan = plan_task(task, seed)
-    data = task_plan_to_dict(plan, seed)
     motion = plan.motion if plan.segments else None
-    written = _write_atomically(out_dir, data, motion, f"{task.name}: seed {seed}")
+    title = f"{task.name}: seed {seed}"
+    if painter is not None and motion is not None:
+        painter.submit(*joint_angle_curves(motion), title)
+    data = task_plan_to_dict(plan, seed)
+    written = _write_atomically(out_dir, data, motion, title, painter)
     lines = [
         f"bpfps task {task.name} ({task.scenario.name}, seed {seed}): "
         f"{'solved' if plan.solved else 'failed'} -- {plan.message}",

@@ -1,0 +1,136 @@
+"""Figures drawn with matplotlib's object API (no pyplot, no display), and the child
+process that draws them for the command line.
+
+:class:`Painter` is forked before the command line imports the planners; the child imports
+matplotlib while the parent imports and plans (two cores: about 0.6 s of a 2 s ``bpfps
+plan``), renders the figures it is sent (numbers only) to PNG bytes and sends them back.
+Any failure of the child falls back to drawing in the parent. This module imports nothing
+heavy, so that the fork happens early.
+"""
+
+from __future__ import annotations
+
+import io
+import multiprocessing
+import signal
+
+import numpy as np
+
+from bpfps.files import save_figure
+
+__all__ = ["Painter", "draw_joint_angles"]
+
+
+def draw_joint_angles(times: np.ndarray, panels: list[tuple], path=None, title: str = ""):
+    """The figure of :func:`joint_angle_curves`' curves, written to ``path`` when given."""
+    from matplotlib.figure import Figure
+
+    height = 2.6 * len(panels)
+    fig = Figure(figsize=(8, height), dpi=80)
+    # fixed margins (in inches) instead of a constrained layout, which measures every label
+    # again and again (about 0.1 s of a 0.3 s figure)
+    fig.subplots_adjust(
+        left=0.75 / 8,
+        right=1 - 0.15 / 8,
+        bottom=0.5 / height,
+        top=1 - 0.45 / height,
+        hspace=0.35 / 2.6,
+    )
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (label, names, q) in zip(axes, panels, strict=True):
+        for k, name in enumerate(names):
+            ax.plot(times, q[:, k], label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncol=min(7, len(names)), fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _png(times: np.ndarray, panels: list[tuple], title: str) -> bytes:
+    """:func:`draw_joint_angles`' figure as PNG bytes."""
+    buffer = io.BytesIO()
+    draw_joint_angles(times, panels, None, title).savefig(buffer, format="png")
+    return buffer.getvalue()
+
+
+class Painter:
+    """A child process (forked now, before the caller's heavy imports) that imports
+    matplotlib at once and then renders the figures it is sent (see the module docstring):
+    :meth:`submit` a motion's figure, do other work, take its PNG bytes with :meth:`png`.
+    :meth:`start` gives None where it cannot be had (no ``fork``)."""
+
+    def __init__(self) -> None:
+        context = multiprocessing.get_context("fork")
+        self._conn, child = context.Pipe()
+        self._process = context.Process(target=_paint, args=(child, self._conn), daemon=True)
+        self._process.start()
+        child.close()
+        self._pending = False
+
+    @classmethod
+    def start(cls) -> Painter | None:
+        try:
+            return cls()
+        except (OSError, ValueError):  # no fork on this platform, or no resources
+            return None
+
+    def submit(self, times: np.ndarray, panels: list[tuple], title: str) -> None:
+        """Send a figure of :func:`draw_joint_angles` to be rendered."""
+        try:
+            self._conn.send((np.asarray(times), panels, title))
+            self._pending = True
+        except OSError:  # the child is gone (interrupted, killed)
+            self._pending = False
+
+    def png(self) -> bytes | None:
+        """The PNG of the figure submitted last, or None (none submitted, or the child
+        could not render it: draw it in this process then)."""
+        if not self._pending:
+            return None
+        self._pending = False
+        try:
+            data = self._conn.recv()
+        except (OSError, EOFError):
+            return None
+        return data if isinstance(data, bytes) else None
+
+    def close(self) -> None:
+        """End the child (it ends by itself when this process does)."""
+        try:
+            self._conn.close()
+        finally:
+            self._process.join(timeout=1.0)
+            if self._process.is_alive():
+                self._process.kill()
+
+
+def _paint(conn, parents) -> None:  # pragma: no cover - runs in the child process
+    """The child: matplotlib imported at once, then each figure sent rendered and sent back
+    as PNG bytes (None when it failed); it ends when the parent closes its end
+    (``parents``, inherited by the fork, is closed here so that the parent's close is seen)."""
+    parents.close()
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # an interrupted command: gone, quietly
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.figure  # noqa: F401
+    except ImportError:
+        pass
+    while True:
+        try:
+            times, panels, title = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            png = _png(times, panels, title)
+        except Exception:  # noqa: BLE001 - the parent draws it itself then
+            png = None
+        try:
+            conn.send(png)
+        except OSError:  # the parent is gone or no longer waits (it failed first)
+            return
