@@ -438,3 +438,24 @@ def test_a_scenarios_steps_move_nothing_in_hand(tmp_path):
     )
     with pytest.raises(ModelFileError, match="move, line and home"):
         load_task(str(path))
+
+
+def test_an_approach_tries_fresh_goals_when_the_nearest_have_no_straight_line(monkeypatch):
+    """Baxter's seed 15: from none of the six goals nearest the start does the straight
+    approach of the first pick stay within the wrist's range; fresh goal sets give one
+    that does, and the task is solved. Goals already tried are not tried again."""
+    from bpfps.dualarm import task as task_module
+
+    tried: list[np.ndarray] = []
+    real = task_module.cartesian_move
+
+    def counting(scene, arm, q, *args, **kwargs):
+        tried.append(np.array(q))
+        return real(scene, arm, q, *args, **kwargs)
+
+    monkeypatch.setattr(task_module, "cartesian_move", counting)
+    plan = plan_task(load_task(MESHES), rng=15)
+    assert plan.solved, plan.message
+    first = tried[: task_module.VIA_GOALS + 1]  # the first pick's approach
+    assert len(first) == task_module.VIA_GOALS + 1
+    assert all(np.abs(a - b).max() > 1e-3 for a, b in itertools.combinations(first, 2))

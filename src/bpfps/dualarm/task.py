@@ -116,6 +116,8 @@ GOAL_SET = 8
 LIMIT_MARGIN_RAD = 0.1
 #: Configurations of a pick's or a place's end pose tried for its straight line.
 VIA_GOALS = 6
+#: Fresh goal sets an approach tries when none of the first goals has a straight line.
+VIA_ROUNDS = 2
 #: The world frame, which holds a resting object.
 WORLD = "universe"
 
@@ -800,7 +802,9 @@ def _via(
             f"{free_name}: no configuration reaches the pose: {goals.reason} ({goals.detail})"
         )
     why = ""
-    for q_end in goals.configurations[:VIA_GOALS]:
+    tried = 0
+    for q_end in _via_goals(run, arm, frame, end, goals):
+        tried += 1
         fixed = run.q.copy()
         fixed[g.q_indices] = q_end
         t0 = time.perf_counter()
@@ -825,9 +829,32 @@ def _via(
         run.timed(line_name, "straight", arm, back.path[::-1], figures, line_s)
         return
     raise _Failed(
-        f"{line_name}: no straight line from any of the "
-        f"{min(len(goals), VIA_GOALS)} nearest configurations: {why}"
+        f"{line_name}: no straight line from any of the {tried} configurations tried "
+        f"(the {VIA_GOALS} nearest, then {VIA_ROUNDS} round(s) of fresh seeds): {why}"
     )
+
+
+def _via_goals(run: _Run, arm: str, frame: str, end: pin.SE3, goals):
+    """The configurations a straight approach to ``end`` is tried from: the
+    :data:`VIA_GOALS` of ``goals`` nearest the arm's configuration, then, while none has
+    served, the nearest of :data:`VIA_ROUNDS` fresh goal sets (other seeds: a 7-joint arm's
+    goals near a wrist limit have lines that leave the range, and others exist)."""
+    g = run.robot.group(arm)
+    seen = list(goals.configurations[:VIA_GOALS])
+    yield from seen
+    for _ in range(VIA_ROUNDS):
+        fresh = solve_ik(
+            run.scene,
+            arm,
+            run.target(frame, end),
+            start=run.q[g.q_indices],
+            fixed=run.q,
+            rng=run.gen,
+        )
+        for q in fresh.configurations[:VIA_GOALS]:
+            if all(np.abs(q - s).max() > 1e-3 for s in seen):
+                seen.append(q)
+                yield q
 
 
 def _holder(run: _Run, arm: str) -> Hold:
