@@ -269,3 +269,39 @@ def test_a_cold_cache_is_announced_once_in_one_line(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "compiling the collision kernels once" in lines[0], lines
     assert str(tmp_path) in lines[0]
+
+
+def test_two_fixed_boxes_are_measured_as_coal_measures_them():
+    """A fixed robot body bounded by a box against a box obstacle (a base on a table): the
+    kernel's distance is Coal's where they are apart, 0 where they meet, and its ball bound
+    is a lower bound."""
+    rng = np.random.default_rng(5)
+    bd = np.zeros((2, 18))
+    world = np.zeros((2, 6))
+    apart = met = 0
+    for _ in range(400):
+        boxes = []
+        for i in range(2):
+            centre = rng.uniform(-0.3, 0.3, 3)
+            half = rng.uniform(0.01, 0.3, 3)
+            rotation = pin.rpy.rpyToMatrix(*rng.uniform(-np.pi, np.pi, 3))
+            bd[i, 0], bd[i, 1] = -1, 1
+            bd[i, 3:6], bd[i, 6:9], bd[i, 9:18] = centre, half, rotation.ravel()
+            world[i] = np.r_[centre, half]
+            boxes.append((coal.Box(*(2 * half)), pin.SE3(rotation, centre)))
+        result = coal.DistanceResult()
+        coal.distance(
+            boxes[0][0], coal.Transform3s(boxes[0][1].rotation, boxes[0][1].translation),
+            boxes[1][0], coal.Transform3s(boxes[1][1].rotation, boxes[1][1].translation),
+            coal.DistanceRequest(), result,
+        )
+        exact = result.min_distance
+        measured = kernel.body_distance(bd, world, 0, 1)
+        assert kernel.ball_gap(bd, world, 0, 1) <= max(exact, 0.0) + 1e-12
+        if exact > 1e-9:
+            assert measured == pytest.approx(exact, abs=1e-9)
+            apart += 1
+        elif exact < -1e-9:
+            assert measured == pytest.approx(0.0, abs=1e-12)
+            met += 1
+    assert apart > 50 and met > 50

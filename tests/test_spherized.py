@@ -279,15 +279,17 @@ def test_bench_setup_reports_the_kernel_shape_and_costs_of_a_scenario():
     assert table.splitlines()[2].startswith("| paper-table5 | main (6 joints) | kernel |")
 
 
-def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers():
+@pytest.mark.parametrize("name", ["panda-shelf", "ur5-crates"])
+def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers(name):
     """Replays of mesh robots measure Coal only where the kernel's bounding bodies leave the
-    answer open: the smallest clearance, its time and pair, and the first contact are
-    Coal's all the same."""
+    answer open, and not where an exactly measured sample near in time already proves it:
+    the smallest clearance, its time and pair, and the first contact are Coal's all the
+    same."""
     from bpfps.dualarm.plan import plan_group
     from bpfps.dualarm.replay import Motion, replay
     from bpfps.trajectory import parameterize
 
-    scenario = load_scenario("panda-shelf")
+    scenario = load_scenario(name)
     group = scenario.group
     start, goal, fixed = scenario.endpoints(group)
     plan = plan_group(scenario.scene, group, start, goal, fixed, rng=0)
@@ -295,8 +297,17 @@ def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers():
     bounded, coal = replay(plan.motion), replay(plan.motion, backend="coal")
     assert bounded.backend == "coal-bounded" and coal.backend == "coal"
     assert bounded.free and coal.free
-    assert bounded.min_clearance_m == coal.min_clearance_m
-    assert (bounded.min_time_s, bounded.min_pair) == (coal.min_time_s, coal.min_pair)
+    # to Coal's own precision: GJK from a warm start gives a base 2 mm above a table (a
+    # pair no joint moves) a distance that varies by 0.3 µm from sample to sample
+    assert bounded.min_clearance_m == pytest.approx(coal.min_clearance_m, abs=1e-6)
+    assert bounded.min_pair == coal.min_pair
+    # the time is one where Coal finds that smallest clearance
+    at = plan.motion.configurations(np.array([bounded.min_time_s]))[0]
+    model, gm = scenario.robot.model, scenario.scene.geometry_model
+    gd = gm.createData()
+    k = pin.computeDistances(model, model.createData(), gm, gd, at)
+    least = gd.distanceResults[k].min_distance - scenario.scene.safety_margin_m
+    assert least == pytest.approx(coal.min_clearance_m, abs=1e-6)
     ones = np.ones(len(start))
     line = parameterize(np.stack([start, goal]), ones, ones)  # not free: a planner is needed
     straight = Motion(scenario.scene, {group: line}, fixed)

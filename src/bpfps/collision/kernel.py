@@ -345,6 +345,38 @@ def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
     return math.sqrt(x * x + y * y + z * z)
 
 
+@nb.njit(cache=True)
+def box_box(bd, a, b):  # pragma: no cover - compiled
+    """Distance between boxes ``bd[a]`` and ``bd[b]`` (0 when they meet): the least of
+    every edge of each against the other (:func:`segment_box`). Two convex polyhedra that
+    meet have an edge of one meeting the other, and two that do not have a closest pair
+    with a point on an edge of one of them, so the least is the distance."""
+    best = math.inf
+    for first in range(2):
+        k, o = (a, b) if first == 0 else (b, a)
+        for e in range(3):  # the edges along axis e: the other two half sides signed
+            u, v = (e + 1) % 3, (e + 2) % 3
+            for su in (-1.0, 1.0):
+                for sv in (-1.0, 1.0):
+                    ends = np.empty(6)
+                    for end in range(2):
+                        local = np.zeros(3)
+                        local[e] = (1.0 if end == 1 else -1.0) * bd[k, 6 + e]
+                        local[u] = su * bd[k, 6 + u]
+                        local[v] = sv * bd[k, 6 + v]
+                        for r in range(3):
+                            ends[3 * end + r] = (
+                                bd[k, 3 + r]
+                                + bd[k, 9 + 3 * r] * local[0]
+                                + bd[k, 10 + 3 * r] * local[1]
+                                + bd[k, 11 + 3 * r] * local[2]
+                            )
+                    d = segment_box(ends[0], ends[1], ends[2], ends[3], ends[4], ends[5], bd, o)
+                    if not d >= best:  # smaller, or not a number: kept
+                        best = d
+    return best
+
+
 #: Pairs whose bounding balls are farther apart than this (m) take that lower bound in
 #: certified queries (see :func:`pair_distances`).
 COARSE_M = 0.1
@@ -456,6 +488,11 @@ def trivial_classes(pr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def ball_gap(bd, world, a, b):  # pragma: no cover - compiled
     """A lower bound (m) on the distance of bodies a and b: the distance of a ball around
     each (about a segment's middle; a box is taken as it is)."""
+    if bd[a, 1] == 1.0 and bd[b, 1] == 1.0:  # two boxes: their bounding balls
+        dx, dy, dz = bd[a, 3] - bd[b, 3], bd[a, 4] - bd[b, 4], bd[a, 5] - bd[b, 5]
+        ra = math.sqrt(bd[a, 6] ** 2 + bd[a, 7] ** 2 + bd[a, 8] ** 2)
+        rb = math.sqrt(bd[b, 6] ** 2 + bd[b, 7] ** 2 + bd[b, 8] ** 2)
+        return finite_distance(math.sqrt(dx * dx + dy * dy + dz * dz) - ra - rb)
     if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
         a, b = b, a
     ball = bd[a, 9] + bd[a, 2]
@@ -479,7 +516,10 @@ def finite_distance(dist):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def body_distance(bd, world, a, b):  # pragma: no cover - compiled
-    """The distance of bodies a and b as placed (negative radii sum when they overlap)."""
+    """The distance of bodies a and b as placed (negative radii sum when they overlap;
+    0 for two boxes that meet)."""
+    if bd[a, 1] == 1.0 and bd[b, 1] == 1.0:  # two fixed boxes (a fixed robot body's)
+        return finite_distance(box_box(bd, a, b))
     if bd[a, 1] == 1.0:
         a, b = b, a
     if bd[b, 1] == 1.0:

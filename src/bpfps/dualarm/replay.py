@@ -19,6 +19,7 @@ measuring every sample, at a fraction of the cost (``Replay.measured``). The pai
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -30,6 +31,7 @@ import pinocchio as pin
 from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
+from bpfps.collision.pairs import body_reach
 from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
 from bpfps.scene import Scene
@@ -330,7 +332,11 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     below what could still change the answer, nearest first (a pair whose bound is above
     the smallest exact value cannot hold it; a pair whose bound is above zero is not in
     contact). Other samples keep their bound (at least the smallest clearance, or a contact
-    that a sample before them already shows).
+    that a sample before them already shows). Nor does Coal measure a sample that an
+    exactly measured one near it in time already proves out of both searches: its
+    clearance less how far the motion between them can bring any pair closer (each body's
+    static reach, without the symmetry exemption) is above the smallest found (or above
+    zero, in the contact search).
 
     Raises:
         KernelUnsupported: the scene's bodies cannot be bounded by the kernel's shapes.
@@ -382,14 +388,53 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
             values[n] = rest
         return float(values[n])
 
+    # how far the motion can bring any real body closer between two samples: each body's
+    # reach without the symmetry exemption (a mesh inside a capsule symmetric about its
+    # joint's axis turns with the joint), summed over each pair's two bodies
+    reach = body_reach(model, bounds, symmetric=False)
+    pair_bodies = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    rate = (
+        (reach[pair_bodies[:, 0]] + reach[pair_bodies[:, 1]]).max(axis=0)
+        if len(pair_bodies)
+        else np.zeros(model.nq)
+    )
+    travel = np.r_[0.0, np.cumsum(np.abs(np.diff(qs, axis=0)) @ rate)] if len(qs) else qs[:, 0]
+    measured: list[int] = []  # samples measured exactly, in time order
+
+    def proven(n: int) -> float:
+        """A lower bound on sample n's clearance from the exact samples nearest it in time
+        (their clearance less the travel between): -inf where there is none (or NaN)."""
+        k = bisect.bisect_left(measured, n)
+        bound = -math.inf
+        for i in measured[max(k - 1, 0) : k + 1]:
+            value = values[i] - abs(travel[n] - travel[i])
+            if value > bound:
+                bound = value
+        return bound
+
+    def measured_exactly(n: int, above: float) -> float:
+        value = measure(n, above)
+        if exact[n]:
+            bisect.insort(measured, n)
+        return value
+
     best = math.inf
     for n in np.argsort(lower, kind="stable").tolist():
         if not lower[n] < best:  # not a number sorts last and is measured here
             if lower[n] == lower[n]:
                 break
-        best = min(best, measure(n, best))
+        bound = proven(n)
+        if bound > best:  # cannot hold the smallest: Coal is not asked
+            values[n] = max(values[n], bound)
+            continue
+        best = min(best, measured_exactly(n, best))
     for n in np.flatnonzero(~(values > 0.0)).tolist():  # time order: the first contact
-        if exact[n] or not measure(n, 1e-300) > 0.0:
+        if not exact[n]:
+            bound = proven(n)
+            if bound > 0.0:  # proven free by an exact sample near it in time
+                values[n] = bound
+                continue
+        if exact[n] or not measured_exactly(n, 1e-300) > 0.0:
             if not values[n] > 0.0:
                 break
     return values, which
