@@ -733,20 +733,11 @@ def _sample_min(geo, q, rot, pos, world, balls, fixed_done, closest):  # pragma:
 def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     """Smallest clearance of each configuration ``qs[n]`` and the pair row (in ``geo.pr``)
     that has it (exact, see :func:`_sample_min`; the class that was closest at the
-    previous configuration is computed first)."""
-    n = qs.shape[0]
-    rot = np.empty((geo.jt.shape[0], 3, 3))
-    pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((geo.bd.shape[0], 6))
-    balls = np.empty((geo.bd.shape[0], 4))
-    best = np.empty(n)
-    which = np.empty(n, dtype=np.int64)
-    closest = 0
-    for m in range(n):
-        low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, m > 0, closest)
-        best[m] = low - geo.margin
-        which[m] = arg
-    return best, which
+    previous configuration is computed first): :func:`replay_min_clearance` measuring
+    every configuration (no rate bound)."""
+    unbounded = np.full(qs.shape[1], math.inf)
+    values, which, _, _ = replay_min_clearance(geo, qs, unbounded)
+    return values, which
 
 
 @nb.njit(cache=True)

@@ -143,8 +143,9 @@ def _dedupe(pts):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _segment_at(cum, s):  # pragma: no cover - compiled
-    """The segment holding arc length ``s`` (``bisect_right`` − 1, clipped to the path)."""
+def segment_at(cum, s):  # pragma: no cover - compiled
+    """The segment holding ``s`` of the increasing breakpoints ``cum`` (``bisect_right``
+    − 1, clipped to the segments): an arc length on a path, a time among phases."""
     lo, hi = 0, cum.shape[0]
     while lo < hi:
         mid = (lo + hi) // 2
@@ -163,7 +164,7 @@ def _candidate(pts, seg, cum, u_a, u_b, u_k):  # pragma: no cover - compiled
     s_a, s_b = u_a * cum[n - 1], u_b * cum[n - 1]
     if s_a > s_b:
         s_a, s_b = s_b, s_a
-    i, j = _segment_at(cum, s_a), _segment_at(cum, s_b)
+    i, j = segment_at(cum, s_a), segment_at(cum, s_b)
     if i == j:
         return -1.0, i, j, np.empty((0, dim))
     k = min(int(u_k * dim), dim - 1)

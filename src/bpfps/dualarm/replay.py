@@ -31,6 +31,7 @@ import pinocchio as pin
 from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
+from bpfps.collision.kernel_shorten import segment_at
 from bpfps.collision.pairs import body_reach
 from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
@@ -99,7 +100,7 @@ class Motion:
                 out,
                 np.ascontiguousarray(self.indices[name], dtype=np.int64),
                 times,
-                t.t0,
+                np.r_[t.t0, t.duration],
                 t.dt,
                 t.s0,
                 t.v0,
@@ -109,7 +110,6 @@ class Motion:
                 t.line_delta,
                 t.waypoints[0],
                 t.waypoints[-1],
-                t.duration,
             )
         return out
 
@@ -141,27 +141,21 @@ class Motion:
 
 @nb.njit(cache=True)
 def _positions_into(
-    out, columns, times, t0, dt, s0, v0, u, line_of_phase, line_start, line_delta, first, last, end
+    out, columns, times, breaks, dt, s0, v0, u, line_of_phase, line_start, line_delta, first, last
 ):  # pragma: no cover - compiled
     """``out[m, columns]`` = a trajectory's position at ``times[m]``, as
     :meth:`~bpfps.trajectory.Trajectory.state` computes it (the phase holding the time,
-    its constant path acceleration; at rest before 0 and from the end on)."""
-    phases = t0.shape[0]
+    its constant path acceleration; at rest before 0 and from the end on). ``breaks``: the
+    phases' start times and the end."""
+    end = breaks[breaks.shape[0] - 1]
     for m in range(times.shape[0]):
         t = times[m]
         if t >= end:
             for c in range(columns.shape[0]):
                 out[m, columns[c]] = last[c]
             continue
-        lo, hi = 0, phases  # the last phase starting at or before t (searchsorted, right)
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if t < t0[mid]:
-                hi = mid
-            else:
-                lo = mid + 1
-        i = min(max(lo - 1, 0), phases - 1)
-        tau = min(max(t - t0[i], 0.0), dt[i])
+        i = segment_at(breaks, t)  # the last phase starting at or before t
+        tau = min(max(t - breaks[i], 0.0), dt[i])
         s = s0[i] + v0[i] * tau + 0.5 * u[i] * tau * tau
         k = line_of_phase[i]
         for c in range(columns.shape[0]):
