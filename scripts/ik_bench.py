@@ -30,7 +30,7 @@ def puma(poses: int) -> None:
 
     def fk(q):
         pose = np.eye(4)
-        for theta, row in zip(q, PUMA560_DH):
+        for theta, row in zip(q, PUMA560_DH, strict=True):
             pose = pose @ dh_transform(theta, row)
         return pose
 
@@ -45,7 +45,8 @@ def puma(poses: int) -> None:
         for q in branches[~np.isnan(branches).any(axis=1)]:
             reached = fk(q)
             position = max(position, float(np.linalg.norm(reached[:3, 3] - pose[:3, 3])))
-            rotation = max(rotation, float(np.linalg.norm(pin.log3(reached[:3, :3].T @ pose[:3, :3]))))
+            turned = pin.log3(reached[:3, :3].T @ pose[:3, :3])
+            rotation = max(rotation, float(np.linalg.norm(turned)))
     print(
         f"puma560 closed form: {np.median(spent) * 1e6:.1f} µs for all branches of a pose "
         f"(median of {poses}); worst branch error {position:.1e} m, {rotation:.1e} rad"

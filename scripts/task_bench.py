@@ -2,8 +2,8 @@
 segment planned, timed and replayed every millisecond), median over the seeds: planning
 one loaded task again and again (its scene reset by each call), and loading it afresh for
 every seed (a new robot object, whose robot-side checker set-up is shared with the robots
-of the process that have the same joints and bodies: docs/robots.md). The first call of the process (compiled kernels
-loaded) is reported apart and left out of the medians.
+of the process that have the same joints and bodies: docs/robots.md). The first call of
+the process (compiled kernels loaded) is reported apart and left out of the medians.
 
 Usage: python scripts/task_bench.py [--seeds 20] [--tasks puma-handover,puma-box-carry]
 """

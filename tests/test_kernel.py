@@ -291,9 +291,12 @@ def test_two_fixed_boxes_are_measured_as_coal_measures_them():
             boxes.append((coal.Box(*(2 * half)), pin.SE3(rotation, centre)))
         result = coal.DistanceResult()
         coal.distance(
-            boxes[0][0], coal.Transform3s(boxes[0][1].rotation, boxes[0][1].translation),
-            boxes[1][0], coal.Transform3s(boxes[1][1].rotation, boxes[1][1].translation),
-            coal.DistanceRequest(), result,
+            boxes[0][0],
+            coal.Transform3s(boxes[0][1].rotation, boxes[0][1].translation),
+            boxes[1][0],
+            coal.Transform3s(boxes[1][1].rotation, boxes[1][1].translation),
+            coal.DistanceRequest(),
+            result,
         )
         exact = result.min_distance
         measured = kernel.body_distance(bd, world, 0, 1)

@@ -117,7 +117,7 @@ def _paint(conn, parents) -> None:  # pragma: no cover - runs in the child proce
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # an interrupted command: gone, quietly
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
-        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.backends.backend_agg
         import matplotlib.figure  # noqa: F401
     except ImportError:
         pass
@@ -128,7 +128,7 @@ def _paint(conn, parents) -> None:  # pragma: no cover - runs in the child proce
             return
         try:
             png = _png(times, panels, title)
-        except Exception:  # noqa: BLE001 - the parent draws it itself then
+        except Exception:  # the parent draws it itself then
             png = None
         try:
             conn.send(png)

@@ -557,12 +557,14 @@ def _goal_pairs(scene, goal_set, second_goal, first, second, firsts, count1, ful
         reference = None
         if _is_pose(second_goal) and second_goal.relative_to is not None:
             reference = _reference(robot, data, g2, second_goal.relative_to, fixed).homogeneous
-        for where, found in solved:  # the same place to 1e-12: the same goal set
+        found = None
+        for where, known in solved:  # the same place to 1e-12: the same goal set
             if (where is None) == (reference is None) and (
                 where is None or np.abs(where - reference).max() < 1e-12
             ):
+                found = known
                 break
-        else:
+        if found is None:
             found = goal_set(second, fixed, collision=False)
             solved.append((reference, found))
         seconds, count2, _ = found

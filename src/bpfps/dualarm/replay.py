@@ -13,17 +13,17 @@ which pair, and, for a motion that collides, its first contact (time, pair, pene
 depth from Coal). On the kernel a sample is measured unless the clearance of the last one
 measured, less how far the motion since can have brought any pair closer (the static rate
 bounds), already proves it neither in contact nor the smallest: the answer is the same as
-measuring every sample, at a fraction of the cost (``Replay.measured``). The pair distances come from the compiled kernel where it covers the scene
-(validated against Coal to 1e-9 m in the tests), from Coal otherwise.
+measuring every sample, at a fraction of the cost (``Replay.measured``). The pair
+distances come from the compiled kernel where it covers the scene (validated against Coal
+to 1e-9 m in the tests), from Coal otherwise.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
-
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -239,7 +239,6 @@ def replay(
     if backend not in ("auto", "kernel", "coal"):
         raise OptionError("backend", backend, "'auto', 'kernel' or 'coal'")
     scene = motion.scene
-    robot = scene.robot
     gm = scene.geometry_model
     times = motion.sample_times(step_s, max_step_rad)
     qs = motion.configurations(times)
