@@ -260,7 +260,12 @@ def test_composite_pose_goals_fall_back_to_each_first_goals_own_goal_set(poses, 
     from bpfps.dualarm import plan as dual
     from bpfps.dualarm.plan import DualArmOptions, plan_dual
 
-    monkeypatch.setattr(dual, "_goal_pairs", lambda *args: [])
+    real = dual._goal_pairs
+
+    def none_shared(*args, shared):
+        return ([], "") if shared else real(*args, shared=shared)
+
+    monkeypatch.setattr(dual, "_goal_pairs", none_shared)
     goals = {"main": poses.goal_poses["main"], "slave": poses.goal_poses["slave"]}
     plan = plan_dual(poses.scene, poses.starts, goals, DualArmOptions(mode="composite"), rng=0)
     assert plan.success, plan.message
@@ -332,18 +337,11 @@ def test_a_slowly_converging_pose_is_polished_to_a_solution():
     """The spherized Panda deep in MotionBenchMaker's bin (problem 1's goal pose): with
     these seeds no descent converges within its budget (the nearest stop 2e-5 to 6e-3
     away); the nearest few go on and reach it."""
-    import pinocchio as pin
+    from bpfps.benchmarks.compare import pose_of_goal
 
     bin_ = load_scenario("panda-spheres-bin")
     start, goal, fixed = bin_.endpoints("panda_arm", 1)
-    model = bin_.robot.model
-    data = model.createData()
-    q = fixed.copy()
-    q[bin_.robot.group("panda_arm").q_indices] = goal
-    pin.framesForwardKinematics(model, data, q)
-    frame = bin_.robot.tip_frames("panda_arm")[0][1]
-    placement = data.oMf[model.getFrameId(frame)]
-    target = PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
+    target = pose_of_goal(bin_, "panda_arm", goal, fixed)
     for seed in (2, 3):
         found = solve_ik(bin_.scene, "panda_arm", target, start=start, fixed=fixed, rng=seed)
         assert found, found.detail

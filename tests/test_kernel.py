@@ -205,19 +205,28 @@ def test_validity_agrees_between_the_kernel_and_coal(dual_arm, backend):
 
 
 def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
-    """numba keys the compiled march by march.py alone; it inlines the kernel's queries, so
-    a cache older than kernel.py or kernel_bounded.py would run old code: it is deleted."""
+    """numba keys a compiled function by its own file alone; the march inlines the kernel's
+    queries (and the frames its forward kinematics, the shortening its certificate, a
+    replay's positions the shortening's bisection), so a cache older than a source it
+    calls into would run old code: it is deleted."""
     import os
     from pathlib import Path
 
     from bpfps import jit
 
-    here = Path(kernel.__file__).resolve().parent
+    package = Path(kernel.__file__).resolve().parent.parent
     stale = []
-    for module in ("march", "frames"):  # frames inlines the kernel's forward kinematics
-        folder = jit.cache_path(here / f"{module}.py")
+    for module in (
+        "collision/march",
+        "collision/frames",
+        "collision/kernel_shorten",
+        "collision/kernel_bounded",
+        "dualarm/replay",
+    ):
+        source = package / f"{module}.py"
+        folder = jit.cache_path(source)
         folder.mkdir(parents=True, exist_ok=True)
-        stale.append(folder / f"{module}.stale-test.py311.nbi")
+        stale.append(folder / f"{source.stem}.stale-test.py311.nbi")
         stale[-1].write_bytes(b"")
         os.utime(stale[-1], (0, 0))  # 1970: older than every source
     try:

@@ -235,18 +235,11 @@ def test_a_plan_to_a_pose_samples_goals_where_the_solutions_are_numeric():
         table5.scene, "main", PoseTarget("main_flange", [0.4, 0.3, 0.2], np.eye(3)), fixed
     )
     assert closed is None  # the PUMA's closed form gives every solution
+    from bpfps.benchmarks.compare import pose_of_goal
+
     panda = load_scenario("panda-spheres-shelf")
     start, goal, fixed = panda.endpoints("panda_arm", 0)
-    model = panda.robot.model
-    import pinocchio as pin
-
-    data = model.createData()
-    q = fixed.copy()
-    q[panda.robot.group("panda_arm").q_indices] = goal
-    pin.framesForwardKinematics(model, data, q)
-    frame = panda.robot.tip_frames("panda_arm")[0][1]
-    placement = data.oMf[model.getFrameId(frame)]
-    target = PoseTarget(frame, placement.translation.copy(), placement.rotation.copy())
+    target = pose_of_goal(panda, "panda_arm", goal, fixed)
     sample = goal_sampler(panda.scene, "panda_arm", target, fixed)
     found = [sample(np.random.default_rng(k)) for k in range(30)]
     assert any(f is not None for f in found)

@@ -348,7 +348,9 @@ def _descender(robot, data, frame_id, full, group, target):
     placement = np.ascontiguousarray(frame.placement.homogeneous)
     rows = np.array([j - 1 for j in group.joint_ids], dtype=np.int64)
     idx = np.asarray(group.q_indices, dtype=np.int64)
-    rotation = np.eye(3) if target.rotation is None else np.asarray(target.rotation, float)
+    rotation = np.ascontiguousarray(
+        np.eye(3) if target.rotation is None else np.asarray(target.rotation, float)
+    )
     tol = np.concatenate(
         [
             np.minimum(target.position_tolerance_m, CONVERGED),
@@ -366,7 +368,7 @@ def _descender(robot, data, frame_id, full, group, target):
             rows,
             frame.parentJoint - 1,
             placement,
-            np.ascontiguousarray(rotation),
+            rotation,
             position,
             target._weights,
             tol,
@@ -516,13 +518,21 @@ def puma_branches(
     return puma560_ik(np.linalg.inv(base) @ target)
 
 
+def _closed_form_solves(robot, group, target: PoseTarget) -> bool:
+    """True when the PUMA560's closed form gives every solution of ``target``: the flange
+    of a generated PUMA560 arm, with a whole orientation."""
+    return (
+        _puma_flange(robot, group) == target.frame
+        and target.rotation is not None
+        and target.free_axis is None
+    )
+
+
 def _puma_candidates(robot, data, group, target, full) -> list[np.ndarray] | None:
     """The PUMA560's closed-form solutions of ``target`` (every branch, and every 2π alias
     within the joint ranges), or None where the closed form does not apply (another robot
     or frame, or a target with a free or unconstrained orientation)."""
-    if _puma_flange(robot, group) != target.frame:
-        return None
-    if target.rotation is None or target.free_axis is not None:
+    if not _closed_form_solves(robot, group, target):
         return None
     pose = pin.SE3(target.rotation, np.asarray(target.position, dtype=np.float64))
     base = puma_base(robot, group, full, data)
@@ -566,7 +576,7 @@ def goal_sampler(
     None. For a target the closed form solves there is nothing to sample: None."""
     robot, g, full, data, target = _in_world(scene, group, target, fixed)
     model = robot.model
-    if _puma_candidates(robot, data, g, target, full) is not None:
+    if _closed_form_solves(robot, g, target):
         return None
     descend = _descender(robot, data, model.getFrameId(target.frame), full, g, target)
 

@@ -210,7 +210,6 @@ class Scene:
         self._obstacles: dict[str, Obstacle] = {}
         self._attached: dict[str, Attached] = {}
         self._version = 0
-        self._geometry: tuple[int, pin.GeometryModel] | None = None
         self._memo: tuple[int, dict] = (0, {})
         self._checkers: dict[tuple, GroupChecker] = {}
         robot._scenes.add(self)
@@ -400,9 +399,7 @@ class Scene:
     @property
     def geometry_model(self) -> pin.GeometryModel:
         """Robot bodies + obstacles with every checked pair (rebuilt after a change)."""
-        if self._geometry is None or self._geometry[0] != self._version:
-            self._geometry = (self._version, self._build_geometry())
-        return self._geometry[1]
+        return self.memo(("geometry model",), self._build_geometry)
 
     def _build_geometry(self) -> pin.GeometryModel:
         gm = self.robot.collision_model.copy()

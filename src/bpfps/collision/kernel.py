@@ -1084,24 +1084,29 @@ def _probe_overload(ctx, s):  # pragma: no cover - compiled
 
 
 def drop_stale_march_cache() -> list[str]:
-    """Delete numba's cache of :mod:`bpfps.collision.march` and
-    :mod:`bpfps.collision.frames` where it is older than a source that it inlines. numba
-    keys a cached function by its own file only, but the compiled march inlines this
-    module's and :mod:`~bpfps.collision.kernel_bounded`'s queries, and the frames' passes
-    this module's forward kinematics: after an edit of one, the old compiled code would
+    """Delete numba's cache of a compiled module where it is older than a source whose
+    compiled functions it calls. numba keys a cached function by its own file only, but
+    a function calls into others' compiled code (the march inlines this module's and
+    :mod:`~bpfps.collision.kernel_bounded`'s queries, the frames' passes this module's
+    forward kinematics, the shortening its certificate, a replay's positions the
+    shortening's bisection): after an edit of the callee, the old compiled caller would
     still load. Returns the files deleted."""
     from pathlib import Path
 
-    here = Path(__file__).resolve().parent
-    inlines = {  # a compiled module → the sources its cached functions inline
-        "march": ("march.py", "kernel.py", "kernel_bounded.py"),
-        "frames": ("frames.py", "kernel.py"),  # the kernel's forward kinematics
+    package = Path(__file__).resolve().parent.parent
+    calls = {  # a compiled module → the sources whose compiled functions it calls
+        "collision/march.py": ("collision/kernel.py", "collision/kernel_bounded.py"),
+        "collision/frames.py": ("collision/kernel.py",),
+        "collision/kernel_shorten.py": ("collision/kernel.py",),
+        "collision/kernel_bounded.py": ("collision/kernel.py", "collision/march.py"),
+        "dualarm/replay.py": ("collision/kernel_shorten.py",),
     }
     dropped = []
-    for module, names in inlines.items():
-        sources = [here / name for name in names]
+    for module, callees in calls.items():
+        source = package / module
+        sources = [source, *(package / name for name in callees)]
         newest = max(p.stat().st_mtime for p in sources if p.exists())
-        for cached in jit.cache_path(here / f"{module}.py").glob(f"{module}.*.nb[ic]"):
+        for cached in jit.cache_path(source).glob(f"{source.stem}.*.nb[ic]"):
             try:
                 if cached.stat().st_mtime < newest:
                     cached.unlink()

@@ -485,17 +485,10 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
     why = ""
     firsts, count1, why1 = goal_set(first, full)
     if o.mode == "composite":  # one goal tree rooted at every pair of goals
-        pairs = _goal_pairs(scene, goal_set, goals[second], first, second, firsts, count1, full)
+        arms = (scene, goal_set, goals[second], first, second, firsts, count1, full)
+        pairs, why = _goal_pairs(*arms, shared=True)
         if not pairs:  # none free so: each first goal's own goal set, collisions rejected
-            pairs = []
-            for q1, err1, k1 in firsts:
-                fixed = full.copy()
-                fixed[robot.group(first).q_indices] = q1
-                seconds, count2, why = goal_set(second, fixed)
-                for q2, err2, k2 in seconds:
-                    end = fixed.copy()
-                    end[robot.group(second).q_indices] = q2
-                    pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
+            pairs, why = _goal_pairs(*arms, shared=False)
         if pairs:  # the nearest the start (both arms' joints, max-norm) root the tree
             pairs.sort(key=lambda p: float(np.abs(p[0] - full).max()))
             pairs = pairs[:GOAL_PAIRS]
@@ -538,42 +531,49 @@ def _plan_to_poses(scene, starts, goals, o, gen, t_start) -> DualPlan:
     return _finish(result, t_start)
 
 
-def _goal_pairs(scene, goal_set, second_goal, first, second, firsts, count1, full) -> list:
-    """The free pairs of the arms' goals (full configuration, first's, second's), the
-    second arm's goal set solved once for every first goal that puts its target at the
-    same place (a target relative to the first's flange, which every first goal puts at
-    the same pose), collisions checked on the pair; empty when no pair is free."""
+def _goal_pairs(
+    scene, goal_set, second_goal, first, second, firsts, count1, full, shared: bool
+) -> tuple[list, str]:
+    """The pairs of the arms' goals (full configuration, first's, second's) and why the
+    last of the second arm's goal sets was empty. ``shared``: the second arm's goal set is
+    solved once for every first goal that puts its target at the same place (a target
+    relative to the first's flange, which every first goal puts at the same pose), its
+    collisions not rejected but each pair checked whole; else solved for each first goal,
+    its collisions rejected there (the pairs are checked where they are planned)."""
     from bpfps.ik import _reference
 
     robot = scene.robot
     g1, g2 = robot.group(first), robot.group(second)
     data = robot.model.createData()
-    everything = scene.checker("all")
+    everything = scene.checker("all") if shared else None
     solved: list[tuple[np.ndarray | None, tuple]] = []  # (reference placement, goal set)
-    pairs = []
+    pairs, why = [], ""
     for q1, err1, k1 in firsts:
         fixed = full.copy()
         fixed[g1.q_indices] = q1
-        reference = None
-        if _is_pose(second_goal) and second_goal.relative_to is not None:
-            reference = _reference(robot, data, g2, second_goal.relative_to, fixed).homogeneous
         found = None
-        for where, known in solved:  # the same place to 1e-12: the same goal set
-            if (where is None) == (reference is None) and (
-                where is None or np.abs(where - reference).max() < 1e-12
-            ):
-                found = known
-                break
-        if found is None:
-            found = goal_set(second, fixed, collision=False)
-            solved.append((reference, found))
-        seconds, count2, _ = found
+        if shared:
+            reference = None
+            if _is_pose(second_goal) and second_goal.relative_to is not None:
+                reference = _reference(robot, data, g2, second_goal.relative_to, fixed).homogeneous
+            for where, known in solved:  # the same place to 1e-12: the same goal set
+                if (where is None) == (reference is None) and (
+                    where is None or np.abs(where - reference).max() < 1e-12
+                ):
+                    found = known
+                    break
+            if found is None:
+                found = goal_set(second, fixed, collision=False)
+                solved.append((reference, found))
+        else:
+            found = goal_set(second, fixed)
+        seconds, count2, why = found
         for q2, err2, k2 in seconds:
             end = fixed.copy()
             end[g2.q_indices] = q2
-            if everything.is_valid(end):
+            if everything is None or everything.is_valid(end):
                 pairs.append((end, (q1, err1, k1, count1), (q2, err2, k2, count2)))
-    return pairs
+    return pairs, why
 
 
 def _finish(result: DualPlan, t_start: float) -> DualPlan:

@@ -81,7 +81,7 @@ from bpfps.dualarm.plan import plan_group
 from bpfps.dualarm.replay import REPLAY_MAX_STEP_RAD, REPLAY_STEP_S, Motion, Replay, replay
 from bpfps.errors import BpfpsError, ModelFileError, OptionError
 from bpfps.files import read_text
-from bpfps.ik import PoseTarget, solve_ik
+from bpfps.ik import DISTINCT_RAD, PoseTarget, solve_ik
 from bpfps.planner.core import RngLike, make_rng
 from bpfps.scenario import Scenario, load_scenario
 from bpfps.scene import Obstacle, Scene
@@ -794,16 +794,19 @@ def _via(
     """
     g = run.robot.group(arm)
     run.place(allowed)
-    goals = solve_ik(
-        run.scene, arm, run.target(frame, end), start=run.q[g.q_indices], fixed=run.q, rng=run.gen
-    )
+
+    def solve():
+        target = run.target(frame, end)
+        return solve_ik(run.scene, arm, target, start=run.q[g.q_indices], fixed=run.q, rng=run.gen)
+
+    goals = solve()
     if not goals:
         raise _Failed(
             f"{free_name}: no configuration reaches the pose: {goals.reason} ({goals.detail})"
         )
     why = ""
     tried = 0
-    for q_end in _via_goals(run, arm, frame, end, goals):
+    for q_end in _via_goals(goals, solve):
         tried += 1
         fixed = run.q.copy()
         fixed[g.q_indices] = q_end
@@ -834,25 +837,17 @@ def _via(
     )
 
 
-def _via_goals(run: _Run, arm: str, frame: str, end: pin.SE3, goals):
-    """The configurations a straight approach to ``end`` is tried from: the
-    :data:`VIA_GOALS` of ``goals`` nearest the arm's configuration, then, while none has
-    served, the nearest of :data:`VIA_ROUNDS` fresh goal sets (other seeds: a 7-joint arm's
-    goals near a wrist limit have lines that leave the range, and others exist)."""
-    g = run.robot.group(arm)
+def _via_goals(goals, solve):
+    """The configurations a straight approach is tried from: the :data:`VIA_GOALS` of
+    ``goals`` nearest the arm's configuration, then, while none has served, the nearest of
+    :data:`VIA_ROUNDS` fresh goal sets from ``solve()`` (other seeds: a 7-joint arm's goals
+    near a wrist limit have lines that leave the range, and others exist), each one not
+    tried before."""
     seen = list(goals.configurations[:VIA_GOALS])
     yield from seen
     for _ in range(VIA_ROUNDS):
-        fresh = solve_ik(
-            run.scene,
-            arm,
-            run.target(frame, end),
-            start=run.q[g.q_indices],
-            fixed=run.q,
-            rng=run.gen,
-        )
-        for q in fresh.configurations[:VIA_GOALS]:
-            if all(np.abs(q - s).max() > 1e-3 for s in seen):
+        for q in solve().configurations[:VIA_GOALS]:
+            if all(np.abs(q - s).max() >= DISTINCT_RAD for s in seen):
                 seen.append(q)
                 yield q
 
