@@ -117,7 +117,7 @@ def test_every_module_imports_only_what_the_architecture_table_allows():
         for path in _module_files(module):
             checked += 1
             for target in _targets(path):
-                if target in ("errors", "files", "jit", "progress"):  # leaves: everyone may
+                if target in ("errors", "files", "jit", "progress", "store"):  # leaves: all may
                     continue
                 ok = (
                     target == module

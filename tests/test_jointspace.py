@@ -238,3 +238,26 @@ def test_staged_planning_falls_back_to_the_whole_group_when_no_stage_order_solve
         plan_staged(problem, options, blocks, 0, share=0.0)
     with pytest.raises(OptionError, match="staged"):
         plan_arm(table5.scene, "both", problem.start, problem.goal, staged="yes")
+
+
+def test_a_plans_flange_length_is_computed_when_read_and_survives_a_scene_change(
+    table5, monkeypatch
+):
+    """plan_arm does not spend its time on the flange length (a figure many callers never
+    read); read later, even after the scene has changed, it is the path's length."""
+    import bpfps.jointspace as jointspace
+
+    fixed = table5.full_configuration("start")
+    calls = []
+    real = jointspace.flange_path_length
+    monkeypatch.setattr(
+        jointspace, "flange_path_length", lambda *a, **k: calls.append(1) or real(*a, **k)
+    )
+    plan = plan_arm(
+        table5.scene, "main", table5.starts["main"], table5.goals["main"], rng=2, fixed=fixed
+    )
+    assert plan.success and calls == []
+    table5.scene.add_box("late", [3.0, 3.0, 3.0], [0.1, 0.1, 0.1])  # the checker goes stale
+    expected = real(table5.scene.checker("main", fixed=fixed), plan.path)
+    assert plan.flange_length_m == expected and len(calls) == 1
+    assert plan.flange_length_m == expected and len(calls) == 1  # computed once

@@ -251,8 +251,8 @@ def test_an_install_that_cannot_be_written_caches_the_kernels_per_user(tmp_path)
         "from numba import config\n"
         "config.CACHE_DIR = ''\n"
         "root = str(Path(jit.__file__).parent)\n"
-        "writable = jit._writable\n"
-        "jit._writable = lambda f: not str(f).startswith(root) and writable(f)\n"
+        "writable = jit.writable\n"
+        "jit.writable = lambda f: not str(f).startswith(root) and writable(f)\n"
         "print(jit.choose_cache_dir()); print(config.CACHE_DIR)\n"
     )
     env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}

@@ -264,6 +264,7 @@ class GroupChecker:
             classified,
             self.margin,
             self.scene.body_identities,  # an object in hand is a robot body of this scene
+            robot.signature,  # kept on disk too (bpfps.store)
         )
 
     def _fixed_clearance(self) -> float:

@@ -15,9 +15,7 @@ Every module that compiles with ``cache=True`` imports this one first.
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -25,6 +23,8 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from numba import config
     from numba.core.caching import UserProvidedCacheLocator
+
+from bpfps.store import user_folder, writable
 
 #: The packages whose modules numba compiles and caches.
 _COMPILED = ("collision", "planner", "dualarm")
@@ -34,37 +34,15 @@ _PROBE = Path(__file__).resolve().parent / "collision" / "kernel.py"
 COMPILE_ESTIMATE_S = 80
 
 
-def _writable(folder: Path) -> bool:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError:
-        return False
-    return True
-
-
-def _user_cache() -> Path:
-    candidates = []
-    if os.environ.get("XDG_CACHE_HOME"):
-        candidates.append(Path(os.environ["XDG_CACHE_HOME"]) / "bpfps" / "numba")
-    candidates.append(Path.home() / ".cache" / "bpfps" / "numba")
-    candidates.append(Path(tempfile.gettempdir()) / f"bpfps-{os.getuid()}" / "numba")
-    for folder in candidates:
-        if _writable(folder):
-            return folder
-    return candidates[-1]
-
-
 def choose_cache_dir() -> Path:
     """The folder numba caches in: in-tree when writable, else a per-user one (set as
     numba's ``CACHE_DIR``, which it reads when a function is decorated)."""
     if config.CACHE_DIR:
         return Path(config.CACHE_DIR)
     root = Path(__file__).resolve().parent
-    if all(_writable(root / package / "__pycache__") for package in _COMPILED):
+    if all(writable(root / package / "__pycache__") for package in _COMPILED):
         return _PROBE.parent / "__pycache__"
-    folder = _user_cache()
+    folder = user_folder("numba")
     config.CACHE_DIR = str(folder)
     return folder
 

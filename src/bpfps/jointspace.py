@@ -10,7 +10,8 @@ is the validity checker (certified motions). :func:`plan_arm` is the call users 
   (:mod:`bpfps.recheck`: Coal's collision query on the full model, every pair, batched).
   It is off by default: the certified motions already prove the path, and the test suite
   re-checks many seeded plans at 0.005 rad to keep that claim honest;
-* the flange path length is computed in one batched forward-kinematics pass.
+* the flange path length is computed when it is first read (``plan.flange_length_m``), in
+  one batched forward-kinematics pass.
 
 Two configurations of every planner: :func:`joint_space_planners` gives the toolkit's
 defaults (long steps, certified, greedy CONNECT, adaptive steps, shortcutting);
@@ -30,8 +31,9 @@ Example::
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from functools import lru_cache
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache, partial
 
 import numpy as np
 import pinocchio as pin
@@ -97,15 +99,22 @@ class ArmPlan:
         group: the planned group's name.
         recheck: the independent re-check of the returned path (None when not asked for,
             or when unsolved).
-        flange_length_m: length of the path swept by the group's flange(s), m (0 if unsolved).
-        wall_time_s: the whole call: planning, optimisation, re-check and flange length, s.
+        flange: the flange length (m), or a function that computes it (called once, when
+            :attr:`flange_length_m` is first read).
+        wall_time_s: the whole call: planning, optimisation and re-check, s (the flange
+            length is computed when first read: about 0.2 ms of a 1 ms PUMA plan).
     """
 
     result: PlanResult
     group: str
     recheck: Recheck | None
-    flange_length_m: float
-    wall_time_s: float
+    flange: float | Callable[[], float] = field(repr=False, compare=False)
+    wall_time_s: float = 0.0
+
+    @cached_property
+    def flange_length_m(self) -> float:
+        """Length of the path swept by the group's flange(s), m (0 if unsolved)."""
+        return float(self.flange() if callable(self.flange) else self.flange)
 
     @property
     def success(self) -> bool:
@@ -496,12 +505,12 @@ def plan_arm(
     else:
         result = plan(problem, options, rng)
     recheck = None
-    length = 0.0
+    length: float | Callable[[], float] = 0.0
     if result.success:
         if recheck_resolution is not None:
             recheck = recheck_path(scene, group, result.path, recheck_resolution, fixed, ignore)
             if not recheck.free:
                 result.status = PlanStatus.REJECTED_PATH
         if result.success:
-            length = flange_path_length(checker, result.path)
+            length = partial(flange_path_length, checker, result.path.copy())
     return ArmPlan(result, group, recheck, length, time.perf_counter() - t0)

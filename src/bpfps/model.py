@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import re
 import weakref
 import xml.etree.ElementTree as ET
@@ -313,7 +314,8 @@ class RobotModel:
         #: range-culled self pairs; keyed by group, ranges, the other joints and margin),
         #: and shared by every robot of this process with the same joints and bodies
         #: (:func:`robot_signature`: a scenario loaded again, another scene of a robot).
-        self.checker_cache: dict[tuple, object] = _shared_checker_cache(model, collision)
+        self.signature = robot_signature(model, collision)
+        self.checker_cache: dict[tuple, object] = _shared_checker_cache(self.signature)
         self._end_effectors = _srdf_end_effectors(srdf_root)
         self.named_configurations = {key: _reduce(full, model, q) for key, q in named_full.items()}
         self.groups: dict[str, JointGroup] = {}
@@ -767,11 +769,16 @@ def _elements(shape, points: np.ndarray) -> tuple[np.ndarray, Callable]:
     return faces, hull_depth
 
 
+#: Bytes no other process has: a signature made unique with them is never found on disk.
+_PROCESS_NONCE = os.urandom(16)
+
+
 def robot_signature(model: pin.Model, collision: pin.GeometryModel) -> bytes:
     """A digest of everything a robot's checker set-up depends on: each joint's name,
     type, parent, placement and range, and each body's name, joint, placement and shape
     (its kind, sizes and points). Two robots with the same signature have the same
-    range-culled pairs, whatever objects they are."""
+    range-culled pairs, whatever objects they are (in this process, and through
+    :mod:`bpfps.store` in later ones)."""
     import coal
 
     digest = hashlib.blake2b(digest_size=20)
@@ -797,8 +804,8 @@ def robot_signature(model: pin.Model, collision: pin.GeometryModel) -> bytes:
         digest.update(np.asarray(sizes, dtype=np.float64).tobytes())
         if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
             digest.update(_shape_points(shape).tobytes())
-        elif not sizes:  # a shape whose sizes this does not read: never shared
-            digest.update(str(id(shape)).encode())
+        elif not sizes:  # a shape whose sizes this does not read: never shared (nor stored)
+            digest.update(_PROCESS_NONCE + str(id(shape)).encode())
     return digest.digest()
 
 
@@ -808,8 +815,7 @@ _SHARED_CACHES: dict[bytes, dict] = {}
 _SHARED_KEPT = 32
 
 
-def _shared_checker_cache(model: pin.Model, collision: pin.GeometryModel) -> dict:
-    key = robot_signature(model, collision)
+def _shared_checker_cache(key: bytes) -> dict:
     if key not in _SHARED_CACHES and len(_SHARED_CACHES) >= _SHARED_KEPT:
         _SHARED_CACHES.pop(next(iter(_SHARED_CACHES)))
     return _SHARED_CACHES.setdefault(key, {})
@@ -918,14 +924,50 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
     if key not in _INSCRIBED:  # a body of a robot loaded again: its capsule once a process
         if len(_INSCRIBED) >= _INSCRIBED_KEPT:
             _INSCRIBED.pop(next(iter(_INSCRIBED)))
-        _INSCRIBED[key] = _inscribed_capsule(points)
+        _INSCRIBED[key] = _stored_capsule(key, points)
     found = _INSCRIBED[key]
     return None if found is None else (found[0], found[1], pin.SE3(found[2]))
 
 
+def _stored_capsule(key: bytes, points: np.ndarray) -> tuple[float, float, np.ndarray] | None:
+    """:func:`_inscribed_capsule` of ``points`` (digest ``key``), kept in :mod:`bpfps.store`
+    across processes as 18 numbers: radius, half length, the placement's 4×4 matrix (NaN:
+    no capsule). A stored value is used only when it is a capsule *inside* the points'
+    hull's bounding box with a positive radius (anything else: computed again)."""
+    from bpfps import store
+
+    kept = store.load_array("inscribed-capsule", key, _CAPSULE_SOURCES)
+    if kept is not None and kept.shape == (18,):
+        if np.all(np.isnan(kept)):
+            return None
+        radius, half, matrix = float(kept[0]), float(kept[1]), kept[2:].reshape(4, 4)
+        low, high = points.min(axis=0), points.max(axis=0)
+        if (
+            np.all(np.isfinite(kept))
+            and radius > 0.0
+            and half >= 0.0
+            and np.all(low - 1e-9 <= matrix[:3, 3])
+            and np.all(matrix[:3, 3] <= high + 1e-9)
+            and np.allclose(matrix[:3, :3].T @ matrix[:3, :3], np.eye(3), atol=1e-9)
+        ):
+            return radius, half, matrix.copy()
+    found = _inscribed_capsule(points)
+    value = (
+        np.full(18, np.nan)
+        if found is None
+        else np.concatenate([[found[0], found[1]], found[2].homogeneous.ravel()])
+    )
+    store.store_array("inscribed-capsule", key, _CAPSULE_SOURCES, value)
+    return None if found is None else (found[0], found[1], found[2].homogeneous.copy())
+
+
+#: The sources an inscribed capsule is computed by (a stored one is of this code).
+_CAPSULE_SOURCES = (__file__,)
+
+
 #: Inscribed capsules computed in this process, by their points' digest (at most
 #: :data:`_INSCRIBED_KEPT`, the oldest dropped first).
-_INSCRIBED: dict[bytes, tuple[float, float, pin.SE3] | None] = {}
+_INSCRIBED: dict[bytes, tuple[float, float, np.ndarray] | None] = {}
 _INSCRIBED_KEPT = 4096
 
 

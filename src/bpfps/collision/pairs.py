@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import coal
 import numpy as np
@@ -256,6 +257,7 @@ def range_cull_cached(
     pairs: PairSet,
     margin: float,
     identities: dict[str, tuple] | None = None,
+    robot: bytes | None = None,
 ) -> PairSet:
     """:func:`range_cull` with each pair's verdict kept in ``cache`` under ``key``: its
     lower bound where it was dropped, None where it was kept. Range-culled pairs are self
@@ -263,10 +265,17 @@ def range_cull_cached(
     the joints above it and the margin lets every scene of that robot reuse the verdicts;
     only pairs never seen are evaluated. A pair is known by its bodies' names, and an
     object in hand by ``identities[name]`` (its shape, frame and grasp, every number's
-    bytes): another object of the same name is another body."""
-    verdicts = cache.setdefault(key, {})
+    bytes): another object of the same name is another body.
+
+    With ``robot`` (the robot's :func:`bpfps.model.robot_signature`) the verdicts are also
+    kept in :mod:`bpfps.store`, so that a later process of the same robot and code reads
+    them instead of evaluating the grid again."""
+    verdicts = cache.get(key)
+    if verdicts is None:
+        verdicts = cache[key] = _stored_verdicts(robot, key)
     identities = identities or {}
-    signatures = [tuple(identities.get(n, n) for n in name) for name in pairs.names]
+    # a pair's signature as text (its repr: bytes and names, the same in every process)
+    signatures = [repr(tuple(identities.get(n, n) for n in name)) for name in pairs.names]
     unseen = np.array([sig not in verdicts for sig in signatures], dtype=bool)
     if unseen.any():
         fresh = range_cull(model, geometry_model, pairs.subset(unseen), margin)
@@ -274,12 +283,50 @@ def range_cull_cached(
         for name, sig, new in zip(pairs.names, signatures, unseen.tolist(), strict=True):
             if new:
                 verdicts[sig] = bounds.get(name)
+        _store_verdicts(robot, key, verdicts)
     dropped = [
         (name, verdicts[sig])
         for name, sig in zip(pairs.names, signatures, strict=True)
         if verdicts[sig] is not None
     ]
     return _without(pairs, dropped)
+
+
+#: The sources a range cull's verdicts are computed by (stored ones are of this code).
+_CULL_SOURCES = (__file__, str(Path(__file__).with_name("kernel.py")))
+
+
+def _verdict_key(robot: bytes, key: tuple) -> bytes:
+    return robot + repr(key).encode()
+
+
+def _stored_verdicts(robot: bytes | None, key: tuple) -> dict:
+    """The verdicts :func:`_store_verdicts` kept for ``robot`` and ``key`` ({} if none, or
+    if anything in them is not a pair's signature and a finite lower bound (m) or None)."""
+    from bpfps import store
+
+    if robot is None:
+        return {}
+    kept = store.load_json("range-cull", _verdict_key(robot, key), _CULL_SOURCES)
+    if not isinstance(kept, list):
+        return {}
+    out: dict = {}
+    for item in kept:
+        if not (isinstance(item, list) and len(item) == 2 and isinstance(item[0], str)):
+            return {}
+        bound = item[1]
+        if bound is not None and not (isinstance(bound, float) and math.isfinite(bound)):
+            return {}
+        out[item[0]] = bound
+    return out
+
+
+def _store_verdicts(robot: bytes | None, key: tuple, verdicts: dict) -> None:
+    from bpfps import store
+
+    if robot is not None:
+        rows = [[sig, bound] for sig, bound in verdicts.items()]
+        store.store_json("range-cull", _verdict_key(robot, key), _CULL_SOURCES, rows)
 
 
 def _grid_evaluator(model: pin.Model, geometry_model: pin.GeometryModel):

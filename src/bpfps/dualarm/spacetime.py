@@ -425,6 +425,7 @@ def _tables(scene: Scene, group, other, full: np.ndarray, margin: float, compile
         pairs.subset(involves_me),
         margin,
         scene.body_identities,
+        robot.signature,
     )
     # the Coal back-end's two classes: the pairs with the other arm (dynamic) and the rest
     dynamic = np.any(pairs.coef[:, ~mine_cols] > 0, axis=1)
