@@ -327,3 +327,36 @@ def test_the_step_rule_takes_1_rad_beyond_twelve_joints_and_refuses_a_bad_size()
     for bad in (0, -3, 2.5, "7", True):
         with pytest.raises(OptionError, match="joints"):
             default_step(bad)
+
+
+def test_a_mesh_replay_asks_coal_for_every_pair_the_kernel_cannot_bound():
+    """A pair whose bounding-body distance is not a number (the kernel could not bound it)
+    is among the pairs Coal measures, first, whatever the threshold: it is never skipped
+    behind a finite bound (fails closed). The others come in ascending order of bound."""
+    from bpfps.collision.tables import scene_geometry
+    from bpfps.dualarm.replay import _candidates
+    from bpfps.model import bounding_geometry
+
+    scenario = load_scenario("panda-shelf")
+    robot, gm = scenario.robot, scenario.scene.geometry_model
+    tables = scene_geometry(
+        robot.model,
+        bounding_geometry(gm),
+        scenario.scene.safety_margin_m,
+        robot.collision_model.ngeoms,
+        pairs_of=gm,
+    )
+    geo = tables.geo
+    n_pairs, joints = geo.pr.shape[0], geo.jt.shape[0]
+    scratch = (np.empty((joints, 3, 3)), np.empty((joints, 3)), np.empty((geo.bd.shape[0], 6)))
+    bounds, rows = np.empty(n_pairs), np.empty(n_pairs, dtype=np.int64)
+    q = robot.neutral().copy()
+    count, rest = _candidates(geo, q, 0.05, *scratch, bounds, rows)
+    listed = bounds[rows[:count]]
+    assert np.all(np.isfinite(bounds)) and np.all(listed < 0.05) and np.all(np.diff(listed) >= 0)
+    assert rest >= 0.05 and np.sum(bounds < 0.05) == count
+    q[3] = np.nan  # every body the fourth joint moves cannot be placed
+    count, rest = _candidates(geo, q, -1.0, *scratch, bounds, rows)
+    unbounded = np.flatnonzero(np.isnan(bounds))
+    assert unbounded.size > 0 and count == unbounded.size
+    assert sorted(rows[:count].tolist()) == unbounded.tolist()

@@ -166,6 +166,45 @@ def _positions_into(
     return out
 
 
+@nb.njit(cache=True)
+def _candidates(geo, q, above, rot, pos, world, bounds, rows):  # pragma: no cover - compiled
+    """The pairs Coal may have to measure at ``q``, in the order to measure them.
+
+    ``bounds[p]``: pair p's lower bound from the bounding bodies (their distance − margin;
+    the bounding balls' gap where that clears :data:`~bpfps.collision.kernel.COARSE_M`).
+    ``rows[:n]``: first every pair whose bound is not a number (the kernel could not bound
+    it: Coal must measure it), then the pairs with a bound below ``above``, ascending (ties
+    by row). Returns (n, the smallest bound at or above ``above``: +inf if none)."""
+    kernel.forward(geo.jt, q, rot, pos)
+    kernel.place_bodies(geo.bd, rot, pos, world)
+    every = np.empty(0, dtype=np.bool_)
+    p = kernel.pair_distances(
+        geo.bd, world, geo.pr, geo.margin, every, bounds, -math.inf, 0, kernel.COARSE_M
+    )
+    while p >= 0:  # not a number: the pairs after it are bounded too
+        p = kernel.pair_distances(
+            geo.bd, world, geo.pr, geo.margin, every, bounds, -math.inf, p + 1, kernel.COARSE_M
+        )
+    n = 0
+    rest = math.inf
+    for p in range(bounds.shape[0]):
+        if bounds[p] != bounds[p]:
+            rows[n] = p
+            n += 1
+    unbounded = n
+    for p in range(bounds.shape[0]):
+        b = bounds[p]
+        if b >= above:
+            rest = min(rest, b)
+        elif b == b:
+            rows[n] = p
+            n += 1
+    if n - unbounded > 1:
+        order = np.argsort(bounds[rows[unbounded:n]], kind="mergesort")
+        rows[unbounded:n] = rows[unbounded:n][order]
+    return n, rest
+
+
 @dataclass(frozen=True)
 class Contact:
     """The first sample of a motion in contact: time (s), pair, penetration depth (m)."""
@@ -351,8 +390,8 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     data, gd = model.createData(), gm.createData()
     margin = scene.safety_margin_m
     n_pairs = geo.pr.shape[0]
-    every = np.ones(n_pairs, dtype=np.bool_)
     per_pair = np.empty(n_pairs)
+    order = np.empty(n_pairs, dtype=np.int64)
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
     world = np.empty((geo.bd.shape[0], 6))
@@ -361,14 +400,12 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
         """Sample n's smallest clearance where it is below ``above`` (Coal on the pairs
         whose bound is below it, nearest first), else a lower bound that is not."""
         q = qs[n]
-        kernel.pair_clearances(geo.jt, geo.bd, geo.pr, margin, q, every, per_pair, rot, pos, world)
+        count, rest = _candidates(geo, q, above, rot, pos, world, per_pair, order)
         pin.updateGeometryPlacements(model, data, gm, gd, q)
         best, arg = math.inf, -1
-        order = np.argsort(per_pair, kind="stable")
-        rest = math.inf
-        for row in order.tolist():
+        for row in order[:count].tolist():  # unbounded pairs first: always measured
             bound = per_pair[row]
-            if bound >= min(best, above):  # NaN sorts last: measured, never skipped
+            if bound >= best:  # every pair left is bounded at least as far as the best
                 rest = float(bound)
                 break
             k = int(tables.pair_rows[row])
