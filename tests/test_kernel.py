@@ -124,11 +124,16 @@ def test_kernel_batch_min_clearance_matches_the_per_configuration_query(dual_arm
             assert exact[k].min_distance - checker.margin == pytest.approx(value, abs=1e-9)
 
 
-def test_a_replay_measures_only_what_can_matter_and_finds_what_measuring_all_finds(dual_arm):
+@pytest.mark.parametrize("stride", [0, 1, 16, 5000])
+def test_a_replay_measures_only_what_can_matter_and_finds_what_measuring_all_finds(
+    dual_arm, stride
+):
     """Along smooth motions through a cluttered scene (some in contact): the smallest
     clearance, its sample and pair, and every contact are those of measuring every sample;
     a sample left unmeasured has a lower bound above both zero and that smallest; most
-    samples are left unmeasured; a rate that is not a number measures every sample."""
+    samples are left unmeasured; a rate that is not a number measures every sample. With
+    or without a first look at every ``stride``-th sample (1: all of them; 5000: the first
+    only)."""
     from bpfps.dualarm.replay import _rate
 
     rng = np.random.default_rng(11)
@@ -145,7 +150,7 @@ def test_a_replay_measures_only_what_can_matter_and_finds_what_measuring_all_fin
         s = np.linspace(0.0, 1.0, 2000)
         qs = np.ascontiguousarray(a + (0.5 - 0.5 * np.cos(np.pi * s))[:, None] * (b - a))
         full, rows = kernel.batch_min_clearance(tables.geo, qs)
-        values, which, measured, step = kernel.replay_min_clearance(tables.geo, qs, rate)
+        values, which, measured, step = kernel.replay_min_clearance(tables.geo, qs, rate, stride)
         assert step == np.abs(np.diff(qs, axis=0)).max()
         k = int(np.argmin(full))
         assert int(np.argmin(values)) == k and values[k] == full[k] and which[k] == rows[k]
@@ -156,8 +161,11 @@ def test_a_replay_measures_only_what_can_matter_and_finds_what_measuring_all_fin
         assert np.all(values[left] > 0.0) and np.all(values[left] > full[k])
         skipped += int(left.sum())
         contacts += int((full <= 0.0).any())
-    assert skipped > 0.3 * 12 * 2000 and 0 < contacts < 12, (skipped, contacts)
-    _, _, measured, _ = kernel.replay_min_clearance(tables.geo, qs, np.full_like(rate, np.nan))
+    if stride != 1:
+        assert skipped > 0.3 * 12 * 2000, skipped
+    assert 0 < contacts < 12, contacts
+    nan = np.full_like(rate, np.nan)
+    _, _, measured, _ = kernel.replay_min_clearance(tables.geo, qs, nan, stride)
     assert measured.all()
 
 

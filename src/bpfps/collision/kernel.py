@@ -736,12 +736,12 @@ def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     previous configuration is computed first): :func:`replay_min_clearance` measuring
     every configuration (no rate bound)."""
     unbounded = np.full(qs.shape[1], math.inf)
-    values, which, _, _ = replay_min_clearance(geo, qs, unbounded)
+    values, which, _, _ = replay_min_clearance(geo, qs, unbounded, 0)
     return values, which
 
 
 @nb.njit(cache=True)
-def replay_min_clearance(geo, qs, rate):  # pragma: no cover - compiled
+def replay_min_clearance(geo, qs, rate, stride):  # pragma: no cover - compiled
     """:func:`batch_min_clearance` measured only where it can matter: along a sequence of
     configurations (a replay's samples), the smallest clearance, its pair, and every
     contact.
@@ -755,6 +755,11 @@ def replay_min_clearance(geo, qs, rate):  # pragma: no cover - compiled
     measured. Every other sample is measured exactly. So the smallest clearance (and its
     sample and pair) and the contacts are :func:`batch_min_clearance`'s. A bound or a
     clearance that is not a number never lets a sample pass unmeasured (fail closed).
+
+    ``stride`` >= 1: every ``stride``-th sample is measured first, so that "the smallest
+    clearance measured so far" starts near the motion's smallest (it is a clearance some
+    measured sample has, so the smallest sample is still measured) and the samples before
+    the motion's closest approach pass too; 0: no first look.
 
     Returns:
         (values, pair rows, measured, largest step): per sample the clearance or its lower
@@ -770,9 +775,19 @@ def replay_min_clearance(geo, qs, rate):  # pragma: no cover - compiled
     which = np.empty(n, dtype=np.int64)
     measured = np.zeros(n, dtype=np.bool_)
     closest = 0
+    least = math.inf
+    placed = False  # the fixed rows' balls are placed (by the first sample measured)
+    if stride >= 1:
+        for m in range(0, n, stride):
+            low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, placed, closest)
+            placed = True
+            values[m] = low - geo.margin
+            which[m] = arg
+            measured[m] = True
+            if not values[m] >= least:  # smaller, or not a number: it stays the least
+                least = values[m]
     base = math.nan
     drift = 0.0
-    least = math.inf
     last = -1
     largest = 0.0
     for m in range(n):
@@ -784,20 +799,22 @@ def replay_min_clearance(geo, qs, rate):  # pragma: no cover - compiled
                 if not moved <= largest:
                     largest = moved
             drift += step
+        if not measured[m]:
             bound = base - drift
             if bound > least and bound > 0.0:
                 values[m] = bound
                 which[m] = last
                 continue
-        low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, m > 0, closest)
-        values[m] = low - geo.margin
-        which[m] = arg
-        measured[m] = True
+            low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, placed, closest)
+            placed = True
+            values[m] = low - geo.margin
+            which[m] = arg
+            measured[m] = True
+            if not values[m] >= least:  # smaller, or not a number: nothing passes after it
+                least = values[m]
         base = values[m]
         drift = 0.0
-        last = arg
-        if not values[m] >= least:  # smaller, or not a number: nothing passes after it
-            least = values[m]
+        last = which[m]
     return values, which, measured, largest
 
 
@@ -1089,8 +1106,9 @@ def drop_stale_march_cache() -> list[str]:
     a function calls into others' compiled code (the march inlines this module's and
     :mod:`~bpfps.collision.kernel_bounded`'s queries, the frames' passes this module's
     forward kinematics, the shortening its certificate, a replay's positions the
-    shortening's bisection): after an edit of the callee, the old compiled caller would
-    still load. Returns the files deleted."""
+    shortening's bisection and its Coal candidates this module's distances): after an
+    edit of the callee, the old compiled caller would still load. Returns the files
+    deleted."""
     from pathlib import Path
 
     package = Path(__file__).resolve().parent.parent
@@ -1099,7 +1117,7 @@ def drop_stale_march_cache() -> list[str]:
         "collision/frames.py": ("collision/kernel.py",),
         "collision/kernel_shorten.py": ("collision/kernel.py",),
         "collision/kernel_bounded.py": ("collision/kernel.py", "collision/march.py"),
-        "dualarm/replay.py": ("collision/kernel_shorten.py",),
+        "dualarm/replay.py": ("collision/kernel_shorten.py", "collision/kernel.py"),
     }
     dropped = []
     for module, callees in calls.items():

@@ -46,6 +46,10 @@ with warnings.catch_warnings():
 REPLAY_STEP_S = 0.001
 #: Replay sampling: no joint moves more than this between samples, rad.
 REPLAY_MAX_STEP_RAD = 0.005
+#: On the kernel, every this many samples are measured first, so that the smallest
+#: clearance so far starts near the motion's (:func:`bpfps.collision.kernel.
+#: replay_min_clearance`; measured in docs/dual-arm.md, "Replay").
+REPLAY_FIRST_LOOK = 128
 
 
 class Motion:
@@ -293,7 +297,7 @@ def replay(
                 lambda: _replay_tables(scene, gm),
             )
             values, rows, measured, steps = kernel.replay_min_clearance(
-                tables.geo, np.ascontiguousarray(qs), rate
+                tables.geo, np.ascontiguousarray(qs), rate, REPLAY_FIRST_LOOK
             )
             which = tables.pair_rows[np.maximum(rows, 0)]
             used = "kernel"
