@@ -272,3 +272,34 @@ def test_both_arms_plan_in_scenes_nobody_tuned_for(seed):
     )
     assert plan.status is DualStatus.SOLVED, plan.message
     assert plan.replay.free and plan.replay.min_clearance_m > 0.0
+
+
+def test_the_minimum_duration_on_plain_floats_is_the_trapezoids_bit_for_bit():
+    """minimum_duration (asked on every space-time edge) computes the vectorised
+    trapezoid's duration on plain floats: the same value for every motion, NaN, zero
+    limits and infinite ones included."""
+    import warnings
+
+    from bpfps.trajectory import _trapezoid, _trapezoid_time, minimum_duration
+
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        n = int(rng.integers(1, 8))
+        d = rng.normal(size=n) * 10 ** rng.uniform(-8, 1)
+        d[rng.random(n) < 0.3] = 0.0
+        vmax, amax = rng.uniform(0.1, 5, n), rng.uniform(0.1, 10, n)
+        if rng.random() < 0.1:
+            d[0] = np.nan
+        if rng.random() < 0.1:
+            vmax[0] = 0.0
+        if rng.random() < 0.1:
+            amax[-1] = np.inf
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if np.any(d):
+                v, a, s1 = _trapezoid(d[None], vmax, amax)
+                expected = float(_trapezoid_time(v, a, s1)[0])
+            else:
+                expected = 0.0
+        got = minimum_duration(d, vmax, amax)
+        assert got == expected or (np.isnan(got) and np.isnan(expected)), (d, vmax, amax)

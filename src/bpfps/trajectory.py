@@ -36,6 +36,7 @@ and the load-referenced back-EMF limits of Corke (Visual Control of Robots, 1996
 
 from __future__ import annotations
 
+import math
 import types
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -691,12 +692,45 @@ def parameterize(
 
 
 def minimum_duration(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> float:
-    """The shortest rest-to-rest duration (s) of the straight motion by ``delta`` (rad)."""
-    delta = np.asarray(delta, dtype=float)
-    if not np.any(delta):
+    """The shortest rest-to-rest duration (s) of the straight motion by ``delta`` (rad).
+
+    :func:`_trapezoid` and :func:`_trapezoid_time` of one line, on plain floats (the same
+    IEEE operations in the same order, so the same value, NaN included, in a tenth of the
+    time: the space-time checker asks for it on every edge it checks)."""
+    d = np.asarray(delta, dtype=float).tolist()
+    if not any(d):
         return 0.0
-    v, a, s1 = _trapezoid(delta[None], np.asarray(vmax, float), np.asarray(amax, float))
-    return float(_trapezoid_time(v, a, s1)[0])
+    return path_profile(d, np.asarray(vmax, float).tolist(), np.asarray(amax, float).tolist())[2]
+
+
+def path_profile(delta: list, vmax: list, amax: list) -> tuple[float, float, float]:
+    """(path velocity cap v, path acceleration a, shortest duration) of the rest-to-rest
+    motion by ``delta`` (plain floats; a motion with some non-zero component): the
+    :func:`_trapezoid` line with ``s`` in [0, 1]."""
+    v = a = math.inf
+    for d, vm, am in zip(delta, vmax, amax, strict=True):
+        size = abs(d)
+        if size > 0:
+            v = min(v, vm / size)  # np.min: a NaN ratio propagates
+            a = min(a, am / size)
+            if vm / size != vm / size:
+                v = math.nan
+            if am / size != am / size:
+                a = math.nan
+    ratio = _divide(v * v, 2.0 * a)
+    s1 = 0.5 if ratio >= 0.5 else ratio  # np.minimum(0.5, ratio), NaN kept
+    if s1 >= 0.5:
+        duration = _divide(2.0, math.sqrt(a) if a >= 0.0 else math.nan)
+    else:
+        duration = _divide(1.0, v) + _divide(v, a)
+    return v, a, duration
+
+
+def _divide(x: float, y: float) -> float:
+    """``x / y`` as numpy divides floats (±inf or NaN where y is 0, not an exception)."""
+    if y != 0.0:
+        return x / y
+    return float(np.float64(x) / np.float64(y)) if x == x else math.nan
 
 
 def from_timed_edges(

@@ -37,7 +37,7 @@ from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, as_configuration
 from bpfps.planner import BoxSpace, Capabilities
 from bpfps.scene import Scene
-from bpfps.trajectory import Trajectory, minimum_duration
+from bpfps.trajectory import Trajectory, minimum_duration, path_profile
 
 #: The smallest clearance a certified space-time edge accepts as progress, m.
 MIN_CLEARANCE_M = 1e-4
@@ -234,16 +234,14 @@ class SpaceTimeChecker:
         """The slave's profile on the motion a → b: (path acceleration, cruise speed, ramp
         time), (0, 0, 0) for a wait; None when the window is too short or runs backward."""
         window = self.time_of(b) - self.time_of(a)
-        delta = b[:-1] - a[:-1]
+        delta = (b[:-1] - a[:-1]).tolist()
         if window < 0.0:
             return None
-        if not np.any(delta):
+        if not any(delta):
             return 0.0, 0.0, 0.0
-        needed = minimum_duration(delta, self.vmax, self.amax)
+        _, acc, needed = path_profile(delta, self.vmax.tolist(), self.amax.tolist())
         if window < needed:
             return None
-        absd = np.abs(delta)
-        acc = float(np.min(np.where(absd > 0, self.amax / np.where(absd > 0, absd, 1.0), np.inf)))
         cruise = (acc * window - math.sqrt(max(acc * acc * window * window - 4.0 * acc, 0.0))) / 2
         return acc, cruise, cruise / acc
 
