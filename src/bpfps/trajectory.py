@@ -730,7 +730,9 @@ def _divide(x: float, y: float) -> float:
     """``x / y`` as numpy divides floats (±inf or NaN where y is 0, not an exception)."""
     if y != 0.0:
         return x / y
-    return float(np.float64(x) / np.float64(y)) if x == x else math.nan
+    if x != x or x == 0.0:
+        return math.nan
+    return math.copysign(math.inf, x) * math.copysign(1.0, y)
 
 
 def from_timed_edges(
