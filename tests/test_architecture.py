@@ -176,3 +176,26 @@ def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split("\n")[:4] == ["[]", "True", "True", "module module True"], out.stdout
+
+
+def test_toppra_is_told_once_which_solvers_are_installed():
+    """load_toppra keeps toppra's answer to "which QP solvers are installed" (it asked
+    importlib on every algorithm it made): the same answer, no more lookups, and a
+    parameterisation still runs."""
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib.util, numpy as np\n"
+        "import toppra.solverwrapper as w\n"
+        "before = w.available_solvers(False)\n"
+        "from bpfps.trajectory import load_toppra, parameterize\n"
+        "load_toppra(); load_toppra()\n"
+        "calls = []\n"
+        "real = importlib.util.find_spec\n"
+        "importlib.util.find_spec = lambda *a, **k: calls.append(a) or real(*a, **k)\n"
+        "t = parameterize(np.array([[0.0, 0.0], [1.0, 0.5]]), np.ones(2), np.ones(2))\n"
+        "print(w.available_solvers(False) == before, len(calls), t.duration > 0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "0", "True"], out.stdout + out.stderr

@@ -480,6 +480,27 @@ def load_toppra() -> None:
                     del sys.modules[name]
     if _CLASSES is None:
         _CLASSES = _toppra_classes()
+        _solvers_found_once()
+
+
+def _solvers_found_once() -> None:
+    """toppra asks ``importlib`` which optional QP solvers are installed every time an
+    algorithm is made (twelve ``find_spec`` calls, about 0.15 ms of a 0.6 ms
+    parameterisation). What is installed does not change while a process runs: the answer
+    is found once and given from then on (the same tuple, the same messages)."""
+    import toppra.solverwrapper as wrappers
+
+    if getattr(wrappers.available_solvers, "found_once", False):
+        return
+    found = wrappers.available_solvers(output_msg=False)
+
+    def available_solvers(output_msg: bool = True):
+        if output_msg:
+            print(found)
+        return found
+
+    available_solvers.found_once = True  # type: ignore[attr-defined]
+    wrappers.available_solvers = available_solvers
 
 
 def _profile_toppra(D, vmax, amax, wp_fracs_per_line, n_grid, switch_points):
