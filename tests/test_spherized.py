@@ -360,3 +360,25 @@ def test_a_mesh_replay_asks_coal_for_every_pair_the_kernel_cannot_bound():
     unbounded = np.flatnonzero(np.isnan(bounds))
     assert unbounded.size > 0 and count == unbounded.size
     assert sorted(rows[:count].tolist()) == unbounded.tolist()
+
+
+def test_a_mesh_replays_bound_from_a_measured_sample_fails_closed_and_is_per_pair():
+    """The bound an exactly measured sample gives its neighbours in time: each kept pair
+    less its own rate times the motion (a pair no joint moves keeps its distance), the rest
+    less the largest rate; any value that is not a number gives no bound at all."""
+    from bpfps.dualarm.replay import _bound_from, _keep_nearest
+
+    bounds = np.array([0.30, 0.02, 0.50, 0.01, 0.40])
+    keep_rows, keep_vals = np.empty(2, dtype=np.int64), np.empty(2)
+    rest = _keep_nearest(bounds, np.array([1]), np.array([0.05]), keep_rows, keep_vals)
+    assert keep_rows.tolist() == [3, 1] and keep_vals.tolist() == [0.01, 0.05] and rest == 0.30
+    row_rate = np.array([[1.0, 1.0], [0.5, 0.0], [1.0, 1.0], [0.0, 0.0], [2.0, 2.0]])
+    rate = row_rate.max(axis=0)
+    cum = np.array([[0.0, 0.0], [0.01, 0.02]])
+    bound = _bound_from(keep_rows, keep_vals, rest, row_rate, rate, cum, 1, 0)
+    # pair 3 does not move (0.01), pair 1: 0.05 - 0.005, the rest: 0.30 - 2*0.03
+    assert bound == pytest.approx(0.01)
+    assert np.isnan(_keep_nearest(bounds, np.array([2]), np.array([np.nan]), keep_rows, keep_vals))
+    assert np.isnan(_bound_from(keep_rows, keep_vals, np.nan, row_rate, rate, cum, 1, 0))
+    keep_vals[0] = np.nan
+    assert np.isnan(_bound_from(keep_rows, keep_vals, 0.3, row_rate, rate, cum, 1, 0))

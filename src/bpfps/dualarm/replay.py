@@ -357,6 +357,87 @@ def _rate(geo: kernel.KernelGeometry, nq: int) -> np.ndarray:
     return np.ascontiguousarray(coef.max(axis=0))
 
 
+#: Per exactly measured sample, the mesh replay keeps this many of its pairs' lower bounds
+#: (the smallest) for the bound it gives the samples near it in time, and one number (the
+#: smallest) for the rest.
+NEAR_PAIRS_KEPT = 16
+
+
+@nb.njit(cache=True)
+def _keep_nearest(bounds, rows, dists, keep_rows, keep_vals):  # pragma: no cover - compiled
+    """One exactly measured sample's pairs, compressed: ``bounds`` (every pair's lower
+    bound) with Coal's distances ``dists`` at ``rows`` put in; the smallest
+    ``len(keep_rows)`` of them into ``keep_rows``/``keep_vals``. Returns the smallest of
+    the others (+inf if none), or NaN when any value is not a number (then no bound is
+    taken from this sample: it fails closed)."""
+    low = bounds.copy()
+    for m in range(rows.shape[0]):
+        low[rows[m]] = dists[m]
+    for p in range(low.shape[0]):
+        if low[p] != low[p]:
+            return math.nan
+    order = np.argsort(low, kind="mergesort")
+    kept = min(keep_rows.shape[0], low.shape[0])
+    for k in range(keep_rows.shape[0]):
+        keep_rows[k] = order[k] if k < kept else order[0]
+        keep_vals[k] = low[order[k]] if k < kept else low[order[0]]
+    return low[order[kept]] if kept < low.shape[0] else math.inf
+
+
+@nb.njit(cache=True)
+def _bound_from(keep_rows, keep_vals, rest, row_rate, rate, cum, n, i):  # pragma: no cover
+    """A lower bound on sample n's clearance from exactly measured sample i: each kept
+    pair's value less its own rate times the joints' motion between them
+    (``cum``: per joint the cumulative |Δq|), the rest's smallest less the largest rate's;
+    NaN where any of it is not a number."""
+    out = rest
+    if out != out:
+        return math.nan
+    travel = 0.0
+    for j in range(cum.shape[1]):
+        travel += rate[j] * abs(cum[n, j] - cum[i, j])
+    out = out - travel
+    for k in range(keep_rows.shape[0]):
+        row = keep_rows[k]
+        moved = 0.0
+        for j in range(cum.shape[1]):
+            moved += row_rate[row, j] * abs(cum[n, j] - cum[i, j])
+        value = keep_vals[k] - moved
+        if value != value:  # not a number: no bound from this sample
+            return math.nan
+        out = min(out, value)
+    return out
+
+
+def _bounded_replay_tables(scene: Scene):
+    """(tables of the scene's pairs on bounding bodies, per table row the pair's rate per
+    joint, the largest rate per joint, the rows of pairs no joint moves): what every mesh
+    replay of this scene state shares (:meth:`Scene.memo`)."""
+    from bpfps.model import bounding_geometry
+
+    robot = scene.robot
+    gm = scene.geometry_model
+    bounds = bounding_geometry(gm)
+    tables = scene_geometry(
+        robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pairs_of=gm
+    )
+    # how far the motion can bring any real body closer between two samples: each body's
+    # reach without the symmetry exemption (a mesh inside a capsule symmetric about its
+    # joint's axis turns with the joint), summed over each pair's two bodies
+    reach = body_reach(robot.model, bounds, symmetric=False)
+    pair_bodies = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    nq = robot.model.nq
+    pair_rate = (
+        reach[pair_bodies[:, 0]] + reach[pair_bodies[:, 1]]
+        if len(pair_bodies)
+        else np.zeros((0, nq))
+    )
+    row_rate = np.ascontiguousarray(pair_rate[tables.pair_rows])
+    rate = np.ascontiguousarray(row_rate.max(axis=0) if len(row_rate) else np.zeros(nq))
+    still = np.flatnonzero(~np.any(row_rate > 0.0, axis=1))
+    return tables, row_rate, rate, still
+
+
 def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per sample, the smallest clearance and its pair, with Coal's exact distance only
     where it can matter: the compiled kernel gives every sample a lower bound on bodies
@@ -367,23 +448,23 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     contact is Coal's). Within a sample Coal measures only the pairs whose own bound is
     below what could still change the answer, nearest first (a pair whose bound is above
     the smallest exact value cannot hold it; a pair whose bound is above zero is not in
-    contact). Other samples keep their bound (at least the smallest clearance, or a contact
-    that a sample before them already shows). Nor does Coal measure a sample that an
-    exactly measured one near it in time already proves out of both searches: its
-    clearance less how far the motion between them can bring any pair closer (each body's
-    static reach, without the symmetry exemption) is above the smallest found (or above
-    zero, in the contact search).
+    contact); a pair no joint moves is measured by Coal once for the whole replay. Other
+    samples keep their bound (at least the smallest clearance, or a contact that a sample
+    before them already shows). Nor does Coal measure a sample that an exactly measured
+    one near it in time already proves out of both searches: each of that sample's
+    :data:`NEAR_PAIRS_KEPT` nearest pairs less how far the motion between them can bring
+    that pair closer (its bodies' static reach, without the symmetry exemption), and its
+    other pairs' smallest less the largest such reach, are above the smallest found (or
+    above zero, in the contact search).
 
     Raises:
         KernelUnsupported: the scene's bodies cannot be bounded by the kernel's shapes.
     """
-    from bpfps.model import bounding_geometry
-
     robot = scene.robot
     gm = scene.geometry_model
-    bounds = bounding_geometry(gm)
-    tables = scene_geometry(
-        robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pairs_of=gm
+    margin = scene.safety_margin_m
+    tables, row_rate, rate, still = scene.memo(
+        ("bounded replay tables", margin), lambda: _bounded_replay_tables(scene)
     )
     geo = tables.geo
     lower, rows = kernel.batch_min_clearance(geo, np.ascontiguousarray(qs))
@@ -392,56 +473,77 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     exact = np.zeros(len(qs), dtype=bool)
     model = robot.model
     data, gd = model.createData(), gm.createData()
-    margin = scene.safety_margin_m
     n_pairs = geo.pr.shape[0]
     per_pair = np.empty(n_pairs)
     order = np.empty(n_pairs, dtype=np.int64)
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
     world = np.empty((geo.bd.shape[0], 6))
+    fixed: dict[int, float] = {}  # Coal's distance of a pair no joint moves, once
+    still_rows = set(still.tolist())
+    kept = min(NEAR_PAIRS_KEPT, n_pairs)
+    near: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}  # per exact sample
 
     def measure(n: int, above: float) -> float:
         """Sample n's smallest clearance where it is below ``above`` (Coal on the pairs
         whose bound is below it, nearest first), else a lower bound that is not."""
         q = qs[n]
         count, rest = _candidates(geo, q, above, rot, pos, world, per_pair, order)
-        pin.updateGeometryPlacements(model, data, gm, gd, q)
+        placed = False
         best, arg = math.inf, -1
+        measured_rows, measured_dists = [], []
         for row in order[:count].tolist():  # unbounded pairs first: always measured
             bound = per_pair[row]
             if bound >= best:  # every pair left is bounded at least as far as the best
                 rest = float(bound)
                 break
             k = int(tables.pair_rows[row])
-            dist = pin.computeDistance(gm, gd, k).min_distance - margin
+            if row in still_rows and row in fixed:
+                dist = fixed[row]
+            else:
+                if not placed:
+                    pin.updateGeometryPlacements(model, data, gm, gd, q)
+                    placed = True
+                dist = pin.computeDistance(gm, gd, k).min_distance - margin
+                if row in still_rows:
+                    fixed[row] = dist
+            measured_rows.append(row)
+            measured_dists.append(dist)
             if not dist >= best:  # smaller, or not a number: kept (fails closed)
                 best, arg = dist, k
         if best <= rest or not best == best:
             values[n], which[n], exact[n] = best, arg, True
+            if kept:
+                keep_rows, keep_vals = np.empty(kept, dtype=np.int64), np.empty(kept)
+                others = _keep_nearest(
+                    per_pair,
+                    np.array(measured_rows, dtype=np.int64),
+                    np.array(measured_dists, dtype=np.float64),
+                    keep_rows,
+                    keep_vals,
+                )
+                near[n] = (keep_rows, keep_vals, others)
         else:  # nothing measured below the rest's bounds: keep the smallest bound
             values[n] = rest
         return float(values[n])
 
-    # how far the motion can bring any real body closer between two samples: each body's
-    # reach without the symmetry exemption (a mesh inside a capsule symmetric about its
-    # joint's axis turns with the joint), summed over each pair's two bodies
-    reach = body_reach(model, bounds, symmetric=False)
-    pair_bodies = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
-    rate = (
-        (reach[pair_bodies[:, 0]] + reach[pair_bodies[:, 1]]).max(axis=0)
-        if len(pair_bodies)
-        else np.zeros(model.nq)
+    cum = np.ascontiguousarray(
+        np.vstack([np.zeros((1, qs.shape[1])), np.cumsum(np.abs(np.diff(qs, axis=0)), axis=0)])
+        if len(qs)
+        else qs
     )
-    travel = np.r_[0.0, np.cumsum(np.abs(np.diff(qs, axis=0)) @ rate)] if len(qs) else qs[:, 0]
     measured: list[int] = []  # samples measured exactly, in time order
 
     def proven(n: int) -> float:
         """A lower bound on sample n's clearance from the exact samples nearest it in time
-        (their clearance less the travel between): -inf where there is none (or NaN)."""
+        (:func:`_bound_from`): -inf where there is none (or NaN)."""
         k = bisect.bisect_left(measured, n)
         bound = -math.inf
         for i in measured[max(k - 1, 0) : k + 1]:
-            value = values[i] - abs(travel[n] - travel[i])
+            if i not in near:
+                continue
+            keep_rows, keep_vals, others = near[i]
+            value = _bound_from(keep_rows, keep_vals, others, row_rate, rate, cum, n, i)
             if value > bound:
                 bound = value
         return bound
@@ -458,8 +560,13 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
             if lower[n] == lower[n]:
                 break
         bound = proven(n)
-        if bound > best:  # cannot hold the smallest: Coal is not asked
+        if bound > best or (bound >= best and bound > 0.0):
+            # cannot hold the smallest (at most tie with it, e.g. a pair no joint moves):
+            # Coal is not asked, and the value is kept above the smallest found, so that
+            # the smallest is reported at a sample Coal measured
             values[n] = max(values[n], bound)
+            if not values[n] > best:
+                values[n] = math.nextafter(best, math.inf)
             continue
         best = min(best, measured_exactly(n, best))
     for n in np.flatnonzero(~(values > 0.0)).tolist():  # time order: the first contact
