@@ -12,10 +12,16 @@ culling and on the full model. It reports the smallest clearance, when it occurs
 which pair, and, for a motion that collides, its first contact (time, pair, penetration
 depth from Coal). On the kernel a sample is measured unless the clearance of the last one
 measured, less how far the motion since can have brought any pair closer (the static rate
-bounds), already proves it neither in contact nor the smallest: the answer is the same as
-measuring every sample, at a fraction of the cost (``Replay.measured``). The pair
-distances come from the compiled kernel where it covers the scene (validated against Coal
-to 1e-9 m in the tests), from Coal otherwise.
+bounds), already proves it neither in contact nor the smallest; every
+:data:`REPLAY_FIRST_LOOK`-th sample is measured first, so that "the smallest so far" starts
+near the motion's smallest and the approach to it passes on the bound too. The answer is
+the same as measuring every sample, at a fraction of the cost (``Replay.measured``: 4–8 %
+of the samples on the shipped dual-arm scenarios, 19–45 % without the first look). The
+pair distances come from the compiled kernel where it covers the scene (validated against
+Coal to 1e-9 m in the tests), from Coal otherwise. On mesh robots Coal is asked only where
+the kernel's bounding bodies leave the answer open (:func:`_bounded_min_clearance`: the
+pairs it may have to measure chosen in one compiled call, a pair no joint moves measured
+once, and a measured sample bounding its neighbours pair by pair).
 """
 
 from __future__ import annotations
