@@ -43,8 +43,13 @@ from bpfps.trajectory import Trajectory, minimum_duration, path_profile
 MIN_CLEARANCE_M = 1e-4
 #: Queries one certified edge may use before it is refused.
 MAX_QUERIES = 500
-#: Spacing of the coarse collision probes before a long certification, in the state norm.
-PROBE_RESOLUTION = 0.2
+#: Spacing of the coarse collision probes before a long certification, in the state norm:
+#: none (infinite spacing). Most space-time edges the slave tries are free, and a probe
+#: on a free edge is a wasted query: without them the whole dual-arm job is 10-17 % faster
+#: on all four shipped scenes, with the same successes (20 seeds interleaved, 2026-12-23:
+#: paper-table5 8.0 -> 7.2 ms, arms-swap-sides 8.9 -> 8.0, shared-shelf 22.0 -> 18.2,
+#: narrow-gap 39.1 -> 35.6 against 0.2; 0.4 and 0.8 in between; docs/dual-arm.md).
+PROBE_RESOLUTION = math.inf
 
 
 class SpaceTimeChecker:
