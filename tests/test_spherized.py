@@ -297,6 +297,9 @@ def test_a_mesh_replay_bounded_by_the_kernel_gives_coals_answers(name):
     bounded, coal = replay(plan.motion), replay(plan.motion, backend="coal")
     assert bounded.backend == "coal-bounded" and coal.backend == "coal"
     assert bounded.free and coal.free
+    # Coal measured only some samples (the kernel's bounding bodies settle the rest)
+    assert 0 < bounded.measured < bounded.samples and coal.measured == coal.samples
+    assert bounded.max_joint_step_rad == coal.max_joint_step_rad > 0.0
     # to Coal's own precision: GJK from a warm start gives a base 2 mm above a table (a
     # pair no joint moves) a distance that varies by 0.3 µm from sample to sample
     assert bounded.min_clearance_m == pytest.approx(coal.min_clearance_m, abs=1e-6)

@@ -242,7 +242,8 @@ class Replay:
         measured: samples whose pairs were measured; on the kernel, a sample that the
             clearance of the last one measured and the motion since prove to be neither
             in contact nor the smallest is bounded, not measured (see
-            :func:`bpfps.collision.kernel.replay_min_clearance`).
+            :func:`bpfps.collision.kernel.replay_min_clearance`); on bounded Coal, the
+            samples Coal measured (the kernel's bounding bodies settle the others).
     """
 
     free: bool
@@ -312,14 +313,16 @@ def replay(
                 raise OptionError("backend", backend, "a scene the kernel covers") from None
     if values is None and backend == "auto":
         try:  # Coal only where the kernel's bounding bodies leave the answer open
-            values, which = _bounded_min_clearance(scene, qs)
+            values, which, coal_measured = _bounded_min_clearance(scene, qs)
+            measured = coal_measured
+            steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
             used = "coal-bounded"
         except KernelUnsupported:
             values = None
     if values is None:
         values, which = _coal_min_clearance(scene, qs)
     k = int(np.argmin(values))
-    if measured is None:  # the kernel's pass gives the largest step
+    if measured is None:  # the kernel's pass gives the largest step otherwise
         steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
     contact = None
     hits = np.flatnonzero(values <= 0.0)
@@ -444,7 +447,9 @@ def _bounded_replay_tables(scene: Scene):
     return tables, row_rate, rate, still
 
 
-def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _bounded_min_clearance(
+    scene: Scene, qs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per sample, the smallest clearance and its pair, with Coal's exact distance only
     where it can matter: the compiled kernel gives every sample a lower bound on bodies
     that contain the real ones (:func:`bpfps.model.bounding_geometry`); Coal then measures
@@ -462,6 +467,9 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
     that pair closer (its bodies' static reach, without the symmetry exemption), and its
     other pairs' smallest less the largest such reach, are above the smallest found (or
     above zero, in the contact search).
+
+    Returns:
+        (values, pair of each, which samples Coal measured).
 
     Raises:
         KernelUnsupported: the scene's bodies cannot be bounded by the kernel's shapes.
@@ -584,7 +592,7 @@ def _bounded_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np
         if exact[n] or not measured_exactly(n, 1e-300) > 0.0:
             if not values[n] > 0.0:
                 break
-    return values, which
+    return values, which, exact
 
 
 def _coal_min_clearance(scene: Scene, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
