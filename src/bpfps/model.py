@@ -932,8 +932,10 @@ def inscribed_capsule(points: np.ndarray) -> tuple[float, float, pin.SE3] | None
 def _stored_capsule(key: bytes, points: np.ndarray) -> tuple[float, float, np.ndarray] | None:
     """:func:`_inscribed_capsule` of ``points`` (digest ``key``), kept in :mod:`bpfps.store`
     across processes as 18 numbers: radius, half length, the placement's 4×4 matrix (NaN:
-    no capsule). A stored value is used only when it is a capsule *inside* the points'
-    hull's bounding box with a positive radius (anything else: computed again)."""
+    no capsule). A stored value is used only when it is a capsule centred inside the
+    points' bounding box with a positive radius and a rotation (anything else: computed
+    again). An inner body only ever proves contact, so even a wrong one could make a
+    checker refuse a free state, never accept one in collision."""
     from bpfps import store
 
     kept = store.load_array("inscribed-capsule", key, _CAPSULE_SOURCES)

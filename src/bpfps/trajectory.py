@@ -718,10 +718,12 @@ def minimum_duration(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> f
     :func:`_trapezoid` and :func:`_trapezoid_time` of one line, on plain floats (the same
     IEEE operations in the same order, so the same value, NaN included, in a tenth of the
     time: the space-time checker asks for it on every edge it checks)."""
-    d = np.asarray(delta, dtype=float).tolist()
-    if not any(d):
+    d = np.asarray(delta, dtype=float)
+    if not np.any(d):
         return 0.0
-    return path_profile(d, np.asarray(vmax, float).tolist(), np.asarray(amax, float).tolist())[2]
+    v = np.broadcast_to(np.asarray(vmax, float), d.shape).tolist()  # a limit for every joint
+    a = np.broadcast_to(np.asarray(amax, float), d.shape).tolist()
+    return path_profile(d.tolist(), v, a)[2]
 
 
 def path_profile(delta: list, vmax: list, amax: list) -> tuple[float, float, float]:

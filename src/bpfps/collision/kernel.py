@@ -740,6 +740,23 @@ def batch_min_clearance(geo, qs):  # pragma: no cover - compiled
     return values, which
 
 
+@nb.njit(cache=True, inline="always")
+def _measure_sample(
+    geo, qs, m, rot, pos, world, balls, placed, closest, values, which, measured, least
+):  # pragma: no cover - compiled
+    """Sample m of a replay measured exactly (:func:`_sample_min`) into ``values``,
+    ``which`` and ``measured``; returns (its closest class, the smallest clearance
+    measured so far, which a clearance that is not a number becomes: nothing passes
+    unmeasured after it)."""
+    low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, placed, closest)
+    values[m] = low - geo.margin
+    which[m] = arg
+    measured[m] = True
+    if not values[m] >= least:  # smaller, or not a number
+        least = values[m]
+    return closest, least
+
+
 @nb.njit(cache=True)
 def replay_min_clearance(geo, qs, rate, stride):  # pragma: no cover - compiled
     """:func:`batch_min_clearance` measured only where it can matter: along a sequence of
@@ -779,13 +796,10 @@ def replay_min_clearance(geo, qs, rate, stride):  # pragma: no cover - compiled
     placed = False  # the fixed rows' balls are placed (by the first sample measured)
     if stride >= 1:
         for m in range(0, n, stride):
-            low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, placed, closest)
+            closest, least = _measure_sample(
+                geo, qs, m, rot, pos, world, balls, placed, closest, values, which, measured, least
+            )
             placed = True
-            values[m] = low - geo.margin
-            which[m] = arg
-            measured[m] = True
-            if not values[m] >= least:  # smaller, or not a number: it stays the least
-                least = values[m]
     base = math.nan
     drift = 0.0
     last = -1
@@ -805,13 +819,10 @@ def replay_min_clearance(geo, qs, rate, stride):  # pragma: no cover - compiled
                 values[m] = bound
                 which[m] = last
                 continue
-            low, arg, closest = _sample_min(geo, qs[m], rot, pos, world, balls, placed, closest)
+            closest, least = _measure_sample(
+                geo, qs, m, rot, pos, world, balls, placed, closest, values, which, measured, least
+            )
             placed = True
-            values[m] = low - geo.margin
-            which[m] = arg
-            measured[m] = True
-            if not values[m] >= least:  # smaller, or not a number: nothing passes after it
-                least = values[m]
         base = values[m]
         drift = 0.0
         last = which[m]

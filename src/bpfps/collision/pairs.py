@@ -297,7 +297,9 @@ _CULL_SOURCES = (__file__, str(Path(__file__).with_name("kernel.py")))
 
 
 def _verdict_key(robot: bytes, key: tuple) -> bytes:
-    return robot + repr(key).encode()
+    """The store's key of a robot's verdicts: its signature, the cull's key, and the
+    versions of the libraries whose distances decided them."""
+    return robot + repr((key, coal.__version__, pin.__version__)).encode()
 
 
 def _stored_verdicts(robot: bytes | None, key: tuple) -> dict:

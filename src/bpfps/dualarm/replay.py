@@ -54,7 +54,7 @@ REPLAY_STEP_S = 0.001
 REPLAY_MAX_STEP_RAD = 0.005
 #: On the kernel, every this many samples are measured first, so that the smallest
 #: clearance so far starts near the motion's (:func:`bpfps.collision.kernel.
-#: replay_min_clearance`; measured in docs/dual-arm.md, "Replay").
+#: replay_min_clearance`; the sweep is in docs/benchmarks.md, "Both arms").
 REPLAY_FIRST_LOOK = 128
 
 
