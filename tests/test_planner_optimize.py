@@ -185,7 +185,12 @@ def test_shorten_greedy_keeps_two_point_paths() -> None:
 
 
 @pytest.mark.parametrize(
-    "name, group", [("paper-table5", "main"), ("paper-table5", "both"), ("shelf", "main")]
+    "name, group",
+    [
+        ("paper-table5", "main"),
+        ("paper-table5", "both"),
+        ("shelf", "main"),
+    ],
 )
 def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group):
     """On the kernel the greedy pass, the shortcuts and the corner cutting run in one
@@ -201,15 +206,11 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
     checker = scenario.scene.checker(group, fixed=fixed)
     compiled = checker.capabilities  # the kernel's shortening: declared by a kernel checker
     assert compiled.shorten_path is not None
+    planners = joint_space_planners(joints=checker.group.size)
     for options in (
-        joint_space_planners()["BPFPS-RRT"],
-        replace(joint_space_planners()["RRT-Connect"], shortcut_attempts=40, shortcut_patience=3),
-        replace(
-            joint_space_planners()["GBI-RRT"],
-            shortcut_attempts=10,
-            corner_rounds=2,
-            partial_attempts=0,
-        ),
+        planners["BPFPS-RRT"],
+        replace(planners["RRT-Connect"], shortcut_attempts=40, shortcut_patience=3),
+        replace(planners["GBI-RRT"], shortcut_attempts=10, corner_rounds=2, partial_attempts=0),
     ):
         for seed in range(4):
             fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
@@ -222,6 +223,39 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
             assert np.array_equal(fast.result.path, slow.result.path)
             assert fast.result.collision_queries == slow.result.collision_queries
             assert path_length(fast.result.path) < path_length(fast.result.raw_path)
+
+
+def test_the_compiled_stages_place_a_groups_joints_in_the_models_order():
+    """Baxter's two arms are a group whose joints are not in the model's order: its plans
+    are shortened by the compiled stages too (the points placed in the model's
+    configuration there), with the Python stages' path and query count exactly."""
+    from dataclasses import replace
+
+    from bpfps.jointspace import default_options, plan_arm
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("baxter-spheres-bookshelf")
+    group = scenario.group
+    solved = 0
+    for seed in range(4):
+        start, goal, fixed = scenario.endpoints(group, seed)
+        checker = scenario.scene.checker(group, fixed=fixed)
+        assert not np.array_equal(checker._idx, np.arange(checker.model.nq))
+        compiled = checker.capabilities
+        assert compiled.shorten_path is not None
+        options = default_options(max_time_s=10.0, joints=checker.group.size)
+        fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+        checker.capabilities = replace(compiled, shorten_path=None)  # the Python stages
+        try:
+            slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+        finally:
+            checker.capabilities = compiled
+        assert fast.result.success == slow.result.success
+        if fast.result.success:
+            solved += 1
+            assert np.array_equal(fast.result.path, slow.result.path)
+            assert fast.result.collision_queries == slow.result.collision_queries
+    assert solved >= 3
 
 
 def test_the_compiled_stages_stop_at_the_deadline_with_the_path_as_it_is():

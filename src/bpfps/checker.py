@@ -189,12 +189,16 @@ class GroupChecker:
             # measurable cost)
             self.advance = self.motion.advance
             self.extend = self.motion.extend
-        compiled = self._direct and hasattr(self.backend, "shorten") and self.fixed_valid
+        compiled = hasattr(self.backend, "shorten") and self.fixed_valid
         #: What planners may use beyond the protocol: the compiled extension, the compiled
-        #: shortening stages (the kernel), batched states, the lazy resolution.
+        #: shortening stages (the kernel; a group that is not the whole model too, its
+        #: path placed in whole configurations by the compiled code), batched states, the
+        #: lazy resolution.
         self.capabilities = Capabilities(
             extend=self.extend,
-            shorten_path=self.motion.shorten if compiled else None,
+            shorten_path=(self.motion.shorten if self._direct else self._shorten_group)
+            if compiled
+            else None,
             check_states=self.check_states,
             lazy_resolution=self.lazy_resolution,
         )
@@ -404,6 +408,13 @@ class GroupChecker:
         free, used = states(self.full(a).copy(), self.full(b).copy(), ts)
         self.counter.queries += used
         return free
+
+    def _shorten_group(self, path, draws, patience, corner_rounds, deadline, partial=None):
+        """:meth:`CertifiedMotionValidator.shorten` of a path in this group's coordinates
+        (the group is not the whole model: the other joints stay at their fixed values)."""
+        return self.motion.shorten(
+            path, draws, patience, corner_rounds, deadline, partial, self._idx, self._q.copy()
+        )
 
     def advance(self, a: np.ndarray, b: np.ndarray, forward: bool = True) -> float:
         """How far along ``a → b`` (fraction) the motion is proven free; see the validator."""

@@ -562,6 +562,10 @@ class _CoalSegment:
         return not self.backend.is_collision_free(self.a + s * (self.b - self.a))
 
 
+#: A shortening on whole configurations: no columns to place a path's points in.
+_NO_COLUMNS = np.empty(0, dtype=np.int64)
+_NO_BASE = np.empty(0)
+
 #: Which compiled entry points this process has already run (see KernelBackend._warm_up).
 _WARM: dict[str, bool] = {}
 
@@ -711,8 +715,14 @@ class KernelBackend(_KernelTables):
         max_queries: int,
         probe_resolution: float,
         deadline: float,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
     ) -> tuple[np.ndarray, int]:
-        """:func:`bpfps.collision.kernel_shorten.shorten`: the shortening stages compiled."""
+        """:func:`bpfps.collision.kernel_shorten.shorten`: the shortening stages compiled
+        (``path`` in a group's coordinates: its ``columns`` of the configuration, the other
+        joints at ``base``'s values; None: whole configurations)."""
+        if columns is None or base is None:
+            columns, base = _NO_COLUMNS, _NO_BASE
         return kernel_shorten.shorten(
             self.geo,
             writable(path),
@@ -724,6 +734,8 @@ class KernelBackend(_KernelTables):
             int(max_queries),
             float(probe_resolution),
             float(deadline),
+            np.ascontiguousarray(columns, dtype=np.int64),
+            writable(base),
         )
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from typing import NamedTuple
 
 import numpy as np
 
@@ -78,22 +79,42 @@ def _now():  # pragma: no cover - compiled
     return _monotonic()
 
 
+class Work(NamedTuple):
+    """What every stage passes on to :func:`_free`: the queries used so far (``used[0]``),
+    and how a path's points sit in the kernel's configurations: ``columns`` (the group's
+    configuration columns; empty when the points are whole configurations) and two
+    scratch configurations holding the other joints' values."""
+
+    used: np.ndarray
+    columns: np.ndarray
+    full_a: np.ndarray
+    full_b: np.ndarray
+
+
 @nb.njit(cache=True)
-def _free(geo, a, b, least, max_queries, probe_resolution, used):  # pragma: no cover
-    """Certified check of a → b (probes every ``probe_resolution``); adds its queries to
-    ``used[0]``."""
+def _free(geo, a, b, least, max_queries, probe_resolution, work):  # pragma: no cover
+    """Certified check of a → b (probes every ``probe_resolution``; the points placed in
+    whole configurations where ``work.columns`` says so); adds its queries to
+    ``work.used[0]``."""
     length2 = 0.0
     for k in range(a.shape[0]):
         length2 += (b[k] - a[k]) ** 2
     length = math.sqrt(length2)
     probes = int(math.ceil(length / probe_resolution)) if length > 0.0 else 0  # noqa: RUF046
-    free, n = certify_segment(geo, a, b, least, max_queries, probes)
-    used[0] += n
+    columns = work.columns
+    if columns.shape[0] > 0:
+        for k in range(columns.shape[0]):
+            work.full_a[columns[k]] = a[k]
+            work.full_b[columns[k]] = b[k]
+        free, n = certify_segment(geo, work.full_a, work.full_b, least, max_queries, probes)
+    else:
+        free, n = certify_segment(geo, a, b, least, max_queries, probes)
+    work.used[0] += n
     return free
 
 
 @nb.njit(cache=True)
-def _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used):  # pragma: no cover
+def _greedy(geo, pts, least, max_queries, probe_resolution, deadline, work):  # pragma: no cover
     n = pts.shape[0]
     if n <= 2:
         return pts.copy()
@@ -109,7 +130,7 @@ def _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used):  # 
             break
         j = n - 1
         while j > i + 1 and not _free(
-            geo, pts[i], pts[j], least, max_queries, probe_resolution, used
+            geo, pts[i], pts[j], least, max_queries, probe_resolution, work
         ):
             j -= 1
         keep[m] = j
@@ -187,7 +208,7 @@ def _candidate(pts, seg, cum, u_a, u_b, u_k):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _partial(
-    geo, pts, draws, patience, least, max_queries, probe_resolution, deadline, used
+    geo, pts, draws, patience, least, max_queries, probe_resolution, deadline, work
 ):  # pragma: no cover - compiled
     """:func:`bpfps.planner.optimize.partial_shortcuts`, step for step."""
     pts = _dedupe(pts)
@@ -223,7 +244,7 @@ def _partial(
             best = stretches[c]
             free = True
             for m in range(best.shape[0] - 1):
-                if not _free(geo, best[m], best[m + 1], least, max_queries, probe_resolution, used):
+                if not _free(geo, best[m], best[m + 1], least, max_queries, probe_resolution, work):
                     free = False
                     break
             if free:
@@ -247,15 +268,20 @@ def shorten(
     max_queries,
     probe_resolution,
     deadline,
+    columns,
+    base,
 ):  # pragma: no cover - compiled
     """Greedy pass, shortcuts from ``draws`` (none: the greedy pass only), corner rounds,
-    partial shortcuts from ``partial`` (none: no such stage).
+    partial shortcuts from ``partial`` (none: no such stage). ``path`` is in a group's
+    coordinates: ``columns`` (int64) are their columns of the kernel's configuration and
+    ``base`` a whole configuration with the other joints' values (``columns`` empty: the
+    path's points are whole configurations).
 
     Returns:
         (path, queries used).
     """
-    used = np.zeros(1, dtype=np.int64)
-    pts = _greedy(geo, path, least, max_queries, probe_resolution, deadline, used)
+    work = Work(np.zeros(1, dtype=np.int64), columns, base.copy(), base.copy())
+    pts = _greedy(geo, path, least, max_queries, probe_resolution, deadline, work)
     if draws.shape[0] > 0:
         seg = _norms(pts)
         idle = 0
@@ -281,7 +307,7 @@ def shorten(
             new = math.sqrt(np.sum((b - a) ** 2))
             if new >= old - 1e-12:
                 continue
-            if _free(geo, a, b, least, max_queries, probe_resolution, used):
+            if _free(geo, a, b, least, max_queries, probe_resolution, work):
                 pts = np.concatenate(
                     (pts[: i + 1], a.reshape(1, -1), b.reshape(1, -1), pts[j + 1 :])
                 )
@@ -293,7 +319,7 @@ def shorten(
                     )
                 )
                 idle = 0
-        pts = _greedy(geo, _dedupe(pts), least, max_queries, probe_resolution, deadline, used)
+        pts = _greedy(geo, _dedupe(pts), least, max_queries, probe_resolution, deadline, work)
     if corner_rounds > 0:
         for _ in range(corner_rounds):
             i = 1
@@ -303,17 +329,17 @@ def shorten(
                 for f in (0.5, 0.25):
                     a = pts[i] + f * (pts[i - 1] - pts[i])
                     b = pts[i] + f * (pts[i + 1] - pts[i])
-                    if _free(geo, a, b, least, max_queries, probe_resolution, used):
+                    if _free(geo, a, b, least, max_queries, probe_resolution, work):
                         pts = np.concatenate(
                             (pts[:i], a.reshape(1, -1), b.reshape(1, -1), pts[i + 1 :])
                         )
                         i += 1
                         break
                 i += 1
-        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
+        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, work)
     if partial.shape[0] > 0:
         pts = _partial(
-            geo, pts, partial, patience, least, max_queries, probe_resolution, deadline, used
+            geo, pts, partial, patience, least, max_queries, probe_resolution, deadline, work
         )
-        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, used)
-    return pts, used[0]
+        pts = _greedy(geo, pts, least, max_queries, probe_resolution, deadline, work)
+    return pts, work.used[0]

@@ -207,13 +207,17 @@ class CertifiedMotionValidator:
         corner_rounds: int,
         deadline: float,
         partial: np.ndarray | None = None,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
     ) -> np.ndarray:
         """The shortening stages of :mod:`bpfps.planner.optimize` in one compiled call
         (back-ends with a ``shorten``: the kernel): the greedy pass, the shortcuts drawn in
         ``draws`` ((attempts, 4) uniforms; None: the greedy pass only), ``corner_rounds``
         of corner cutting, the partial shortcuts drawn in ``partial`` ((attempts, 3 c)
         uniforms, c candidates an attempt, checked best first; None: none). Every new
-        segment is certified as :meth:`check_motion` would."""
+        segment is certified as :meth:`check_motion` would. ``columns``, ``base``: the
+        path is in a group's coordinates (those columns of the configuration, the other
+        joints at ``base``'s values); None: whole configurations."""
         if draws is None:
             draws = np.empty((0, 4))
         if partial is None:
@@ -228,6 +232,8 @@ class CertifiedMotionValidator:
             self.max_queries,
             self.probe_resolution,
             deadline,
+            columns,
+            base,
         )
         self.counter.queries += int(used)
         return path
