@@ -184,6 +184,23 @@ def test_shorten_greedy_keeps_two_point_paths() -> None:
     np.testing.assert_array_equal(shorten_greedy(path, checker), path)
 
 
+def _compiled_and_python(scenario, group, start, goal, options, seed, fixed):
+    """The same plan shortened by the compiled stages, then by the Python ones."""
+    from dataclasses import replace
+
+    from bpfps.jointspace import plan_arm
+
+    checker = scenario.scene.checker(group, fixed=fixed)
+    compiled = checker.capabilities
+    fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+    checker.capabilities = replace(compiled, shorten_path=None)  # the Python stages
+    try:
+        slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
+    finally:
+        checker.capabilities = compiled
+    return fast, slow
+
+
 @pytest.mark.parametrize(
     "name, group",
     [
@@ -198,7 +215,7 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
     query count are the Python stages' exactly."""
     from dataclasses import replace
 
-    from bpfps.jointspace import joint_space_planners, plan_arm
+    from bpfps.jointspace import joint_space_planners
     from bpfps.scenario import load_scenario
 
     scenario = load_scenario(name)
@@ -213,12 +230,7 @@ def test_the_compiled_stages_give_the_python_stages_path_bit_for_bit(name, group
         replace(planners["GBI-RRT"], shortcut_attempts=10, corner_rounds=2, partial_attempts=0),
     ):
         for seed in range(4):
-            fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
-            checker.capabilities = replace(compiled, shorten_path=None)  # the Python stages
-            try:
-                slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
-            finally:
-                checker.capabilities = compiled
+            fast, slow = _compiled_and_python(scenario, group, start, goal, options, seed, fixed)
             assert fast.result.success and slow.result.success
             assert np.array_equal(fast.result.path, slow.result.path)
             assert fast.result.collision_queries == slow.result.collision_queries
@@ -229,9 +241,7 @@ def test_the_compiled_stages_place_a_groups_joints_in_the_models_order():
     """Baxter's two arms are a group whose joints are not in the model's order: its plans
     are shortened by the compiled stages too (the points placed in the model's
     configuration there), with the Python stages' path and query count exactly."""
-    from dataclasses import replace
-
-    from bpfps.jointspace import default_options, plan_arm
+    from bpfps.jointspace import default_options
     from bpfps.scenario import load_scenario
 
     scenario = load_scenario("baxter-spheres-bookshelf")
@@ -241,15 +251,9 @@ def test_the_compiled_stages_place_a_groups_joints_in_the_models_order():
         start, goal, fixed = scenario.endpoints(group, seed)
         checker = scenario.scene.checker(group, fixed=fixed)
         assert not np.array_equal(checker._idx, np.arange(checker.model.nq))
-        compiled = checker.capabilities
-        assert compiled.shorten_path is not None
+        assert checker.capabilities.shorten_path is not None
         options = default_options(max_time_s=10.0, joints=checker.group.size)
-        fast = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
-        checker.capabilities = replace(compiled, shorten_path=None)  # the Python stages
-        try:
-            slow = plan_arm(scenario.scene, group, start, goal, options, rng=seed, fixed=fixed)
-        finally:
-            checker.capabilities = compiled
+        fast, slow = _compiled_and_python(scenario, group, start, goal, options, seed, fixed)
         assert fast.result.success == slow.result.success
         if fast.result.success:
             solved += 1
