@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bpfps.files import write_atomically
+from bpfps.errors import ModelFileError
+from bpfps.files import read_bytes, write_atomically
 
 __all__ = ["folder", "load_array", "load_json", "store_array", "store_json", "user_folder"]
 
@@ -104,13 +105,13 @@ def _path(kind: str, key: bytes, sources: tuple[str, ...], suffix: str) -> Path 
 
 
 def _read(path: Path | None) -> bytes | None:
+    """The file's bytes (:func:`bpfps.files.read_bytes`: a regular file, capped), or None
+    where there is none or it cannot be read that way (a miss)."""
     if path is None:
         return None
     try:
-        if not path.is_file() or path.stat().st_size > MAX_BYTES:
-            return None
-        return path.read_bytes()
-    except OSError:
+        return read_bytes(path, MAX_BYTES)
+    except ModelFileError:
         return None
 
 

@@ -297,6 +297,7 @@ def replay(
     used = "coal"
     values = which = None
     measured = None  # every sample measured (Coal)
+    steps = None  # the largest joint step, where a pass below does not give it
     if backend != "coal":
         try:
             tables, rate = scene.memo(
@@ -313,16 +314,14 @@ def replay(
                 raise OptionError("backend", backend, "a scene the kernel covers") from None
     if values is None and backend == "auto":
         try:  # Coal only where the kernel's bounding bodies leave the answer open
-            values, which, coal_measured = _bounded_min_clearance(scene, qs)
-            measured = coal_measured
-            steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
+            values, which, measured = _bounded_min_clearance(scene, qs)
             used = "coal-bounded"
         except KernelUnsupported:
             values = None
     if values is None:
         values, which = _coal_min_clearance(scene, qs)
     k = int(np.argmin(values))
-    if measured is None:  # the kernel's pass gives the largest step otherwise
+    if steps is None:  # not given by the kernel's pass
         steps = np.abs(np.diff(qs, axis=0)).max() if len(qs) > 1 else 0.0
     contact = None
     hits = np.flatnonzero(values <= 0.0)
@@ -386,10 +385,10 @@ def _keep_nearest(bounds, rows, dists, keep_rows, keep_vals):  # pragma: no cove
         if low[p] != low[p]:
             return math.nan
     order = np.argsort(low, kind="mergesort")
-    kept = min(keep_rows.shape[0], low.shape[0])
-    for k in range(keep_rows.shape[0]):
-        keep_rows[k] = order[k] if k < kept else order[0]
-        keep_vals[k] = low[order[k]] if k < kept else low[order[0]]
+    kept = keep_rows.shape[0]  # at most the number of pairs
+    for k in range(kept):
+        keep_rows[k] = order[k]
+        keep_vals[k] = low[order[k]]
     return low[order[kept]] if kept < low.shape[0] else math.inf
 
 
