@@ -26,6 +26,11 @@ def _modules(package: str):
     return sorted(files)
 
 
+#: The one exception to the layers: the kernel compiles the shortening stages, whose one
+#: source is the planner's (geometry-free) optimize module; planners still import no geometry.
+_ONE_SOURCE = {"collision/kernel_shorten.py": {"bpfps.planner.optimize"}}
+
+
 @pytest.mark.parametrize(
     "package, forbidden",
     [
@@ -49,7 +54,9 @@ def _modules(package: str):
 )
 def test_layers_do_not_import_what_sits_above_them(package, forbidden):
     for path in _modules(package):
-        bad = {n for n in _imports(path) if n.startswith(forbidden)}
+        bad = {n for n in _imports(path) if n.startswith(forbidden)} - _ONE_SOURCE.get(
+            path.relative_to(SRC).as_posix(), set()
+        )
         assert not bad, f"{path.relative_to(SRC)} imports {sorted(bad)}"
 
 

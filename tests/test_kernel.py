@@ -226,6 +226,7 @@ def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
     stale = []
     for module in (
         "collision/march",
+        "collision/kernel",
         "collision/frames",
         "collision/kernel_shorten",
         "collision/kernel_bounded",
@@ -245,6 +246,21 @@ def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
     finally:
         for s in stale:
             s.unlink(missing_ok=True)
+
+
+def test_a_compiled_module_is_stale_after_an_edit_of_any_source_its_code_contains():
+    """numba links a callee's code into its caller's cache entry, so the shortening (which
+    compiles the stages of planner/optimize.py on the kernel's certificate, itself the
+    march, compiled with the bounded kernel's queries too) is stale after an edit of any
+    of them: the relation is followed through, not one level deep."""
+    assert kernel.callees_of("collision/kernel_shorten.py") == {
+        "collision/kernel.py",
+        "collision/march.py",
+        "collision/kernel_bounded.py",
+        "planner/optimize.py",
+    }
+    assert "planner/optimize.py" in kernel.callees_of("dualarm/replay.py")
+    assert kernel.callees_of("collision/frames.py") >= {"collision/march.py"}
 
 
 def test_an_install_that_cannot_be_written_caches_the_kernels_per_user(tmp_path):

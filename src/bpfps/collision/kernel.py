@@ -1088,27 +1088,54 @@ def _segment_probe(ctx, s):  # pragma: no cover - compiled
     return not is_free(ctx.geo, q, ctx.rot, ctx.pos, ctx.world)
 
 
-def _context_of(ctx, kind) -> bool:
+def context_of(ctx, kind) -> bool:
     """True when the (numba) type ``ctx`` is the named tuple ``kind``."""
     return isinstance(ctx, types.BaseNamedTuple) and ctx.instance_class is kind
 
 
 @overload(march.query, jit_options={"cache": True})
 def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    if _context_of(ctx, Segment):
+    if context_of(ctx, Segment):
         return lambda ctx, s, mask, d, r: _segment_query(ctx, s, mask, d, r)
-    if _context_of(ctx, SpaceTime):
+    if context_of(ctx, SpaceTime):
         return lambda ctx, s, mask, d, r: _spacetime_query(ctx, s, mask, d, r)
     return None
 
 
 @overload(march.probe, jit_options={"cache": True})
 def _probe_overload(ctx, s):  # pragma: no cover - compiled
-    if _context_of(ctx, Segment):
+    if context_of(ctx, Segment):
         return lambda ctx, s: _segment_probe(ctx, s)
-    if _context_of(ctx, SpaceTime):
+    if context_of(ctx, SpaceTime):
         return lambda ctx, s: _spacetime_probe(ctx, s)
     return None
+
+
+#: A compiled module → the sources whose compiled functions it calls directly (the march
+#: inlines this module's and the bounded kernel's queries, the shortening compiles the
+#: stages of :mod:`bpfps.planner.optimize` on the certificate, a replay's positions call
+#: the stages' bisection and its Coal candidates this module's distances).
+_CALLS = {
+    "collision/march.py": ("collision/kernel.py", "collision/kernel_bounded.py"),
+    "collision/frames.py": ("collision/kernel.py",),
+    "collision/kernel.py": ("collision/march.py",),
+    "collision/kernel_shorten.py": ("collision/kernel.py", "planner/optimize.py"),
+    "collision/kernel_bounded.py": ("collision/kernel.py", "collision/march.py"),
+    "dualarm/replay.py": ("planner/optimize.py", "collision/kernel.py"),
+}
+
+
+def callees_of(module: str) -> set[str]:
+    """Every source whose compiled code ``module``'s compiled functions contain, directly or
+    through another's (numba links a callee's code into its caller's cache entry)."""
+    seen: set[str] = set()
+    todo = list(_CALLS.get(module, ()))
+    while todo:
+        name = todo.pop()
+        if name not in seen and name != module:
+            seen.add(name)
+            todo.extend(_CALLS.get(name, ()))
+    return seen
 
 
 def drop_stale_march_cache() -> list[str]:
@@ -1123,17 +1150,10 @@ def drop_stale_march_cache() -> list[str]:
     from pathlib import Path
 
     package = Path(__file__).resolve().parent.parent
-    calls = {  # a compiled module → the sources whose compiled functions it calls
-        "collision/march.py": ("collision/kernel.py", "collision/kernel_bounded.py"),
-        "collision/frames.py": ("collision/kernel.py",),
-        "collision/kernel_shorten.py": ("collision/kernel.py",),
-        "collision/kernel_bounded.py": ("collision/kernel.py", "collision/march.py"),
-        "dualarm/replay.py": ("collision/kernel_shorten.py", "collision/kernel.py"),
-    }
     dropped = []
-    for module, callees in calls.items():
+    for module in _CALLS:
         source = package / module
-        sources = [source, *(package / name for name in callees)]
+        sources = [source, *(package / name for name in callees_of(module))]
         newest = max(p.stat().st_mtime for p in sources if p.exists())
         for cached in jit.cache_path(source).glob(f"{source.stem}.*.nb[ic]"):
             try:

@@ -338,14 +338,14 @@ def _collides(token, q, rows):  # pragma: no cover - compiled
 
 @overload(march.query, jit_options={"cache": True})
 def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
-    if kernel._context_of(ctx, Bounded):
+    if kernel.context_of(ctx, Bounded):
         return lambda ctx, s, mask, d, r: _bounded_query(ctx, s, mask, d, r)
     return None
 
 
 @overload(march.probe, jit_options={"cache": True})
 def _probe_overload(ctx, s):  # pragma: no cover - compiled
-    if kernel._context_of(ctx, Bounded):
+    if kernel.context_of(ctx, Bounded):
         return lambda ctx, s: _bounded_probe(ctx, s)
     return None
 

@@ -37,10 +37,10 @@ import pinocchio as pin
 from bpfps import jit  # noqa: F401  numba's cache folder, chosen before any decoration
 from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
-from bpfps.collision.kernel_shorten import segment_at
 from bpfps.collision.pairs import body_reach
 from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
+from bpfps.planner.optimize import segment_at
 from bpfps.scene import Scene
 from bpfps.trajectory import Trajectory
 

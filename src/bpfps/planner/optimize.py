@@ -18,14 +18,22 @@ free segment is free in a static space; a checker for which that does not hold (
 a shorter edge is a different motion in time) says so in its capabilities
 (``Capabilities.subsegments_inherit`` False),
 and the stages then check the parts they keep too.
+
+The stages are written once, over four functions of a *context* (:func:`free`,
+:func:`certified`, :func:`inherits`, :func:`now`), as :mod:`bpfps.collision.march` is: in
+plain Python the context is a :class:`Motions` (a checker's own methods), and
+:mod:`bpfps.collision.kernel_shorten` overloads them for the kernel's context and compiles
+the same source (:func:`shorten_stages`) into one call. Only constructs numba compiles are
+used in the stages; :func:`norm` sums in order in both, so both give the same path.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 import time
-from typing import Literal
+import warnings
+from collections.abc import Callable
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -34,11 +42,342 @@ from bpfps.planner.core import RngLike, ValidityChecker, make_rng
 from bpfps.planner.options import _check_count
 from bpfps.planner.sampled import screened
 
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from numba.extending import register_jitable
+
 GreedyRule = Literal["farthest", "forward"]
 
 #: Candidates drawn per partial-shortcut attempt, checked best first (most shortening)
 #: until one is free; swept in docs/planners.md (1, 4 or 8, checking the best 1, 2, 4 or all).
 PARTIAL_CANDIDATES = 8
+
+#: Where a corner's chord starts and ends, as fractions of its two segments, tried in order.
+CORNER_FRACTIONS = (0.5, 0.25)
+
+
+class Motions(NamedTuple):
+    """The plain-Python context of the stages: a checker's motion checks.
+
+    Attributes:
+        free: ``free(a, b)``, the check of a new segment (``check_motion``, screened by
+            sampled states where the checker is lazy: :func:`bpfps.planner.sampled.screened`).
+        certified: ``certified(a, b)``, the checker's ``check_motion`` itself.
+        inherit: ``Capabilities.subsegments_inherit`` (False: the parts kept are checked too).
+    """
+
+    free: Callable[[np.ndarray, np.ndarray], bool]
+    certified: Callable[[np.ndarray, np.ndarray], bool]
+    inherit: bool
+
+
+def motions(checker: ValidityChecker) -> Motions:
+    """The :class:`Motions` of ``checker``."""
+    return Motions(
+        screened(checker), checker.check_motion, checker.capabilities.subsegments_inherit
+    )
+
+
+# --------------------------------------------------------------------------------------
+# What a context supplies (plain Python here; :mod:`bpfps.collision.kernel_shorten`
+# overloads each for the kernel's context in compiled code)
+
+
+def free(ctx, a, b):
+    """True when the new segment a → b is free (plain Python: ``ctx.free``)."""
+    return ctx.free(a, b)
+
+
+def certified(ctx, a, b):
+    """True when a → b is certified free (plain Python: ``ctx.certified``)."""
+    return ctx.certified(a, b)
+
+
+def inherits(ctx):
+    """True when a part of a free segment is free (plain Python: ``ctx.inherit``)."""
+    return ctx.inherit
+
+
+def now():
+    """``time.perf_counter()`` (the compiled overload reads the same clock)."""
+    return time.perf_counter()
+
+
+def norm(d):
+    """The Euclidean norm of a 1-D array summed in order (the compiled overload sums in the
+    same order; a BLAS dot product may not, and round differently)."""
+    total = 0.0
+    for x in d.tolist():
+        total += x * x
+    return math.sqrt(total)
+
+
+# --------------------------------------------------------------------------------------
+# The stages, written once
+
+
+@register_jitable
+def greedy(ctx, pts, forward, deadline):
+    """The greedy pass over the waypoints ``pts`` (n, dim): from the start, jump to the
+    farthest node with a free segment (``forward``: walk on while the segment stays free);
+    past ``deadline`` the rest is kept as it is."""
+    n = pts.shape[0]
+    if n <= 2:
+        return pts.copy()
+    keep = np.empty(n, dtype=np.int64)
+    keep[0] = 0
+    m = 1
+    i = 0
+    while i < n - 1:
+        if now() > deadline:
+            for k in range(i + 1, n):
+                keep[m] = k
+                m += 1
+            break
+        if forward:
+            j = i + 1
+            while j + 1 < n and free(ctx, pts[i], pts[j + 1]):
+                j += 1
+        else:
+            j = n - 1
+            while j > i + 1 and not free(ctx, pts[i], pts[j]):
+                j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return pts[keep[:m]]
+
+
+@register_jitable
+def norms(pts):
+    """The lengths of the segments of ``pts``."""
+    seg = np.empty(pts.shape[0] - 1)
+    for i in range(pts.shape[0] - 1):
+        seg[i] = norm(pts[i + 1] - pts[i])
+    return seg
+
+
+@register_jitable
+def dedupe(pts):
+    """``pts`` without a point equal to the one before it (a shortcut at a segment's end)."""
+    keep = np.ones(pts.shape[0], dtype=np.bool_)
+    for i in range(1, pts.shape[0]):
+        keep[i] = (pts[i] != pts[i - 1]).any()
+    return pts[keep]
+
+
+@register_jitable
+def segment_at(cum, s):
+    """The segment holding ``s`` of the increasing breakpoints ``cum`` (``bisect_right``
+    − 1, clipped to the segments): an arc length on a path, a time among phases."""
+    lo, hi = 0, cum.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if s < cum[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return min(max(lo - 1, 0), cum.shape[0] - 2)
+
+
+@register_jitable
+def shortcuts(ctx, pts, draws, patience, deadline):
+    """The random shortcuts of :func:`shorten_shortcut` from ``draws`` ((attempts, 4)
+    uniforms), stopping after ``patience`` idle attempts (< 1: never)."""
+    seg = norms(pts)
+    idle = 0
+    for row in range(draws.shape[0]):
+        n = pts.shape[0]
+        if n < 3 or now() > deadline or (patience >= 1 and idle >= patience):
+            break
+        idle += 1
+        u_i, u_j, ti, tj = draws[row, 0], draws[row, 1], draws[row, 2], draws[row, 3]
+        m = n - 1  # segments; two different ones, uniformly
+        i = min(int(u_i * m), m - 1)
+        j = min(int(u_j * (m - 1)), m - 2)
+        if j >= i:
+            j += 1
+        if i > j:
+            i, j = j, i
+        a = pts[i] + ti * (pts[i + 1] - pts[i])
+        b = pts[j] + tj * (pts[j + 1] - pts[j])
+        middle = 0.0
+        for k in range(i + 1, j):
+            middle += seg[k]
+        old = (1.0 - ti) * seg[i] + tj * seg[j] + middle
+        new = norm(b - a)
+        if new >= old - 1e-12:
+            continue
+        if free(ctx, a, b) and (
+            inherits(ctx) or (certified(ctx, pts[i], a) and certified(ctx, b, pts[j + 1]))
+        ):
+            pts = np.concatenate((pts[: i + 1], a.reshape(1, -1), b.reshape(1, -1), pts[j + 1 :]))
+            seg = np.concatenate(
+                (seg[:i], np.array([ti * seg[i], new, (1.0 - tj) * seg[j]]), seg[j + 1 :])
+            )
+            idle = 0
+    return pts
+
+
+@register_jitable
+def corners(ctx, pts, rounds, fractions, deadline):
+    """``rounds`` rounds of corner cutting (:func:`cut_corners`), then the greedy pass."""
+    for _ in range(rounds):
+        i = 1
+        while i < pts.shape[0] - 1:
+            if now() > deadline:
+                break
+            for f in fractions:
+                a = pts[i] + f * (pts[i - 1] - pts[i])
+                b = pts[i] + f * (pts[i + 1] - pts[i])
+                if free(ctx, a, b) and (
+                    inherits(ctx)
+                    or (certified(ctx, pts[i - 1], a) and certified(ctx, b, pts[i + 1]))
+                ):
+                    pts = np.concatenate(
+                        (pts[:i], a.reshape(1, -1), b.reshape(1, -1), pts[i + 1 :])
+                    )
+                    i += 1
+                    break
+            i += 1
+    return greedy(ctx, pts, False, deadline)
+
+
+@register_jitable
+def partial_candidate(pts, seg, cum, u_a, u_b, u_k):
+    """(gain, i, j, stretch) of one partial shortcut: the points at arc lengths u_a L and
+    u_b L (on segments i <= j) and joint k = ⌊u_k dim⌋ straightened between them; gain −1
+    when both lie on one segment (nothing to straighten)."""
+    n, dim = pts.shape
+    s_a, s_b = u_a * cum[n - 1], u_b * cum[n - 1]
+    if s_a > s_b:
+        s_a, s_b = s_b, s_a
+    i, j = segment_at(cum, s_a), segment_at(cum, s_b)
+    if i == j:
+        return -1.0, i, j, np.empty((0, dim))
+    k = min(int(u_k * dim), dim - 1)
+    a = pts[i] + ((s_a - cum[i]) / seg[i]) * (pts[i + 1] - pts[i])
+    b = pts[j] + ((s_b - cum[j]) / seg[j]) * (pts[j + 1] - pts[j])
+    stretch = np.empty((j - i + 2, dim))
+    stretch[0] = a
+    stretch[1 : j - i + 1] = pts[i + 1 : j + 1]
+    stretch[j - i + 1] = b
+    for m in range(1, stretch.shape[0] - 1):
+        stretch[m, k] = a[k] + ((cum[i + m] - s_a) / (s_b - s_a)) * (b[k] - a[k])
+    new = 0.0
+    for m in range(stretch.shape[0] - 1):
+        new += norm(stretch[m + 1] - stretch[m])
+    return (s_b - s_a) - new, i, j, stretch
+
+
+@register_jitable
+def partials(ctx, pts, draws, patience, deadline):
+    """The attempts of :func:`shorten_partial` from ``draws`` ((attempts, 3 c) uniforms: c
+    candidates an attempt), duplicate points dropped, without the final greedy pass."""
+    pts = dedupe(pts)
+    idle = 0
+    count = draws.shape[1] // 3
+    for row in range(draws.shape[0]):
+        n = pts.shape[0]
+        if n < 3 or now() > deadline or (patience >= 1 and idle >= patience):
+            break
+        idle += 1
+        seg = norms(pts)
+        cum = np.zeros(n)
+        for m in range(n - 1):
+            cum[m + 1] = cum[m] + seg[m]
+        gains = np.full(count, -1.0)
+        spans = np.zeros((count, 2), dtype=np.int64)
+        stretches = []
+        for c in range(count):
+            g, i, j, stretch = partial_candidate(
+                pts, seg, cum, draws[row, 3 * c], draws[row, 3 * c + 1], draws[row, 3 * c + 2]
+            )
+            gains[c] = g
+            spans[c, 0], spans[c, 1] = i, j
+            stretches.append(stretch)
+        # the candidates that shorten, best first (ties: the first drawn); the first free wins
+        for _ in range(count):
+            c = -1
+            for e in range(count):
+                if gains[e] > 1e-12 and (c < 0 or gains[e] > gains[c]):
+                    c = e
+            if c < 0:
+                break
+            gains[c] = -1.0
+            best = stretches[c]
+            ok = True
+            for m in range(best.shape[0] - 1):
+                if not free(ctx, best[m], best[m + 1]):
+                    ok = False
+                    break
+            i, j = spans[c, 0], spans[c, 1]
+            if ok and (
+                inherits(ctx)
+                or (
+                    certified(ctx, pts[i], best[0])
+                    and certified(ctx, best[best.shape[0] - 1], pts[j + 1])
+                )
+            ):
+                pts = dedupe(np.concatenate((pts[: i + 1], best, pts[j + 1 :])))
+                idle = 0
+                break
+    return pts
+
+
+@register_jitable
+def shorten_stages(ctx, path, draws, patience, corner_rounds, partial, deadline):
+    """Every stage a planner's options ask for, in order: the greedy pass; the shortcuts
+    from ``draws`` ((attempts, 4); none: skipped) and the greedy pass; ``corner_rounds`` of
+    corner cutting and the greedy pass; the partial shortcuts from ``partial`` ((attempts,
+    3 c); none: skipped) and the greedy pass. ``patience`` < 1: every attempt is made."""
+    pts = greedy(ctx, path, False, deadline)
+    if draws.shape[0] > 0:
+        pts = greedy(ctx, dedupe(shortcuts(ctx, pts, draws, patience, deadline)), False, deadline)
+    if corner_rounds > 0:
+        pts = corners(ctx, pts, corner_rounds, np.array(CORNER_FRACTIONS), deadline)
+    if partial.shape[0] > 0:
+        pts = greedy(ctx, partials(ctx, pts, partial, patience, deadline), False, deadline)
+    return pts
+
+
+# --------------------------------------------------------------------------------------
+# The stages for a checker (plain Python)
+
+
+def shorten_path(
+    path: np.ndarray,
+    checker: ValidityChecker,
+    draws: np.ndarray | None,
+    patience: int | None,
+    corner_rounds: int,
+    deadline: float = math.inf,
+    partial: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`shorten_stages` on ``checker``'s motion checks, with the draws given (None:
+    that stage skipped; ``patience`` None: every attempt), as a checker's compiled
+    ``Capabilities.shorten_path`` does them."""
+    dim = path.shape[1]
+    return shorten_stages(
+        motions(checker),
+        _points(path),
+        np.empty((0, 4)) if draws is None else np.asarray(draws, dtype=np.float64),
+        _patience(patience),
+        corner_rounds,
+        np.empty((0, 3 * dim)) if partial is None else np.asarray(partial, dtype=np.float64),
+        deadline,
+    )
+
+
+def _points(path: np.ndarray) -> np.ndarray:
+    pts = np.ascontiguousarray(path, dtype=np.float64)
+    if pts.ndim != 2:
+        raise OptionError("path", pts.shape, "an array of shape (n, dim)")
+    return pts
+
+
+def _patience(patience: int | None) -> int:
+    return 0 if patience is None else int(patience)
 
 
 def shorten_greedy(
@@ -57,6 +396,7 @@ def shorten_greedy(
             ``"forward"`` at the first jump); ``"forward"`` -- walk forward from the current
             node while the segment stays free and keep the last free node (the paper's
             eq. 19-20 "retention point"; fewer checks on long paths). Default "farthest".
+        deadline: a ``time.perf_counter()`` value past which the rest is kept as it is.
 
     Returns:
         A new array of waypoints, start and goal kept; never longer than ``path``
@@ -65,32 +405,12 @@ def shorten_greedy(
     Raises:
         OptionError: if ``rule`` is unknown or ``path`` is not 2-D.
     """
-    pts = np.asarray(path, dtype=np.float64)
-    if pts.ndim != 2:
-        raise OptionError("path", pts.shape, "an array of shape (n, dim)")
-    n = pts.shape[0]
-    if n <= 2:
+    pts = _points(path)
+    if pts.shape[0] <= 2:
         return pts.copy()
     if rule not in ("farthest", "forward"):
         raise OptionError("rule", rule, "'farthest' or 'forward'")
-    check = screened(checker)
-    keep = [0]
-    i = 0
-    while i < n - 1:
-        if time.perf_counter() > deadline:
-            keep.extend(range(i + 1, n))
-            break
-        if rule == "farthest":
-            j = n - 1
-            while j > i + 1 and not check(pts[i], pts[j]):
-                j -= 1
-        else:
-            j = i + 1
-            while j + 1 < n and check(pts[i], pts[j + 1]):
-                j += 1
-        keep.append(j)
-        i = j
-    return pts[keep]
+    return greedy(motions(checker), pts, rule == "forward", deadline)
 
 
 def shorten_shortcut(
@@ -123,46 +443,8 @@ def shorten_shortcut(
         OptionError: if ``attempts`` is negative.
     """
     _check_count("attempts", attempts)
-    gen = make_rng(rng)
-    inherit = checker.capabilities.subsegments_inherit
-    pts = shorten_greedy(path, checker, deadline=deadline)
-    check = screened(checker)
-    draws = gen.random((attempts, 4)).tolist()
-    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1).tolist()
-    idle = 0
-    for u_i, u_j, ti, tj in draws:
-        n = pts.shape[0]
-        if n < 3 or time.perf_counter() > deadline or (patience is not None and idle >= patience):
-            break
-        idle += 1
-        m = n - 1  # segments; two different ones, uniformly
-        i = min(int(u_i * m), m - 1)
-        j = min(int(u_j * (m - 1)), m - 2)
-        if j >= i:
-            j += 1
-        if i > j:
-            i, j = j, i
-        a = pts[i] + ti * (pts[i + 1] - pts[i])
-        b = pts[j] + tj * (pts[j + 1] - pts[j])
-        old = (1.0 - ti) * seg[i] + tj * seg[j] + sum(seg[i + 1 : j])
-        ab = b - a
-        new = math.sqrt(float(ab @ ab))
-        if new >= old - 1e-12:
-            continue
-        if check(a, b) and (
-            inherit or (checker.check_motion(pts[i], a) and checker.check_motion(b, pts[j + 1]))
-        ):
-            pts = np.concatenate([pts[: i + 1], a[None], b[None], pts[j + 1 :]])
-            seg = [*seg[:i], ti * seg[i], new, (1.0 - tj) * seg[j], *seg[j + 1 :]]
-            idle = 0
-    return shorten_greedy(_dedupe(pts), checker, deadline=deadline)
-
-
-def _dedupe(pts: np.ndarray) -> np.ndarray:
-    """Drop duplicate consecutive points (a shortcut at a segment's end)."""
-    keep = np.ones(pts.shape[0], dtype=bool)
-    keep[1:] = np.any(np.diff(pts, axis=0) != 0.0, axis=1)
-    return pts[keep]
+    draws = make_rng(rng).random((attempts, 4))
+    return shorten_path(path, checker, draws if attempts else None, patience, 0, deadline)
 
 
 def shorten_partial(
@@ -201,90 +483,9 @@ def shorten_partial(
     """
     _check_count("attempts", attempts)
     draws = make_rng(rng).random((attempts, 3 * PARTIAL_CANDIDATES))
-    return shorten_greedy(
-        partial_shortcuts(path, checker, draws, deadline, patience), checker, deadline=deadline
-    )
-
-
-def partial_shortcuts(
-    path: np.ndarray,
-    checker: ValidityChecker,
-    draws: np.ndarray,
-    deadline: float = math.inf,
-    patience: int | None = None,
-) -> np.ndarray:
-    """The attempts of :func:`shorten_partial` from given ``draws`` ((attempts, 3 c)
-    uniforms: c candidates an attempt), duplicate points dropped, without the final greedy
-    pass (the compiled twin's reference)."""
-    pts = _dedupe(np.asarray(path, dtype=np.float64))
-    inherit = checker.capabilities.subsegments_inherit
-    check = screened(checker)
-    idle = 0
-    for row in np.asarray(draws, dtype=np.float64).tolist():
-        n = pts.shape[0]
-        if n < 3 or time.perf_counter() > deadline or (patience is not None and idle >= patience):
-            break
-        idle += 1
-        seg = [_norm(d) for d in np.diff(pts, axis=0)]
-        cum = [0.0]
-        for s in seg:
-            cum.append(cum[-1] + s)
-        cands = [_partial_candidate(pts, seg, cum, *row[c : c + 3]) for c in range(0, len(row), 3)]
-        # the candidates that shorten, best first (ties: the first drawn); the first free wins
-        for _, i, j, stretch in sorted(
-            (c for c in cands if c is not None and c[0] > 1e-12), key=lambda c: -c[0]
-        ):
-            if all(check(stretch[m], stretch[m + 1]) for m in range(stretch.shape[0] - 1)) and (
-                inherit
-                or (
-                    checker.check_motion(pts[i], stretch[0])
-                    and checker.check_motion(stretch[-1], pts[j + 1])
-                )
-            ):
-                pts = _dedupe(np.concatenate([pts[: i + 1], stretch, pts[j + 1 :]]))
-                idle = 0
-                break
-    return pts
-
-
-def _norm(d: np.ndarray) -> float:
-    """The Euclidean norm summed in order, as the compiled twin sums it (a BLAS dot product
-    may sum in another order, and round differently)."""
-    total = 0.0
-    for x in d.tolist():
-        total += x * x
-    return math.sqrt(total)
-
-
-def _partial_candidate(
-    pts: np.ndarray, seg: list[float], cum: list[float], u_a: float, u_b: float, u_k: float
-) -> tuple[float, int, int, np.ndarray] | None:
-    """(gain, i, j, stretch) of one partial shortcut: the points at arc lengths u_a L and
-    u_b L (on segments i <= j) and joint k = ⌊u_k dim⌋ straightened between them; None
-    when both lie on one segment (nothing to straighten)."""
-    s_a, s_b = u_a * cum[-1], u_b * cum[-1]
-    if s_a > s_b:
-        s_a, s_b = s_b, s_a
-    i, j = _segment_at(cum, s_a), _segment_at(cum, s_b)
-    if i == j:
-        return None
-    k = min(int(u_k * pts.shape[1]), pts.shape[1] - 1)
-    a = pts[i] + ((s_a - cum[i]) / seg[i]) * (pts[i + 1] - pts[i])
-    b = pts[j] + ((s_b - cum[j]) / seg[j]) * (pts[j + 1] - pts[j])
-    stretch = np.concatenate([a[None], pts[i + 1 : j + 1], b[None]])
-    for m in range(1, stretch.shape[0] - 1):
-        stretch[m, k] = a[k] + ((cum[i + m] - s_a) / (s_b - s_a)) * (b[k] - a[k])
-    new = 0.0
-    for m in range(stretch.shape[0] - 1):
-        d = stretch[m + 1] - stretch[m]
-        new += _norm(d)
-    return (s_b - s_a) - new, i, j, stretch
-
-
-def _segment_at(cum: list[float], s: float) -> int:
-    """The segment holding arc length ``s`` (the last one for the path's end)."""
-    i = bisect.bisect_right(cum, s) - 1
-    return min(max(i, 0), len(cum) - 2)
+    ctx = motions(checker)
+    pts = partials(ctx, _points(path), draws, _patience(patience), deadline)
+    return greedy(ctx, pts, False, deadline)
 
 
 def cut_corners(
@@ -292,7 +493,7 @@ def cut_corners(
     checker: ValidityChecker,
     rounds: int = 2,
     deadline: float = math.inf,
-    fractions: tuple[float, ...] = (0.5, 0.25),
+    fractions: tuple[float, ...] = CORNER_FRACTIONS,
 ) -> np.ndarray:
     """Cut every corner of the path by a chord, then a greedy pass; ``rounds`` times over.
 
@@ -305,23 +506,6 @@ def cut_corners(
         OptionError: if ``rounds`` is negative.
     """
     _check_count("rounds", rounds)
-    pts = [p for p in np.asarray(path, dtype=np.float64)]
-    inherit = checker.capabilities.subsegments_inherit
-    check = screened(checker)
-    for _ in range(rounds):
-        i = 1
-        while i < len(pts) - 1:
-            if time.perf_counter() > deadline:
-                break
-            for f in fractions:
-                a = pts[i] + f * (pts[i - 1] - pts[i])
-                b = pts[i] + f * (pts[i + 1] - pts[i])
-                if check(a, b) and (
-                    inherit
-                    or (checker.check_motion(pts[i - 1], a) and checker.check_motion(b, pts[i + 1]))
-                ):
-                    pts[i : i + 1] = [a, b]
-                    i += 1
-                    break
-            i += 1
-    return shorten_greedy(np.array(pts), checker, deadline=deadline)
+    return corners(
+        motions(checker), _points(path), rounds, np.asarray(fractions, dtype=np.float64), deadline
+    )

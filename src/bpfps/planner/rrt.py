@@ -50,13 +50,7 @@ from bpfps.planner.core import (
     RngLike,
     make_rng,
 )
-from bpfps.planner.optimize import (
-    PARTIAL_CANDIDATES,
-    cut_corners,
-    shorten_greedy,
-    shorten_partial,
-    shorten_shortcut,
-)
+from bpfps.planner.optimize import PARTIAL_CANDIDATES, shorten_path
 from bpfps.planner.options import (
     BPFPSOptions,
     GBIRRTOptions,
@@ -461,36 +455,17 @@ class _Run:
         else:
             raw = _dedupe(raw_path)
             path = raw
-            fast = self.checker.capabilities.shorten_path
-            o = self.shortening
-            attempts = dim if o.partial == "dof" else int(o.partial)
-            if optimize and fast is not None:  # the same stages in one compiled call
-                # the draws the Python stages would make, so that the generator advances alike
+            if optimize:
+                o = self.shortening
+                attempts = dim if o.partial == "dof" else int(o.partial)
                 draws = self.gen.random((o.shortcuts, 4)) if o.shortcuts else None
                 partial = self.gen.random((attempts, 3 * PARTIAL_CANDIDATES)) if attempts else None
-                path = fast(raw, draws, o.patience, o.corners, self.deadline, partial)
-            elif optimize:
-                if o.shortcuts:
-                    path = shorten_shortcut(
-                        raw,
-                        self.checker,
-                        self.gen,
-                        o.shortcuts,
-                        deadline=self.deadline,
-                        patience=o.patience,
-                    )
+                compiled = self.checker.capabilities.shorten_path
+                if compiled is not None:  # the same stages in one compiled call
+                    path = compiled(raw, draws, o.patience, o.corners, self.deadline, partial)
                 else:
-                    path = shorten_greedy(raw, self.checker, deadline=self.deadline)
-                if o.corners:
-                    path = cut_corners(path, self.checker, o.corners, deadline=self.deadline)
-                if attempts:
-                    path = shorten_partial(
-                        path,
-                        self.checker,
-                        self.gen,
-                        attempts,
-                        deadline=self.deadline,
-                        patience=o.patience,
+                    path = shorten_path(
+                        raw, self.checker, draws, o.patience, o.corners, self.deadline, partial
                     )
         wall = time.perf_counter() - self.t0
         return PlanResult(
