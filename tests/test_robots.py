@@ -604,7 +604,7 @@ def test_flange_length_on_bounded_coal_is_compiled_and_agrees_with_pinocchio(nam
     _, _, fixed = scenario.endpoints(scenario.group)
     bounded = scenario.scene.checker(scenario.group, fixed=fixed)
     coal = scenario.scene.checker(scenario.group, fixed=fixed, backend="coal")
-    assert bounded.backend_name == "coal-bounded" and not hasattr(coal.backend, "jt")
+    assert bounded.backend_name == "coal-bounded" and coal.backend.jt is None
     g = bounded.group
     path = np.random.default_rng(3).uniform(g.lower, g.upper, size=(4, g.size))
     compiled = flange_path_length(bounded, path)

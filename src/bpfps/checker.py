@@ -402,7 +402,7 @@ class GroupChecker:
         state between them in range."""
         if not (self.state.in_range(a) and self.state.in_range(b)):
             return False
-        states = getattr(self.backend, "sampled_motion", None)
+        states = self.backend.sampled_motion
         if states is None or not self.state.fixed_valid:
             return all(self.is_valid(a + (b - a) * t) for t in ts)
         free, used = states(self.full(a).copy(), self.full(b).copy(), ts)

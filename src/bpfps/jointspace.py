@@ -363,7 +363,7 @@ def flange_frames(checker: GroupChecker) -> list[str]:
 
 def _compiled_kinematics(checker: GroupChecker) -> bool:
     """Whether the checker's back-end carries the kernel's joint tables (``jt``)."""
-    return getattr(checker.backend, "jt", None) is not None
+    return checker.backend.jt is not None
 
 
 def flange_positions(checker: GroupChecker, states: np.ndarray) -> np.ndarray:

@@ -87,6 +87,13 @@ class CoalBackend:
     """
 
     name = "coal"
+    #: What a back-end offers beyond the common queries is declared, never probed for: the
+    #: kernel's joint tables (None: Pinocchio's kinematics), one compiled extension
+    #: (``extend``) and a lazy planner's sampled motion in one call (``sampled_motion``);
+    #: None where the back-end has no such call.
+    jt: np.ndarray | None = None
+    extend = None
+    sampled_motion = None
 
     def __init__(
         self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
@@ -591,6 +598,7 @@ class KernelBackend(_KernelTables):
     """
 
     name = "kernel"
+    sampled_motion = None  # its certified extension costs what sampled states would
 
     def __init__(
         self,

@@ -176,7 +176,7 @@ class CertifiedMotionValidator:
         """
         if not self.fixed_valid:
             return None, False
-        extend = getattr(self.backend, "extend", None)
+        extend = self.backend.extend
         if extend is None:
             return _generic_extend(self, near, toward, length, forward, certified)
         s, used, target, whole = extend(
