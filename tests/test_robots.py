@@ -436,7 +436,7 @@ def test_inner_bodies_change_the_cost_of_bounded_checks_not_their_answers(name):
     where Coal would refuse), and its state checks agree. Without the hull bounds too
     (every near pair on Coal), it certifies the same motions."""
     from bpfps.collision.backends import BoundedCoalBackend
-    from bpfps.model import bounding_geometry, hull_points
+    from bpfps.collision.bounds import bounding_geometry, hull_points
 
     scenario = load_scenario(name)
     group = scenario.group
@@ -471,7 +471,7 @@ def test_inscribed_capsules_lie_inside_their_hulls():
     import coal
     from scipy.spatial import ConvexHull
 
-    from bpfps.model import inner_geometry, inscribed_capsule
+    from bpfps.collision.bounds import inner_geometry, inscribed_capsule
 
     rng = np.random.default_rng(4)
     for _ in range(20):
@@ -517,7 +517,7 @@ def test_inscribed_capsules_lie_inside_their_hulls():
 
 
 def test_bounding_capsules_and_boxes_contain_their_points():
-    from bpfps.model import bounding_box, bounding_capsule
+    from bpfps.collision.bounds import bounding_box, bounding_capsule
 
     rng = np.random.default_rng(3)
     for shape in range(20):

@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bpfps.collision.bounds import _elements, shape_points
 from bpfps.collision.spheres import SLACK_M, enclosing_ball, sphere_cover, subdivide
 from bpfps.errors import ModelFileError, OptionError
 from bpfps.jointspace import plan_arm
-from bpfps.model import _elements, _shape_points, load_example_robot
+from bpfps.model import load_example_robot
 from bpfps.recheck import PathRecheck
 from bpfps.scenario import load_scenario
 
@@ -53,7 +54,7 @@ def test_the_spheres_of_every_panda_link_contain_its_mesh_surface(count):
     for body in robot.collision_model.geometryObjects:
         if body.parentJoint == 0:
             continue
-        triangles, depth = _elements(body.geometry, _shape_points(body.geometry))
+        triangles, depth = _elements(body.geometry, shape_points(body.geometry))
         centres, radii = sphere_cover(triangles, count, np.random.default_rng(0), depth)
         assert 1 <= centres.shape[0] <= count
         points = surface_points(triangles, 3000, rng)

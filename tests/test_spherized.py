@@ -336,9 +336,9 @@ def test_a_mesh_replay_asks_coal_for_every_pair_the_kernel_cannot_bound():
     """A pair whose bounding-body distance is not a number (the kernel could not bound it)
     is among the pairs Coal measures, first, whatever the threshold: it is never skipped
     behind a finite bound (fails closed). The others come in ascending order of bound."""
+    from bpfps.collision.bounds import bounding_geometry
     from bpfps.collision.tables import scene_geometry
     from bpfps.dualarm.replay import _candidates
-    from bpfps.model import bounding_geometry
 
     scenario = load_scenario("panda-shelf")
     robot, gm = scenario.robot, scenario.scene.geometry_model

@@ -58,14 +58,14 @@ def test_off_stores_nothing(tmp_path, monkeypatch):
 
 
 def test_an_inscribed_capsule_is_read_back_equal_and_a_planted_one_is_refused(folder):
-    from bpfps import model
+    from bpfps.collision import bounds
 
     rng = np.random.default_rng(3)
     points = rng.normal(size=(40, 3)) * [0.05, 0.04, 0.2]
     key = b"\x01" * 16
-    computed = model._inscribed_capsule(points)
-    first = model._stored_capsule(key, points)  # computed and stored
-    again = model._stored_capsule(key, points)  # read back
+    computed = bounds._inscribed_capsule(points)
+    first = bounds._stored_capsule(key, points)  # computed and stored
+    again = bounds._stored_capsule(key, points)  # read back
     for value in (first, again):
         assert value[0] == computed[0] and value[1] == computed[1]
         assert np.array_equal(value[2], computed[2].homogeneous)
@@ -74,7 +74,7 @@ def test_an_inscribed_capsule_is_read_back_equal_and_a_planted_one_is_refused(fo
     planted = np.load(path)
     planted[2 + 3] = 5.0  # the capsule's centre 5 m away
     np.save(path, planted)
-    redone = model._stored_capsule(key, points)
+    redone = bounds._stored_capsule(key, points)
     assert np.array_equal(redone[2], computed[2].homogeneous)
 
 
@@ -83,13 +83,13 @@ def test_a_new_process_reads_the_range_cull_and_capsules_instead_of_computing(fo
     range-cull grid and no convex hull, and ends with the same pairs."""
     code = (
         "import json, sys\n"
-        "import bpfps.collision.pairs as pairs, bpfps.model as model\n"
+        "import bpfps.collision.pairs as pairs, bpfps.collision.bounds as bounds\n"
         "from bpfps.scenario import load_scenario\n"
         "calls = {'cull': 0, 'hull': 0}\n"
-        "cull, hull = pairs.range_cull, model._inscribed_capsule\n"
+        "cull, hull = pairs.range_cull, bounds._inscribed_capsule\n"
         "def counted_cull(*a, **k):\n    calls['cull'] += 1; return cull(*a, **k)\n"
         "def counted_hull(*a, **k):\n    calls['hull'] += 1; return hull(*a, **k)\n"
-        "pairs.range_cull, model._inscribed_capsule = counted_cull, counted_hull\n"
+        "pairs.range_cull, bounds._inscribed_capsule = counted_cull, counted_hull\n"
         "sc = load_scenario('panda-shelf'); start, goal, fixed = sc.endpoints(sc.group, None)\n"
         "ck = sc.scene.checker(sc.group, fixed=fixed)\n"
         "ok = bool(ck.is_valid(start))\n"

@@ -29,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from bpfps.collision.backends import BoundedCoalBackend, CoalBackend, KernelBackend
+from bpfps.collision.bounds import bounding_geometry, hull_points, inner_geometry
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.pairs import PairSet, classify_pairs, range_cull_cached
 from bpfps.collision.validators import (
@@ -42,13 +43,7 @@ from bpfps.collision.validators import (
     range_check,
 )
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
-from bpfps.model import (
-    JointGroup,
-    RobotModel,
-    bounding_geometry,
-    hull_points,
-    inner_geometry,
-)
+from bpfps.model import JointGroup, RobotModel
 from bpfps.planner.core import Capabilities
 
 

@@ -1,7 +1,7 @@
 """Results kept on disk across processes: robot-side set-up that depends on the robot alone.
 
 A robot's first checker in a process computes things that only its geometry decides: the
-capsule inscribed in each mesh body (:func:`bpfps.model.inscribed_capsule`, a convex hull
+capsule inscribed in each mesh body (:func:`bpfps.collision.bounds.inscribed_capsule`, a convex hull
 and SciPy's import, about 0.3 s on the mesh Panda) and the self pairs its joint ranges can
 never bring together (:func:`bpfps.collision.pairs.range_cull_cached`, a grid of Coal
 distances, about 0.15 s). They are kept here, in a per-user folder, so that the next

@@ -271,7 +271,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
     """Coal's exact answers, most of them found without Coal: the compiled kernel measures
     every pair on *bounding* geometry first (each body that is not a capsule or sphere
     replaced by a capsule or, fixed, a box that contains it, see
-    :func:`bpfps.model.bounding_geometry`).
+    :func:`bpfps.collision.bounds.bounding_geometry`).
 
     Bounding bodies contain the real ones, so a bounding distance is a lower bound on the
     real distance of separated bodies. A state check is the kernel's when every bounding
@@ -281,9 +281,10 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
     bounding bodies): pairs whose bounding clearance is at least ``exact_below`` keep that
     lower bound (a smaller proven radius, never a wrong one), the others get Coal's distance.
     A refusal (a clearance at or below the march's ``least``) is always on Coal's distance
-    or on *inner* bodies (each inside its real body, see :func:`bpfps.model.inner_geometry`)
-    within the margin: where bounding bodies touch, inner ones that touch too prove contact
-    without Coal, and the query or state check ends there.
+    or on *inner* bodies (each inside its real body, see
+    :func:`bpfps.collision.bounds.inner_geometry`) within the margin: where bounding bodies
+    touch, inner ones that touch too prove contact without Coal, and the query or state
+    check ends there.
 
     Args:
         model, geometry_model, pairs, margin: as :class:`CoalBackend`.
@@ -291,9 +292,9 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         inner: (the inner geometry model, which bodies have one), same objects and order;
             None: no inner bodies (Coal decides every contact).
         hulls: per body, points in its joint's frame whose hull contains it, or None
-            (:func:`bpfps.model.hull_points`): a pair of such a body and a fixed box first
-            gets the distance from the box to the points' bounds in the box frame, a lower
-            bound that is exact across a face; None: no such bounds.
+            (:func:`bpfps.collision.bounds.hull_points`): a pair of such a body and a fixed
+            box first gets the distance from the box to the points' bounds in the box
+            frame, a lower bound that is exact across a face; None: no such bounds.
         exact_below: bounding clearance (m) under which a pair is measured by Coal.
 
     Raises:

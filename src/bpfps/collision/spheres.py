@@ -13,7 +13,7 @@ bring about, since to get there it must cross a face. What containment costs is 
 bulge beyond the body (:func:`bulge`), which more balls make smaller.
 
 Pure numpy; the robot-side use (a robot's meshes as spheres for the compiled kernel) is
-:func:`bpfps.model.fitted_spheres`.
+:func:`bpfps.collision.bounds.fitted_spheres`.
 """
 
 from __future__ import annotations

@@ -421,7 +421,7 @@ def _bounded_replay_tables(scene: Scene):
     """(tables of the scene's pairs on bounding bodies, per table row the pair's rate per
     joint, the largest rate per joint, the rows of pairs no joint moves): what every mesh
     replay of this scene state shares (:meth:`Scene.memo`)."""
-    from bpfps.model import bounding_geometry
+    from bpfps.collision.bounds import bounding_geometry
 
     robot = scene.robot
     gm = scene.geometry_model
@@ -451,9 +451,9 @@ def _bounded_min_clearance(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per sample, the smallest clearance and its pair, with Coal's exact distance only
     where it can matter: the compiled kernel gives every sample a lower bound on bodies
-    that contain the real ones (:func:`bpfps.model.bounding_geometry`); Coal then measures
-    the samples in order of their bound until the bound reaches the smallest exact value
-    found (so the smallest clearance, its time and pair are Coal's), and, where bounds say
+    that contain the real ones (:func:`bpfps.collision.bounds.bounding_geometry`); Coal then
+    measures the samples in order of their bound until the bound reaches the smallest exact
+    value found (so the smallest clearance, its time and pair are Coal's), and, where bounds say
     contact, the samples in time order until one is in contact by Coal (so the first
     contact is Coal's). Within a sample Coal measures only the pairs whose own bound is
     below what could still change the answer, nearest first (a pair whose bound is above
