@@ -610,3 +610,73 @@ def test_flange_length_on_bounded_coal_is_compiled_and_agrees_with_pinocchio(nam
     compiled = flange_path_length(bounded, path)
     assert compiled == pytest.approx(flange_path_length(coal, path), abs=1e-9)
     assert compiled > 0.5
+
+
+def _cylinder_arm(tmp_path):
+    """Two links of cylinders, straight up at zero (the tip's end face at z = 0.7 m)."""
+
+    def link(name, radius, length):
+        return (
+            f"<link name='{name}'><collision><origin xyz='0 0 {length / 2}'/><geometry>"
+            f"<cylinder radius='{radius}' length='{length}'/></geometry></collision></link>"
+        )
+
+    def joint(name, parent, child, z, axis):
+        return (
+            f"<joint name='{name}' type='revolute'><parent link='{parent}'/>"
+            f"<child link='{child}'/><origin xyz='0 0 {z}'/><axis xyz='{axis}'/>"
+            "<limit lower='-2' upper='2' effort='1' velocity='1'/></joint>"
+        )
+
+    (tmp_path / "cyl.urdf").write_text(
+        "<robot name='cyl'><link name='base'/>"
+        + link("upper", 0.05, 0.4)
+        + link("fore", 0.04, 0.3)
+        + joint("j1", "base", "upper", 0.0, "0 0 1")
+        + joint("j2", "upper", "fore", 0.4, "0 1 0")
+        + "</robot>"
+    )
+    return load_robot(tmp_path / "cyl.urdf")
+
+
+def test_cylinders_go_to_the_kernel_as_the_capsules_that_contain_them(tmp_path):
+    """A robot of cylinders is planned on the kernel, each cylinder checked as the capsule
+    around it, and says so: a state free for the cylinders but not for the capsules (an
+    obstacle 2 cm above the tip's end face, inside the capsule's cap) is refused, every
+    state the kernel accepts is free for Coal's cylinders, and plans pass the re-check."""
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+    from bpfps.robotcheck import check_robot
+    from bpfps.scene import Scene
+
+    robot = _cylinder_arm(tmp_path)
+    scene = Scene(robot, safety_margin_m=0.005)
+    scene.add_box("lid", [0.0, 0.0, 0.77], [0.1, 0.1, 0.1])  # its bottom face at 0.72 m
+    kernel = scene.checker("all")
+    coal = scene.checker("all", backend="coal")
+    assert kernel.backend_name == "kernel"
+    cylinders = {g.name for g in robot.collision_model.geometryObjects}
+    assert set(kernel.stand_ins) == cylinders and len(cylinders) == 2
+    assert coal.stand_ins == ()
+    upright = np.zeros(2)
+    assert coal.is_valid(upright) and not kernel.is_valid(upright)
+    rng = np.random.default_rng(3)
+    states = rng.uniform(kernel.group.lower, kernel.group.upper, (300, 2))
+    accepted = [q for q in states if kernel.is_valid(q)]
+    assert len(accepted) > 100
+    assert all(coal.is_valid(q) for q in accepted)
+    # the lid parts the leaning-forward states from the leaning-back ones: plan within one
+    forward = [q for q in accepted if q[1] > 0.3]
+    solved = 0
+    for k in range(3):
+        plan = plan_arm(
+            scene,
+            "all",
+            forward[2 * k],
+            forward[2 * k + 1],
+            rng=k,
+            recheck_resolution=RECHECK_RESOLUTION_RAD,
+        )
+        solved += plan.success
+        assert not plan.success or plan.recheck.free
+    assert solved == 3
+    assert "checked as the capsules that contain them" in check_robot(robot, "all", plans=0).text

@@ -311,6 +311,13 @@ class GroupChecker:
         return self.backend.name
 
     @property
+    def stand_ins(self) -> tuple[str, ...]:
+        """The bodies the hot path checks as the capsules that contain them (the kernel's
+        cylinders: conservative, a state free for the capsule is free for the cylinder;
+        :meth:`closest` and the independent re-check measure the cylinders themselves)."""
+        return self.backend.stand_ins
+
+    @property
     def lazy_resolution(self) -> float | None:
         """The lazy resolution (rad) planners take with ``lazy_resolution="auto"``:
         :data:`LAZY_RESOLUTION_RAD` on Coal and bounded Coal, where a certified motion costs

@@ -96,6 +96,11 @@ def check_robot(
         f"group {group!r} ({g.size} joints): back-end {checker.backend_name}, set-up "
         f"{time.perf_counter() - t:.2f} s, safety margin {safety_margin_m} m"
     )
+    if checker.stand_ins:
+        lines.append(
+            "  checked as the capsules that contain them (a radius beyond each end face): "
+            + ", ".join(checker.stand_ins)
+        )
     rng = np.random.default_rng(seed)
     states = rng.uniform(g.lower, g.upper, (FREE_SAMPLES, g.size))
     valid = [q for q in states if checker.is_valid(q)]

@@ -94,6 +94,8 @@ class CoalBackend:
     jt: np.ndarray | None = None
     extend = None
     sampled_motion = None
+    #: The bodies checked as the capsules that contain them (the kernel's cylinders).
+    stand_ins: tuple[str, ...] = ()
 
     def __init__(
         self, model: pin.Model, geometry_model: pin.GeometryModel, pairs: PairSet, margin: float
@@ -610,6 +612,8 @@ class KernelBackend(_KernelTables):
         robot_bodies: int = 0,
     ) -> None:
         self._tables(model, geometry_model, pairs, margin, True, robot_bodies)
+        #: The bodies checked as the capsules that contain them (cylinders).
+        self.stand_ins = kernel.capsule_stand_ins(geometry_model)
         self.model = model
         self.geometry_model = geometry_model
         self.pairs = pairs

@@ -96,13 +96,19 @@ def joint_rows(model: pin.Model) -> np.ndarray:
 
 
 def body_rows(geometry_model: pin.GeometryModel) -> np.ndarray:
-    """The ``bd`` array of a geometry model (raises :class:`KernelUnsupported`)."""
+    """The ``bd`` array of a geometry model (raises :class:`KernelUnsupported`).
+
+    A cylinder is checked as the capsule that contains it (same axis, radius and length:
+    it bulges by the radius beyond each end face), so every state the kernel accepts is
+    free for the cylinder (:func:`capsule_stand_ins` names them). Its proofs stay sound for
+    the cylinder: the capsule's distance is at most the cylinder's, and the lever arms
+    are the capsule's, never shorter."""
     bd = np.zeros((geometry_model.ngeoms, 18))
     for i, g in enumerate(geometry_model.geometryObjects):
         shape, placement = g.geometry, g.placement
         bd[i, 0] = g.parentJoint - 1
-        if isinstance(shape, coal.Capsule | coal.Sphere):
-            half = shape.halfLength if isinstance(shape, coal.Capsule) else 0.0
+        if isinstance(shape, coal.Capsule | coal.Sphere | coal.Cylinder):
+            half = 0.0 if isinstance(shape, coal.Sphere) else shape.halfLength
             tip = placement.rotation[:, 2] * half
             bd[i, 1] = 0
             bd[i, 2] = shape.radius
@@ -118,6 +124,13 @@ def body_rows(geometry_model: pin.GeometryModel) -> np.ndarray:
             where = "moving" if g.parentJoint else "fixed"
             raise KernelUnsupported(f"body {g.name!r} is a {where} {type(shape).__name__}")
     return bd
+
+
+def capsule_stand_ins(geometry_model: pin.GeometryModel) -> tuple[str, ...]:
+    """The bodies the kernel checks as the capsules that contain them (the cylinders)."""
+    return tuple(
+        g.name for g in geometry_model.geometryObjects if isinstance(g.geometry, coal.Cylinder)
+    )
 
 
 def owner_rows(pairs: np.ndarray, owner: np.ndarray, reach: np.ndarray) -> np.ndarray:
