@@ -203,7 +203,6 @@ def test_a_robot_without_an_srdf_disable_list_gets_moveits_rules_and_plans():
     adjacent pairs (the base on the universe too) and those in collision at the reference,
     keeps the others, and plans pass the independent re-check."""
     from bpfps.errors import OptionError
-    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
     from bpfps.model import default_disabled_pairs
 
     strict = load_example_robot("so100", convex=True, self_collisions="srdf")
@@ -228,15 +227,7 @@ def test_a_robot_without_an_srdf_disable_list_gets_moveits_rules_and_plans():
     checker = scene.checker("all")
     g = checker.group
     states = [q for q in rng.uniform(g.lower, g.upper, (400, g.size)) if checker.is_valid(q)]
-    for k in range(3):
-        arm = plan_arm(
-            scene,
-            "all",
-            states[2 * k],
-            states[2 * k + 1],
-            rng=k,
-            recheck_resolution=RECHECK_RESOLUTION_RAD,
-        )
+    for arm in _plans_between(scene, "all", states, 3):
         assert arm.result.success and arm.recheck.free
     # seeded: the same pairs every time
     model, collision = strict.model, strict.collision_model
@@ -644,7 +635,6 @@ def test_cylinders_go_to_the_kernel_as_the_capsules_that_contain_them(tmp_path):
     around it, and says so: a state free for the cylinders but not for the capsules (an
     obstacle 2 cm above the tip's end face, inside the capsule's cap) is refused, every
     state the kernel accepts is free for Coal's cylinders, and plans pass the re-check."""
-    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
     from bpfps.robotcheck import check_robot
     from bpfps.scene import Scene
 
@@ -666,17 +656,23 @@ def test_cylinders_go_to_the_kernel_as_the_capsules_that_contain_them(tmp_path):
     assert all(coal.is_valid(q) for q in accepted)
     # the lid parts the leaning-forward states from the leaning-back ones: plan within one
     forward = [q for q in accepted if q[1] > 0.3]
-    solved = 0
-    for k in range(3):
-        plan = plan_arm(
+    for plan in _plans_between(scene, "all", forward, 3):
+        assert plan.success and plan.recheck.free
+    assert "checked as the capsules that contain them" in check_robot(robot, "all", plans=0).text
+
+
+def _plans_between(scene, group, states, count):
+    """Plans at the defaults between consecutive pairs of ``states``, each re-checked."""
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+
+    return [
+        plan_arm(
             scene,
-            "all",
-            forward[2 * k],
-            forward[2 * k + 1],
+            group,
+            states[2 * k],
+            states[2 * k + 1],
             rng=k,
             recheck_resolution=RECHECK_RESOLUTION_RAD,
         )
-        solved += plan.success
-        assert not plan.success or plan.recheck.free
-    assert solved == 3
-    assert "checked as the capsules that contain them" in check_robot(robot, "all", plans=0).text
+        for k in range(count)
+    ]
