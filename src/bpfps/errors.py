@@ -153,7 +153,7 @@ def as_configuration(q: object, size: int, what: str = "configuration") -> np.nd
         raise ConfigurationShapeError(what, size, ()) from exc
     if arr.shape != (size,):
         raise ConfigurationShapeError(what, size, tuple(arr.shape))
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():  # the method: a validation on every call of a plan
         bad = [int(i) for i in np.flatnonzero(~np.isfinite(arr))]
         raise NonFiniteConfigurationError(what, bad, [float(arr[i]) for i in bad])
     return arr

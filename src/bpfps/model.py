@@ -98,9 +98,9 @@ class JointGroup:
             JointLimitError: a joint outside its range (names arm, joint, value, range).
         """
         arr = as_configuration(q, self.size, f"{what} of group {self.name!r}")
-        bad = np.flatnonzero((arr < self.lower) | (arr > self.upper))
-        if bad.size:
-            i = int(bad[0])
+        out = (arr < self.lower) | (arr > self.upper)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
             raise JointLimitError(
                 self.arms[i], self.joints[i], float(arr[i]), self.lower[i], self.upper[i]
             )

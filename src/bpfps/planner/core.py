@@ -9,6 +9,7 @@ among spheres, one 6-DOF arm and the 12-DOF pair.
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
@@ -53,13 +54,14 @@ class BoxSpace:
         hi = np.asarray(upper, dtype=np.float64).ravel()
         if lo.shape != hi.shape or lo.size == 0:
             raise OptionError("bounds", (lo.shape, hi.shape), "lower and upper of equal length")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all() and (lo < hi).all()):
             raise OptionError("bounds", (lo.tolist(), hi.tolist()), "finite with lower < upper")
         self.lower = lo
         self.upper = hi
         self.dim = lo.size
         self.names = list(names) if names is not None else [str(i) for i in range(self.dim)]
-        self.extent = float(np.linalg.norm(hi - lo))
+        span = hi - lo
+        self.extent = math.sqrt(float(span @ span))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """A uniform sample in the box."""
@@ -77,7 +79,7 @@ class BoxSpace:
 
     def contains(self, q: np.ndarray) -> bool:
         """True when every coordinate of ``q`` lies within the bounds (inclusive)."""
-        return bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+        return bool((q >= self.lower).all() and (q <= self.upper).all())
 
     def check_state(self, q: object, what: str = "state") -> np.ndarray:
         """Return ``q`` as a vector of this space, or raise.
@@ -87,9 +89,9 @@ class BoxSpace:
             OutOfBoundsError: a coordinate outside the bounds (which one, value, bounds).
         """
         arr = as_configuration(q, self.dim, what)
-        bad = np.flatnonzero((arr < self.lower) | (arr > self.upper))
-        if bad.size:
-            i = int(bad[0])
+        out = (arr < self.lower) | (arr > self.upper)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
             raise OutOfBoundsError(
                 f"{what} ({self.names[i]})", i, float(arr[i]), self.lower[i], self.upper[i]
             )
@@ -228,7 +230,9 @@ class Problem:
 
     @property
     def goals(self) -> np.ndarray:
-        """Every goal state, (1 + len(more_goals), dim): ``goal`` first."""
+        """Every goal state, (1 + len(more_goals), dim): ``goal`` first (a new array)."""
+        if self.more_goals.shape[0] == 0:
+            return self.goal[None].copy()
         return np.vstack([self.goal[None], self.more_goals])
 
 

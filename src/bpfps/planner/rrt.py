@@ -484,9 +484,8 @@ def _dedupe(path: np.ndarray) -> np.ndarray:
     """Drop consecutive duplicate waypoints (a join at distance 0)."""
     if path.shape[0] < 2:
         return path
-    keep = np.ones(path.shape[0], dtype=bool)
-    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
-    return path[keep] if not keep.all() else path
+    moved = (path[1:] != path[:-1]).any(axis=1)
+    return path if moved.all() else path[np.concatenate(([True], moved))]
 
 
 def _capacity(max_iterations: int) -> int:
