@@ -139,6 +139,9 @@ def _now_overload():  # pragma: no cover - compiled
 
 @overload(norm, jit_options={"cache": True})
 def _norm_overload(d):  # pragma: no cover - compiled
+    if not (isinstance(d, types.Array) and d.ndim == 1):
+        return None
+
     def impl(d):
         total = 0.0
         for k in range(d.shape[0]):
