@@ -303,3 +303,40 @@ def test_the_minimum_duration_on_plain_floats_is_the_trapezoids_bit_for_bit():
                 expected = 0.0
         got = minimum_duration(d, vmax, amax)
         assert got == expected or (np.isnan(got) and np.isnan(expected)), (d, vmax, amax)
+
+
+def test_a_space_time_checker_made_before_a_scene_change_refuses_to_answer():
+    """An obstacle added after the checker was made is not in its tables: it must not call
+    a state free that the new obstacle swallows. Like a scene's own checkers, every later
+    query raises instead (fails closed); a new checker sees the obstacle."""
+    import pinocchio as pin
+
+    from bpfps.errors import StaleCheckerError
+
+    scenario = load_scenario("arms-swap-sides")
+    scene = scenario.scene
+    plan = plan_dual(scene, scenario.starts, scenario.goals, rng=1)
+    main = plan.trajectories["main"]
+    limits = (PUMA560_VELOCITY_LIMITS, PUMA560_ACCELERATION_LIMITS)
+    start = scenario.full_configuration("start")
+
+    def made():
+        return SpaceTimeChecker(scene, "slave", "main", main, limits, main.duration, start)
+
+    checker = made()
+    x = checker.state(scenario.starts["slave"], 0.0)
+    assert checker.is_valid(x)
+    robot = scene.robot
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, start)
+    flange = data.oMf[robot.model.getFrameId("slave_flange")].translation
+    scene.add_sphere("blob", flange, 0.3)  # swallows the slave's hand at the start
+    for query in (
+        lambda: checker.is_valid(x),
+        lambda: checker.clearance(x),
+        lambda: checker.check_motion(x, x + 0.1),
+        lambda: checker.extend(x, x + 0.1, 0.05, True, True),
+    ):
+        with pytest.raises(StaleCheckerError):
+            query()
+    assert not made().is_valid(x)

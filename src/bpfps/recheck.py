@@ -60,7 +60,7 @@ class PathRecheck:
         self.group = robot.group(group)
         self.full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
         self.model = robot.model
-        self._version = scene._version
+        self._version = scene.version
         gm = scene.geometry_model
         joints = {j for name in ignore for j in robot.group(name).joint_ids}
         left_out = {
@@ -84,7 +84,7 @@ class PathRecheck:
 
     def collides(self, states: np.ndarray) -> np.ndarray:
         """For each group state, True when some pair of the scene is within the margin."""
-        if self.scene._version != self._version:
+        if self.scene.version != self._version:
             raise StaleCheckerError(self.group.name)
         if len(states) == 0:
             return np.zeros(0, dtype=bool)

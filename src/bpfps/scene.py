@@ -377,6 +377,12 @@ class Scene:
         two objects of one name apart."""
         return {entry[0]: entry[:-1] for entry in self.attachment_key}
 
+    @property
+    def version(self) -> int:
+        """How many times the scene has changed (an obstacle, an attachment, the robot's
+        ranges): what a result made earlier compares with to know it is stale."""
+        return self._version
+
     def _changed(self) -> None:
         self._version += 1
         for checker in self._checkers.values():

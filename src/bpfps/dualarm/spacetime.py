@@ -34,7 +34,7 @@ from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.pairs import classify_pairs, range_cull_cached
 from bpfps.collision.tables import kernel_geometry
 from bpfps.collision.validators import QueryCounter, range_check
-from bpfps.errors import OptionError, as_configuration
+from bpfps.errors import OptionError, StaleCheckerError, as_configuration
 from bpfps.planner import BoxSpace, Capabilities
 from bpfps.scene import Scene
 from bpfps.trajectory import Trajectory, minimum_duration, path_profile
@@ -104,6 +104,7 @@ class SpaceTimeChecker:
         self.horizon_s = float(horizon_s)
         self.time_scale = float(time_scale)
         self.margin = scene.safety_margin_m
+        self._version = scene.version  # a scene change makes every later query raise
         full = robot.neutral() if fixed is None else scene.check_full(fixed, "fixed")
         moving_q = np.union1d(self.group.q_indices, self.other.q_indices)
         # what does not depend on the other arm's motion: once per scene state
@@ -216,10 +217,17 @@ class SpaceTimeChecker:
         q[self.theirs] = self.trajectory.position(self.time_of(x))
         return q
 
+    def _fresh(self) -> None:
+        """Raise when the scene changed after this checker was made (its tables would not
+        hold the new obstacle): the same guard as a scene's own checkers."""
+        if self.scene.version != self._version:
+            raise StaleCheckerError(self.group.name)
+
     # ------------------------------------------------------------------ protocol
     def is_valid(self, x: np.ndarray) -> bool:
         """True when the arm is in range, τ within the horizon, and no pair of the arm's is
         within the margin with the other arm where it is at that time."""
+        self._fresh()
         if not (0.0 <= x[-1] <= self.time_scale * self.horizon_s and self._in_range(x[:-1])):
             return False
         self.counter.queries += 1
@@ -230,6 +238,7 @@ class SpaceTimeChecker:
 
     def clearance(self, x: np.ndarray) -> float:
         """Distance minus margin to the nearest obstacle or body of the other arm, m."""
+        self._fresh()
         self.counter.queries += 1
         return (
             self.coal.external_clearance(self.configuration(x)) if self.pairs.size else (math.inf)
@@ -252,6 +261,7 @@ class SpaceTimeChecker:
 
     def check(self, a: np.ndarray, b: np.ndarray) -> tuple[bool, int]:
         """(free, queries) of the motion a → b (a before b along the path)."""
+        self._fresh()
         profile = self.edge(a, b)
         if profile is None:
             return False, 0
