@@ -65,6 +65,20 @@ def test_shorten_greedy_raises_option_error_if_rule_unknown(raw_paths) -> None:
         shorten_greedy(raw_paths[0], checker, rule="best")  # type: ignore[arg-type]
 
 
+def test_the_stages_refuse_a_path_that_is_not_two_dimensional(raw_paths) -> None:
+    """A path of one point per row is asked for; a flat vector is named in the error, not
+    met by an IndexError from reading its shape."""
+    from bpfps.planner.optimize import shorten_path
+
+    checker = PointSphereChecker(*TABLE4_SPHERES)
+    for call in (
+        lambda p: shorten_path(p, checker, None, None, 1),
+        lambda p: shorten_greedy(p, checker),
+    ):
+        with pytest.raises(OptionError, match="shape"):
+            call(raw_paths[0].ravel())
+
+
 def test_shorten_shortcut_raises_option_error_if_attempts_negative(raw_paths) -> None:
     with pytest.raises(OptionError, match="attempts = -1"):
         shorten_shortcut(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)

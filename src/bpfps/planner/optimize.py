@@ -357,14 +357,16 @@ def shorten_path(
     """:func:`shorten_stages` on ``checker``'s motion checks, with the draws given (None:
     that stage skipped; ``patience`` None: every attempt), as a checker's compiled
     ``Capabilities.shorten_path`` does them."""
-    dim = path.shape[1]
+    pts = _points(path)  # validated before its shape is read
     return shorten_stages(
         motions(checker),
-        _points(path),
+        pts,
         np.empty((0, 4)) if draws is None else np.asarray(draws, dtype=np.float64),
         _patience(patience),
         corner_rounds,
-        np.empty((0, 3 * dim)) if partial is None else np.asarray(partial, dtype=np.float64),
+        np.empty((0, 3 * pts.shape[1]))
+        if partial is None
+        else np.asarray(partial, dtype=np.float64),
         deadline,
     )
 
