@@ -13,7 +13,7 @@ from bpfps.collision import kernel
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.tables import scene_geometry
 from bpfps.errors import OptionError
-from bpfps.scene import Scene
+from bpfps.scene import Box, Scene
 
 
 def _cluttered(dual_arm, rng) -> Scene:
@@ -61,7 +61,7 @@ def test_kernel_pair_distances_equal_coal_to_1e_9_for_capsules_spheres_and_boxes
         request.gjk_tolerance = 1e-12
         request.gjk_max_iterations = 1000
     rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
-    world = np.empty((km.bd.shape[0], 6))
+    world = np.empty((km.bd.shape[0], kernel.WORLD_COLUMNS))
     out, mask = np.empty(len(pairs)), np.ones(len(pairs), dtype=np.bool_)
     names = [g.name for g in gm.geometryObjects]
     compared = {"box": 0, "sphere": 0, "capsule": 0}
@@ -82,6 +82,177 @@ def test_kernel_pair_distances_equal_coal_to_1e_9_for_capsules_spheres_and_boxes
     assert min(compared.values()) > 300, compared
 
 
+def _boxes_in_hand(scene: Scene, rng) -> list[str]:
+    """Rotated boxes held by both arms' links (objects in hand: moving boxes)."""
+    names = []
+    for k, frame in enumerate(("main_flange", "main_link3", "slave_flange", "slave_link2")):
+        rotation = pin.rpy.rpyToMatrix(*rng.uniform(-np.pi, np.pi, 3))
+        grasp = pin.SE3(rotation, rng.uniform(-0.1, 0.1, 3))
+        size = rng.uniform(0.02, 0.25, 3)
+        scene.attach(f"held{k}", Box(np.zeros(3), size), frame, grasp)
+        names.append(f"held{k}")
+    return names
+
+
+def test_moving_boxes_are_measured_as_coal_measures_them(dual_arm):
+    """Boxes on moving links (objects in hand) against every kind of body: the robot's
+    capsules, sphere, capsule and box obstacles, and each other. The kernel's distance is
+    Coal's where they are apart, at most zero where they meet, and its ball bound is a
+    lower bound."""
+    rng = np.random.default_rng(21)
+    scene = _cluttered(dual_arm, rng)
+    held = set(_boxes_in_hand(scene, rng))
+    gm = scene.geometry_model
+    model = dual_arm.model
+    km = kernel.kernel_model(model, gm)
+    assert sorted(np.flatnonzero(km.bd[:, 1] == 2.0)) == sorted(
+        i for i, g in enumerate(gm.geometryObjects) if g.name in held
+    )
+    pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    data, gd = model.createData(), gm.createData()
+    for request in gd.distanceRequests:
+        request.gjk_tolerance = 1e-12
+        request.gjk_max_iterations = 1000
+    rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
+    world = np.empty((km.bd.shape[0], kernel.WORLD_COLUMNS))
+    out, mask = np.empty(len(pairs)), np.ones(len(pairs), dtype=np.bool_)
+    names = [g.name for g in gm.geometryObjects]
+    compared: dict[str, int] = {"robot": 0, "ball": 0, "rod": 0, "box": 0, "held": 0}
+    met = 0
+    for _ in range(150):
+        q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit)
+        pin.computeDistances(model, data, gm, gd, q)
+        kernel.pair_clearances(km.jt, km.bd, pairs, 0.0, q, mask, out, rot, pos, world)
+        for k, (i, j) in enumerate(pairs):
+            if names[i] not in held and names[j] not in held:
+                continue
+            expected = gd.distanceResults[k].min_distance
+            assert kernel.ball_gap(km.bd, world, i, j) <= max(expected, 0.0) + 1e-9
+            other = names[j] if names[i] in held else names[i]
+            if expected > 1e-6:
+                assert out[k] == pytest.approx(expected, abs=1e-9), (names[i], names[j])
+                kind = next((c for c in compared if other.startswith(c)), "robot")
+                compared[kind] += 1
+            elif expected < -1e-6:
+                assert out[k] <= 1e-9
+                met += 1
+    assert min(compared.values()) > 100 and met > 50, (compared, met)
+
+
+def test_a_group_holding_a_box_plans_on_the_kernel_and_its_paths_pass_the_fine_recheck():
+    """An object in hand that is a box no longer sends the group to bounded Coal: the
+    kernel checks it, its certified motions hold for the real box (Coal's independent
+    re-check, finer than planning), and states the kernel calls free are free for Coal."""
+    from bpfps.jointspace import plan_arm
+    from bpfps.recheck import PathRecheck
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("cluttered")
+    scene = scenario.scene
+    grasp = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.5), np.array([0.0, 0.0, 0.23]))
+    bar = Box(np.zeros(3), [0.04, 0.03, 0.24])  # a bar held out along the flange's z axis
+    scene.attach("bar", bar, "main_flange", grasp, allowed=("main_link6",))
+    start, goal, fixed = scenario.endpoints("main")
+    checker = scene.checker("main", fixed=fixed)
+    assert checker.backend_name == "kernel"
+    coal_checker = scene.checker("main", fixed=fixed, backend="coal")
+    rng = np.random.default_rng(4)
+    agreed = 0
+    for q in rng.uniform(checker.group.lower, checker.group.upper, size=(400, 6)):
+        if checker.is_valid(q):
+            assert coal_checker.is_valid(q)
+            agreed += 1
+    assert agreed > 50
+    for seed in range(3):
+        plan = plan_arm(scene, "main", start, goal, rng=seed, fixed=fixed)
+        assert plan.success, plan.result.status
+        assert plan.result.planner and checker.backend_name == "kernel"
+        assert PathRecheck(scene, "main", fixed).path(plan.path, 0.005).free
+
+
+def test_a_moving_box_lever_arm_bounds_every_corner_distance_from_each_axis(dual_arm):
+    """The certificate's lever arm of a box on a moving link is at least the distance of
+    each of its corners from the axis of every joint that moves it (the tests' own
+    corners, from Pinocchio), and not looser than its diagonal."""
+    rng = np.random.default_rng(12)
+    scene = Scene(dual_arm)
+    held = _boxes_in_hand(scene, rng)
+    gm, model = scene.geometry_model, dual_arm.model
+    km = kernel.kernel_model(model, gm)
+    rows = np.array([gm.getGeometryId(n) for n in held], dtype=np.int64)
+    nq = model.nq
+    rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
+    world = np.empty((km.bd.shape[0], kernel.WORLD_COLUMNS))
+    reach = np.ones((km.bd.shape[0], nq))
+    lever = np.zeros((km.bd.shape[0], nq + 1))
+    data = model.createData()
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    checked = 0
+    for _ in range(50):
+        q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit)
+        kernel.forward(km.jt, q, rot, pos)
+        kernel.place_bodies(km.bd, rot, pos, world)
+        kernel.levers(km.jt, km.bd, reach, rot, pos, world, np.ones(nq), lever, rows, rows.size)
+        pin.forwardKinematics(model, data, q)
+        gd = gm.createData()
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        for b, name in zip(rows.tolist(), held, strict=True):
+            obj = gm.geometryObjects[b]
+            placed = gd.oMg[b]
+            corners = placed.translation + (signs * obj.geometry.halfSide) @ placed.rotation.T
+            joint = obj.parentJoint
+            while joint > 0:
+                axis = data.oMi[joint].rotation @ np.asarray(data.joints[joint].S).reshape(6)[3:6]
+                rel = corners - data.oMi[joint].translation
+                off = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1).max()
+                column = model.joints[joint].idx_q
+                assert lever[b, column] >= off - 1e-12, name
+                assert lever[b, column] <= off + 2 * np.linalg.norm(obj.geometry.halfSide)
+                checked += 1
+                joint = model.parents[joint]
+    assert checked > 400
+
+
+def test_certified_segments_of_a_held_box_within_a_centimetre_of_contact_are_free():
+    """The certificate's lever arms for a moving box (its centre's distance from each axis
+    plus its half diagonal): segments that start with the held box within 1 cm of contact,
+    certified by the kernel, are free for Coal's independent re-check every 0.002 rad."""
+    from bpfps.recheck import PathRecheck
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("cluttered")
+    scene = scenario.scene
+    grasp = pin.SE3(pin.rpy.rpyToMatrix(0.3, 0.0, 0.5), np.array([0.0, 0.0, 0.2]))
+    scene.attach(
+        "slab", Box(np.zeros(3), [0.16, 0.04, 0.22]), "main_flange", grasp, allowed=("main_link6",)
+    )
+    _, _, fixed = scenario.endpoints("main")
+    checker = scene.checker("main", fixed=fixed)
+    assert checker.backend_name == "kernel"
+    recheck = PathRecheck(scene, "main", fixed)
+    rng = np.random.default_rng(9)
+    g = checker.group
+    wanted = 10_000 if os.environ.get("BPFPS_FUZZ") else 40
+    certified = refused = 0
+    for _ in range(4000 * wanted):
+        if certified >= wanted:
+            break
+        a = rng.uniform(g.lower, g.upper)
+        if not checker.is_valid(a):
+            continue
+        near = checker.closest(a)
+        if near.clearance_m >= 0.01 or "slab" not in near.pair:
+            continue
+        d = rng.normal(size=g.size)
+        b = np.clip(a + rng.uniform(0.02, 0.4) * d / np.linalg.norm(d), g.lower, g.upper)
+        if checker.certify_segment(a, b).free:
+            certified += 1
+            assert recheck.path(np.stack([a, b]), 0.002).free, (a.tolist(), b.tolist())
+        else:
+            refused += 1
+    assert certified == wanted and refused > 0, (certified, refused)
+
+
 def test_coarse_pair_distances_are_lower_bounds_beyond_the_threshold_and_exact_below(dual_arm):
     """Certified queries take the bounding balls' distance for pairs farther apart than
     ``COARSE_M``: a lower bound on the distance, never below the threshold; nearer pairs
@@ -93,7 +264,7 @@ def test_coarse_pair_distances_are_lower_bounds_beyond_the_threshold_and_exact_b
     pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
     geo = scene_geometry(dual_arm.model, gm, 0.0).geo
     rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
-    world = np.empty((geo.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS))
     mask = np.ones(len(pairs), dtype=np.bool_)
     exact, coarse = np.empty(len(pairs)), np.empty(len(pairs))
     bounded = 0
@@ -310,7 +481,7 @@ def test_two_fixed_boxes_are_measured_as_coal_measures_them():
     is a lower bound."""
     rng = np.random.default_rng(5)
     bd = np.zeros((2, 18))
-    world = np.zeros((2, 6))
+    world = np.zeros((2, kernel.WORLD_COLUMNS))
     apart = met = 0
     for _ in range(400):
         boxes = []
@@ -320,7 +491,7 @@ def test_two_fixed_boxes_are_measured_as_coal_measures_them():
             rotation = pin.rpy.rpyToMatrix(*rng.uniform(-np.pi, np.pi, 3))
             bd[i, 0], bd[i, 1] = -1, 1
             bd[i, 3:6], bd[i, 6:9], bd[i, 9:18] = centre, half, rotation.ravel()
-            world[i] = np.r_[centre, half]
+            world[i, 3:] = bd[i, 3:]  # a fixed box is placed as it is given
             boxes.append((coal.Box(*(2 * half)), pin.SE3(rotation, centre)))
         result = coal.DistanceResult()
         coal.distance(

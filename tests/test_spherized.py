@@ -50,7 +50,7 @@ def test_a_class_is_every_pair_between_two_bodies_and_its_ball_contains_them(bin
     # every primitive of a class lies inside the ball its bound row is, at any pose
     rng = np.random.default_rng(0)
     rot, pos = np.empty((geo.jt.shape[0], 3, 3)), np.empty((geo.jt.shape[0], 3))
-    world = np.empty((geo.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS))
     for _ in range(20):
         q = rng.uniform(checker.group.lower, checker.group.upper)
         kernel.forward(geo.jt, q, rot, pos)
@@ -137,7 +137,7 @@ def test_a_distance_that_is_not_a_number_is_contact_everywhere(bin_scenario):
     q = bin_scenario.endpoints("panda_arm", 0)[0]
     assert checker.is_valid(q)
     rot, pos = np.empty((geo.jt.shape[0], 3, 3)), np.empty((geo.jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
+    world = np.empty((bd.shape[0], kernel.WORLD_COLUMNS))
     assert not kernel.is_free(broken, q, rot, pos, world)
     free, _ = kernel.certify_segment(broken, q, q + 0.01, 1e-4, 1000, 0)
     assert not free
@@ -351,7 +351,11 @@ def test_a_mesh_replay_asks_coal_for_every_pair_the_kernel_cannot_bound():
     )
     geo = tables.geo
     n_pairs, joints = geo.pr.shape[0], geo.jt.shape[0]
-    scratch = (np.empty((joints, 3, 3)), np.empty((joints, 3)), np.empty((geo.bd.shape[0], 6)))
+    scratch = (
+        np.empty((joints, 3, 3)),
+        np.empty((joints, 3)),
+        np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS)),
+    )
     bounds, rows = np.empty(n_pairs), np.empty(n_pairs, dtype=np.int64)
     q = robot.neutral().copy()
     count, rest = _candidates(geo, q, 0.05, *scratch, bounds, rows)

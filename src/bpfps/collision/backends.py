@@ -65,7 +65,7 @@ class _KernelTables:
         self.class_internal = tables.class_internal
         self._rot = np.empty((geo.jt.shape[0], 3, 3))
         self._pos = np.empty((geo.jt.shape[0], 3))
-        self._world = np.empty((geo.bd.shape[0], 6))
+        self._world = np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS))
         self._mask = np.ones(geo.cls.shape[0], dtype=np.bool_)
         self._out = np.empty(geo.cls.shape[0])
 
@@ -323,7 +323,7 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         else:
             self.inner = kernel.body_rows(inner[0])
             self.inner[~np.asarray(inner[1], dtype=bool), 2] = -math.inf
-        self._placed = np.empty((self.bd.shape[0], 6))
+        self._placed = np.empty((self.bd.shape[0], kernel.WORLD_COLUMNS))
         present = self.inner[:, 2] > -math.inf
         #: The pairs whose two bodies both have an inner body (the others never prove).
         self._inner_pairs = present[self.geo.pr[:, 0]] & present[self.geo.pr[:, 1]]

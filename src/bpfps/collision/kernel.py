@@ -1,11 +1,12 @@
 """A compiled (numba) kinematics + distance kernel for revolute/prismatic trees of capsules.
 
 What it covers: a Pinocchio model whose joints are revolute (any fixed axis) or prismatic,
-bodies that are Coal capsules or spheres (moving or fixed) and fixed boxes. For such a scene
+bodies that are Coal capsules, spheres and boxes (moving or fixed), and cylinders as the
+capsules that contain them. For such a scene
 one call does forward kinematics and every pair's distance (VAMP's "fkcc"), and the
 certified march of :mod:`bpfps.collision.march` runs whole edges inside compiled code.
 Coal stays the reference: the tests compare every pair distance against Coal to 1e-9 m,
-and anything the kernel does not cover (meshes, cylinders, moving boxes, other joints)
+and anything the kernel does not cover (meshes, other joints)
 raises :class:`KernelUnsupported` so that the caller falls back to Coal.
 
 Data layout (plain arrays, so that a call passes few arguments):
@@ -17,7 +18,12 @@ Data layout (plain arrays, so that a call passes few arguments):
 * ``bd`` (B, 18) float64, one row per body: ``[joint, kind, radius, p0(3), p1(3), R(9)]``.
   ``kind`` 0: a segment swept by ``radius`` (capsule; a sphere has p0 = p1), with ``p0, p1``
   in the frame of joint row ``joint`` (-1: world, fixed) and half its length in column 9;
-  ``kind`` 1: a fixed box with centre ``p0``, half sides ``p1`` and rotation ``R`` (world).
+  ``kind`` 1: a fixed box with centre ``p0``, half sides ``p1`` and rotation ``R`` (world);
+  ``kind`` 2: a moving box, the same in the frame of joint row ``joint``.
+* ``world`` (B, :data:`WORLD_COLUMNS`) float64, the bodies as placed at one configuration
+  (:func:`place_bodies`): a segment's world ends in columns 0-5; a box's world centre, half
+  sides and rotation in columns 3-17, the layout of its ``bd`` row, so that the box
+  distances read a box from ``world`` as they would from ``bd``.
 * ``pr`` (P, 2) int64 body rows of each checked pair; ``margin`` is subtracted from every
   distance, so the kernel reports clearances.
 """
@@ -115,8 +121,8 @@ def body_rows(geometry_model: pin.GeometryModel) -> np.ndarray:
             bd[i, 3:6] = placement.translation - tip
             bd[i, 6:9] = placement.translation + tip
             bd[i, 9] = half  # the ball about the segment's middle: radius half + radius
-        elif isinstance(shape, coal.Box) and g.parentJoint == 0:
-            bd[i, 1] = 1
+        elif isinstance(shape, coal.Box):  # fixed (kind 1) or moving with its joint (2)
+            bd[i, 1] = 1 if g.parentJoint == 0 else 2
             bd[i, 3:6] = placement.translation
             bd[i, 6:9] = shape.halfSide
             bd[i, 9:18] = placement.rotation.ravel()
@@ -203,38 +209,83 @@ def forward(jt, q, rot, pos):  # pragma: no cover - compiled
             rot[j, r, 2] = x * m02 + y * m12 + z * m22
 
 
+#: Columns of a ``world`` array (module docstring): a box's placed row is its ``bd`` row's
+#: columns 3-17.
+WORLD_COLUMNS = 18
+
+
+@nb.njit(cache=True)
+def _narrow_world():  # pragma: no cover - compiled
+    raise ValueError("world must have WORLD_COLUMNS (18) columns")
+
+
 @nb.njit(cache=True, inline="always")
 def place_bodies(bd, rot, pos, world):  # pragma: no cover - compiled
-    """World segment ends ``world[i] = (p0, p1)`` of every moving segment body.
+    """Every body as placed at the configuration of the last :func:`forward` (module
+    docstring: ``world``), a world too narrow for a box raising ValueError.
 
     :func:`place_body` written out over the bodies: called in this loop it made the PUMA's
     whole plan ≈ 40 % slower (numba's call cost, see :func:`pair_distances`)."""
+    if world.shape[1] < WORLD_COLUMNS or world.shape[0] < bd.shape[0]:
+        _narrow_world()
     for i in range(bd.shape[0]):
         j = int(bd[i, 0])
-        if j < 0 or bd[i, 1] != 0.0:
+        kind = bd[i, 1]
+        if kind == 0.0 and j >= 0:
+            for e in range(2):
+                x, y, z = bd[i, 3 + 3 * e], bd[i, 4 + 3 * e], bd[i, 5 + 3 * e]
+                for r in range(3):
+                    world[i, 3 * e + r] = (
+                        pos[j, r] + rot[j, r, 0] * x + rot[j, r, 1] * y + rot[j, r, 2] * z
+                    )
+        elif kind == 2.0:
+            _place_box(bd, rot, pos, world, i, j)
+        elif kind == 0.0:  # a fixed segment: its ends as given
             for k in range(6):
                 world[i, k] = bd[i, 3 + k]
-            continue
+        else:  # a fixed box: its row as given
+            for k in range(3, WORLD_COLUMNS):
+                world[i, k] = bd[i, k]
+
+
+@nb.njit(cache=True, inline="always")
+def _place_box(bd, rot, pos, world, i, j):  # pragma: no cover - compiled
+    """``world[i, 3:18]``: box ``i`` (kind 2, on joint row ``j``) placed: its centre, half
+    sides and rotation (row-major) in the world."""
+    x, y, z = bd[i, 3], bd[i, 4], bd[i, 5]
+    for r in range(3):
+        world[i, 3 + r] = pos[j, r] + rot[j, r, 0] * x + rot[j, r, 1] * y + rot[j, r, 2] * z
+        world[i, 6 + r] = bd[i, 6 + r]
+        for c in range(3):
+            world[i, 9 + 3 * r + c] = (
+                rot[j, r, 0] * bd[i, 9 + c]
+                + rot[j, r, 1] * bd[i, 12 + c]
+                + rot[j, r, 2] * bd[i, 15 + c]
+            )
+
+
+@nb.njit(cache=True, inline="always")
+def place_body(bd, rot, pos, world, i):  # pragma: no cover - compiled
+    """``world[i]`` of body ``i`` alone (see :func:`place_bodies`)."""
+    if world.shape[1] < WORLD_COLUMNS:
+        _narrow_world()
+    j = int(bd[i, 0])
+    kind = bd[i, 1]
+    if kind == 0.0 and j >= 0:
         for e in range(2):
             x, y, z = bd[i, 3 + 3 * e], bd[i, 4 + 3 * e], bd[i, 5 + 3 * e]
             for r in range(3):
                 world[i, 3 * e + r] = (
                     pos[j, r] + rot[j, r, 0] * x + rot[j, r, 1] * y + rot[j, r, 2] * z
                 )
-
-
-@nb.njit(cache=True, inline="always")
-def place_body(bd, rot, pos, world, i):  # pragma: no cover - compiled
-    """``world[i]`` of body ``i`` alone (see :func:`place_bodies`)."""
-    j = int(bd[i, 0])
-    if j < 0 or bd[i, 1] != 0.0:
+    elif kind == 2.0:
+        _place_box(bd, rot, pos, world, i, j)
+    elif kind == 0.0:
         for k in range(6):
             world[i, k] = bd[i, 3 + k]
-        return
-    for e in range(2):
-        x, y, z = bd[i, 3 + 3 * e], bd[i, 4 + 3 * e], bd[i, 5 + 3 * e]
-        for r in range(3):
-            world[i, 3 * e + r] = pos[j, r] + rot[j, r, 0] * x + rot[j, r, 1] * y + rot[j, r, 2] * z
+    else:
+        for k in range(3, WORLD_COLUMNS):
+            world[i, k] = bd[i, k]
 
 
 # --------------------------------------------------------------------------- distances
@@ -298,7 +349,8 @@ def _slope(p0, d0, h0, p1, d1, h1, p2, d2, h2, t):  # pragma: no cover - compile
 
 @nb.njit(cache=True, inline="always")
 def point_box(x, y, z, bd, k):  # pragma: no cover - compiled
-    """Distance between the point (x, y, z) and box ``bd[k]`` (0 inside)."""
+    """Distance between the point (x, y, z) and box ``bd[k]`` (0 inside): ``bd`` a box row
+    in the world, of ``bd`` itself (a fixed box) or of ``world`` (any box as placed)."""
     ex, ey, ez = x - bd[k, 3], y - bd[k, 4], z - bd[k, 5]
     gap = 0.0
     for c in range(3):
@@ -311,7 +363,8 @@ def point_box(x, y, z, bd, k):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
-    """Distance between segment [a, b] and box ``bd[k]`` (0 when they meet).
+    """Distance between segment [a, b] and box ``bd[k]`` (0 when they meet; ``bd`` as in
+    :func:`point_box`).
 
     In the box frame the squared distance f(t) of the point a + t(b − a) to the box is
     convex and piecewise quadratic, so f' is piecewise linear and non-decreasing with kinks
@@ -360,33 +413,30 @@ def segment_box(ax, ay, az, bx, by, bz, bd, k):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def box_box(bd, a, b):  # pragma: no cover - compiled
-    """Distance between boxes ``bd[a]`` and ``bd[b]`` (0 when they meet): the least of
-    every edge of each against the other (:func:`segment_box`). Two convex polyhedra that
-    meet have an edge of one meeting the other, and two that do not have a closest pair
-    with a point on an edge of one of them, so the least is the distance."""
+    """Distance between boxes ``bd[a]`` and ``bd[b]`` (0 when they meet; rows as in
+    :func:`point_box`): the least of every edge of each against the other
+    (:func:`segment_box`). Two convex polyhedra that meet have an edge of one meeting the
+    other, and two that do not have a closest pair with a point on an edge of one of them,
+    so the least is the distance."""
     best = math.inf
     for first in range(2):
         k, o = (a, b) if first == 0 else (b, a)
         for e in range(3):  # the edges along axis e: the other two half sides signed
             u, v = (e + 1) % 3, (e + 2) % 3
-            for su in (-1.0, 1.0):
-                for sv in (-1.0, 1.0):
-                    ends = np.empty(6)
-                    for end in range(2):
-                        local = np.zeros(3)
-                        local[e] = (1.0 if end == 1 else -1.0) * bd[k, 6 + e]
-                        local[u] = su * bd[k, 6 + u]
-                        local[v] = sv * bd[k, 6 + v]
-                        for r in range(3):
-                            ends[3 * end + r] = (
-                                bd[k, 3 + r]
-                                + bd[k, 9 + 3 * r] * local[0]
-                                + bd[k, 10 + 3 * r] * local[1]
-                                + bd[k, 11 + 3 * r] * local[2]
-                            )
-                    d = segment_box(ends[0], ends[1], ends[2], ends[3], ends[4], ends[5], bd, o)
-                    if not d >= best:  # smaller, or not a number: kept
-                        best = d
+            for corner in range(4):
+                su = -1.0 if corner < 2 else 1.0
+                sv = -1.0 if corner % 2 == 0 else 1.0
+                # the edge's middle and half its length along the box's column e
+                mx, my, mz = bd[k, 3], bd[k, 4], bd[k, 5]
+                mx += bd[k, 9 + u] * su * bd[k, 6 + u] + bd[k, 9 + v] * sv * bd[k, 6 + v]
+                my += bd[k, 12 + u] * su * bd[k, 6 + u] + bd[k, 12 + v] * sv * bd[k, 6 + v]
+                mz += bd[k, 15 + u] * su * bd[k, 6 + u] + bd[k, 15 + v] * sv * bd[k, 6 + v]
+                hx = bd[k, 9 + e] * bd[k, 6 + e]
+                hy = bd[k, 12 + e] * bd[k, 6 + e]
+                hz = bd[k, 15 + e] * bd[k, 6 + e]
+                d = segment_box(mx - hx, my - hy, mz - hz, mx + hx, my + hy, mz + hz, bd, o)
+                if not d >= best:  # smaller, or not a number: kept
+                    best = d
     return best
 
 
@@ -501,19 +551,21 @@ def trivial_classes(pr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def ball_gap(bd, world, a, b):  # pragma: no cover - compiled
     """A lower bound (m) on the distance of bodies a and b: the distance of a ball around
     each (about a segment's middle; a box is taken as it is)."""
-    if bd[a, 1] == 1.0 and bd[b, 1] == 1.0:  # two boxes: their bounding balls
-        dx, dy, dz = bd[a, 3] - bd[b, 3], bd[a, 4] - bd[b, 4], bd[a, 5] - bd[b, 5]
-        ra = math.sqrt(bd[a, 6] ** 2 + bd[a, 7] ** 2 + bd[a, 8] ** 2)
-        rb = math.sqrt(bd[b, 6] ** 2 + bd[b, 7] ** 2 + bd[b, 8] ** 2)
+    if bd[a, 1] != 0.0 and bd[b, 1] != 0.0:  # two boxes: their bounding balls
+        dx = world[a, 3] - world[b, 3]
+        dy = world[a, 4] - world[b, 4]
+        dz = world[a, 5] - world[b, 5]
+        ra = math.sqrt(world[a, 6] ** 2 + world[a, 7] ** 2 + world[a, 8] ** 2)
+        rb = math.sqrt(world[b, 6] ** 2 + world[b, 7] ** 2 + world[b, 8] ** 2)
         return finite_distance(math.sqrt(dx * dx + dy * dy + dz * dz) - ra - rb)
-    if bd[a, 1] == 1.0:  # a box first: swap so that the segment comes first
+    if bd[a, 1] != 0.0:  # a box first: swap so that the segment comes first
         a, b = b, a
     ball = bd[a, 9] + bd[a, 2]
     ax = 0.5 * (world[a, 0] + world[a, 3])
     ay = 0.5 * (world[a, 1] + world[a, 4])
     az = 0.5 * (world[a, 2] + world[a, 5])
-    if bd[b, 1] == 1.0:
-        return finite_distance(point_box(ax, ay, az, bd, b) - ball)
+    if bd[b, 1] != 0.0:
+        return finite_distance(point_box(ax, ay, az, world, b) - ball)
     bx = 0.5 * (world[b, 0] + world[b, 3]) - ax
     by = 0.5 * (world[b, 1] + world[b, 4]) - ay
     bz = 0.5 * (world[b, 2] + world[b, 5]) - az
@@ -531,13 +583,13 @@ def finite_distance(dist):  # pragma: no cover - compiled
 def body_distance(bd, world, a, b):  # pragma: no cover - compiled
     """The distance of bodies a and b as placed (negative radii sum when they overlap;
     0 for two boxes that meet)."""
-    if bd[a, 1] == 1.0 and bd[b, 1] == 1.0:  # two fixed boxes (a fixed robot body's)
-        return finite_distance(box_box(bd, a, b))
-    if bd[a, 1] == 1.0:
+    if bd[a, 1] != 0.0 and bd[b, 1] != 0.0:  # two boxes
+        return finite_distance(box_box(world, a, b))
+    if bd[a, 1] != 0.0:
         a, b = b, a
-    if bd[b, 1] == 1.0:
+    if bd[b, 1] != 0.0:
         dist = segment_box(
-            world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], bd, b
+            world[a, 0], world[a, 1], world[a, 2], world[a, 3], world[a, 4], world[a, 5], world, b
         )
         return finite_distance(dist - bd[a, 2])
     if bd[a, 9] == 0.0 and bd[b, 9] == 0.0:  # two spheres
@@ -685,9 +737,9 @@ def _balls(bd, world, balls, moving_only):  # pragma: no cover - compiled
     for b in range(bd.shape[0]):
         if moving_only and bd[b, 0] < 0.0:
             continue
-        if bd[b, 1] == 1.0:
-            hx, hy, hz = bd[b, 6], bd[b, 7], bd[b, 8]
-            balls[b, 0], balls[b, 1], balls[b, 2] = bd[b, 3], bd[b, 4], bd[b, 5]
+        if bd[b, 1] != 0.0:
+            hx, hy, hz = world[b, 6], world[b, 7], world[b, 8]
+            balls[b, 0], balls[b, 1], balls[b, 2] = world[b, 3], world[b, 4], world[b, 5]
             balls[b, 3] = math.sqrt(hx * hx + hy * hy + hz * hz)
             continue
         for r in range(3):
@@ -799,7 +851,7 @@ def replay_min_clearance(geo, qs, rate, stride):  # pragma: no cover - compiled
     n = qs.shape[0]
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((geo.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], WORLD_COLUMNS))
     balls = np.empty((geo.bd.shape[0], 4))
     values = np.empty(n)
     which = np.empty(n, dtype=np.int64)
@@ -849,7 +901,7 @@ def pair_minima(geo, qs):  # pragma: no cover - compiled
     bd, pr = geo.bd, geo.pr
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
+    world = np.empty((bd.shape[0], WORLD_COLUMNS))
     low = np.full(pr.shape[0], math.inf)
     for m in range(qs.shape[0]):
         forward(geo.jt, qs[m], rot, pos)
@@ -958,13 +1010,17 @@ def levers(jt, bd, reach, rot, pos, world, delta, lever, rows, n):  # pragma: no
                 lever[b, nq] += delta[c]
                 continue
             far = 0.0
-            for e in range(2):
-                vx = world[b, 3 * e] - ox
-                vy = world[b, 3 * e + 1] - oy
-                vz = world[b, 3 * e + 2] - oz
+            box = bd[b, 1] != 0.0  # its centre, and the half diagonal as its radius
+            first = 3 if box else 0  # a segment's two ends, or a box's centre
+            for e in range(1 if box else 2):
+                vx = world[b, first + 3 * e] - ox
+                vy = world[b, first + 3 * e + 1] - oy
+                vz = world[b, first + 3 * e + 2] - oz
                 along = vx * ux + vy * uy + vz * uz
                 perp2 = vx * vx + vy * vy + vz * vz - along * along
                 far = max(far, math.sqrt(max(perp2, 0.0)))
+            if box:
+                far += math.sqrt(world[b, 6] ** 2 + world[b, 7] ** 2 + world[b, 8] ** 2)
             lever[b, c] = far + bd[b, 2]
             lever[b, nq] += delta[c] * lever[b, c]
 
@@ -1228,7 +1284,7 @@ def segment_context(geo, a, b):  # pragma: no cover - compiled
         np.empty(nq),
         np.empty((geo.jt.shape[0], 3, 3)),
         np.empty((geo.jt.shape[0], 3)),
-        np.empty((n_bodies, 6)),
+        np.empty((n_bodies, WORLD_COLUMNS)),
         delta,
         rates,
         growth,
@@ -1419,7 +1475,7 @@ def _spacetime_context(
         np.empty(nq),
         np.empty((jt.shape[0], 3, 3)),
         np.empty((jt.shape[0], 3)),
-        np.empty((n_bodies, 6)),
+        np.empty((n_bodies, WORLD_COLUMNS)),
         delta,
         rates,
         growth,
@@ -1460,7 +1516,7 @@ def clearances_at(geo, q, out):  # pragma: no cover - compiled
     """Every class's clearance at ``q`` (a fresh work set; for occasional queries)."""
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((geo.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], WORLD_COLUMNS))
     mask = np.ones(geo.cls.shape[0], dtype=np.bool_)
     class_clearances(geo, q, mask, out, rot, pos, world)
 
@@ -1477,7 +1533,7 @@ def is_free_at(jt, bd, pr, cls, bound, coef, owner, reach, margin, q):  # pragma
     geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
     rot = np.empty((jt.shape[0], 3, 3))
     pos = np.empty((jt.shape[0], 3))
-    world = np.empty((bd.shape[0], 6))
+    world = np.empty((bd.shape[0], WORLD_COLUMNS))
     return is_free(geo, q, rot, pos, world)
 
 

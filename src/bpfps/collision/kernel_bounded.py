@@ -361,7 +361,7 @@ def _bounded_context(geo, a, b, token, exact_below, least, inner, hulls):  # pra
         np.empty(n),
         least,
         inner,
-        np.empty((inner.shape[0], 6)),
+        np.empty((inner.shape[0], kernel.WORLD_COLUMNS)),
         hulls,
     )
 

@@ -491,7 +491,7 @@ def _bounded_min_clearance(
     order = np.empty(n_pairs, dtype=np.int64)
     rot = np.empty((geo.jt.shape[0], 3, 3))
     pos = np.empty((geo.jt.shape[0], 3))
-    world = np.empty((geo.bd.shape[0], 6))
+    world = np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS))
     fixed: dict[int, float] = {}  # Coal's distance of a pair no joint moves, once
     still_rows = set(still.tolist())
     kept = min(NEAR_PAIRS_KEPT, n_pairs)
