@@ -487,7 +487,8 @@ class KernelGeometry(NamedTuple):
 
 
 class Segment(NamedTuple):
-    """The march's context for the straight motion a → b (scratch and bounds; ``rows`` and
+    """The march's context for the straight motion a → b (scratch and bounds; ``rates`` and
+    ``growth`` filled on first use, ``ready`` says so: :func:`ensure_bounds`; ``rows`` and
     ``seen``: the body rows whose levers a query needs, see :func:`needed_rows`)."""
 
     geo: KernelGeometry
@@ -500,6 +501,7 @@ class Segment(NamedTuple):
     delta: np.ndarray
     rates: np.ndarray
     growth: np.ndarray
+    ready: np.ndarray
     lever: np.ndarray
     terms: np.ndarray
     rows: np.ndarray
@@ -519,6 +521,7 @@ class SpaceTime(NamedTuple):
     delta: np.ndarray
     rates: np.ndarray
     growth: np.ndarray
+    ready: np.ndarray
     lever: np.ndarray
     terms: np.ndarray
     rows: np.ndarray
@@ -988,14 +991,17 @@ RATE_INFLATION = 1e-6
 def levers(jt, bd, reach, rot, pos, world, delta, lever, rows, n):  # pragma: no cover
     """``lever[b, c]``: the largest distance (m) of body b from the axis of the joint with
     configuration column c, at the configuration of the last :func:`forward` (1 for a
-    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint), and
-    only for the body rows ``rows[:n]`` (the others keep what they had).
+    prismatic joint). Only where ``reach[b, c] > 0`` (the body moves with that joint) and
+    ``delta[c] > 0`` (the motion moves the joint: every use multiplies by it), and only for
+    the body rows ``rows[:n]`` (the others keep what they had).
     The last column, ``lever[b, nq]``, is the body's sum ``Σ_c delta[c]·lever[b, c]``."""
     nq = delta.shape[0]
     for k in range(n):
         lever[rows[k], nq] = 0.0
     for j in range(jt.shape[0]):
         c = int(jt[j, 2])
+        if delta[c] == 0.0:  # a joint the motion does not move: its levers count for nothing
+            continue
         prismatic = jt[j, 0] == 1.0
         ux = rot[j, 0, 0] * jt[j, 3] + rot[j, 0, 1] * jt[j, 4] + rot[j, 0, 2] * jt[j, 5]
         uy = rot[j, 1, 0] * jt[j, 3] + rot[j, 1, 1] * jt[j, 4] + rot[j, 1, 2] * jt[j, 5]
@@ -1045,7 +1051,7 @@ def needed_rows(bound, mask, seen, rows):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def _radii(
-    geo, q, rot, pos, world, delta, rates, growth, lever, terms, rows, seen, mask, d, r
+    geo, q, rot, pos, world, delta, rates, growth, ready, lever, terms, rows, seen, mask, d, r
 ):  # pragma: no cover
     """Clearance ``d`` and proven radius ``r`` of every masked class at configuration ``q``.
 
@@ -1062,13 +1068,16 @@ def _radii(
 
     A class within the margin (clearance <= 0, or not a number) ends the query: the march
     refuses on it whatever the others measure, so their entries are left as they were.
-    Returns its row (−1 when every masked class was measured).
+    Returns its row (−1 when every masked class was measured). The rates and growth are
+    computed on the first query that gets this far (``ready``, see :func:`bounds_into`):
+    most refused motions end at their first query, which needs neither.
     """
     forward(geo.jt, q, rot, pos)
     place_bodies(geo.bd, rot, pos, world)
     hit = class_distances(geo, world, mask, d, 0.0, 0, COARSE_M)
     if hit >= 0:
         return hit
+    ensure_bounds(geo, delta, rates, growth, ready)
     n = needed_rows(geo.bound, mask, seen, rows)
     levers(geo.jt, geo.bd, geo.reach, rot, pos, world, delta, lever, rows, n)
     pair_radii(geo.bound, delta, rates, geo.owner, growth, lever, terms, mask, d, r)
@@ -1139,6 +1148,7 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         ctx.delta,
         ctx.rates,
         ctx.growth,
+        ctx.ready,
         ctx.lever,
         ctx.terms,
         ctx.rows,
@@ -1149,12 +1159,22 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     )
 
 
+@nb.njit(cache=True, inline="always")
+def _open_contact(geo, q, rot, pos, world, mask):  # pragma: no cover - compiled
+    """True when some class of ``mask`` (those the march has not proven free over the whole
+    segment: no other can be in contact on it) is within the margin at ``q``, or not a
+    number (fails closed); the first such class ends the check."""
+    forward(geo.jt, q, rot, pos)
+    place_bodies(geo.bd, rot, pos, world)
+    return class_distances(geo, world, mask, np.empty(0), 0.0, 0, 0.0) >= 0
+
+
 @nb.njit(cache=True)
-def _segment_probe(ctx, s):  # pragma: no cover - compiled
+def _segment_probe(ctx, s, mask):  # pragma: no cover - compiled
     a, b, q = ctx.a, ctx.b, ctx.q
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    return not is_free(ctx.geo, q, ctx.rot, ctx.pos, ctx.world)
+    return _open_contact(ctx.geo, q, ctx.rot, ctx.pos, ctx.world, mask)
 
 
 def context_of(ctx, kind) -> bool:
@@ -1172,11 +1192,11 @@ def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
 
 
 @overload(march.probe, jit_options={"cache": True})
-def _probe_overload(ctx, s):  # pragma: no cover - compiled
+def _probe_overload(ctx, s, mask):  # pragma: no cover - compiled
     if context_of(ctx, Segment):
-        return lambda ctx, s: _segment_probe(ctx, s)
+        return lambda ctx, s, mask: _segment_probe(ctx, s, mask)
     if context_of(ctx, SpaceTime):
-        return lambda ctx, s: _spacetime_probe(ctx, s)
+        return lambda ctx, s, mask: _spacetime_probe(ctx, s, mask)
     return None
 
 
@@ -1239,13 +1259,21 @@ _certify = nb.njit(cache=True)(march.certify)
 _advance = nb.njit(cache=True)(march.advance)
 
 
+@nb.njit(cache=True, inline="always")
+def ensure_bounds(geo, delta, rates, growth, ready):  # pragma: no cover - compiled
+    """:func:`bounds_into` a context's ``rates`` and ``growth`` unless ``ready[0]``."""
+    if not ready[0]:
+        bounds_into(geo.jt, geo.bd, geo.bound, geo.coef, geo.owner, geo.reach, delta, rates, growth)
+        ready[0] = True
+
+
 @nb.njit(cache=True)
-def _bounds(jt, bd, pr, coef, owner, reach, delta):  # pragma: no cover - compiled
-    """Per-pair static rates and per-body lever growth for parameter speeds ``delta``
-    (``growth[b, nq]``: the body's sum ``Σ_c delta[c]·growth[b, c]``)."""
+def bounds_into(jt, bd, pr, coef, owner, reach, delta, rates, growth):  # pragma: no cover
+    """Per-pair static rates ``rates`` and per-body lever growth ``growth`` for parameter
+    speeds ``delta`` (``growth[b, nq]``: the body's sum ``Σ_c delta[c]·growth[b, c]``)."""
     nq = delta.shape[0]
     # growth[b, col(j)] = Σ over joints k below j (later rows of b's chain) of delta_k·reach
-    growth = np.zeros((bd.shape[0], nq + 1))
+    growth[:, :] = 0.0
     moves = np.zeros(bd.shape[0])  # Σ_c delta[c]·reach[b, c]
     for body in range(bd.shape[0]):
         below = 0.0
@@ -1256,7 +1284,6 @@ def _bounds(jt, bd, pr, coef, owner, reach, delta):  # pragma: no cover - compil
                 growth[body, nq] += delta[c] * below
                 below += delta[c] * reach[body, c]
         moves[body] = below
-    rates = np.empty(pr.shape[0])
     for p in range(pr.shape[0]):
         if owner[p, nq] != 0:  # coef[p] is the two bodies' reach
             acc = moves[pr[p, 0]] + moves[pr[p, 1]]
@@ -1265,7 +1292,6 @@ def _bounds(jt, bd, pr, coef, owner, reach, delta):  # pragma: no cover - compil
             for c in range(nq):
                 acc += coef[p, c] * delta[c]
         rates[p] = acc * (1.0 + RATE_INFLATION)
-    return rates, growth
 
 
 @nb.njit(cache=True)
@@ -1275,7 +1301,6 @@ def segment_context(geo, a, b):  # pragma: no cover - compiled
     delta = np.empty(nq)
     for c in range(nq):
         delta[c] = abs(b[c] - a[c])
-    rates, growth = _bounds(geo.jt, geo.bd, geo.bound, geo.coef, geo.owner, geo.reach, delta)
     n_bodies = geo.bd.shape[0]
     return Segment(
         geo,
@@ -1286,8 +1311,9 @@ def segment_context(geo, a, b):  # pragma: no cover - compiled
         np.empty((geo.jt.shape[0], 3)),
         np.empty((n_bodies, WORLD_COLUMNS)),
         delta,
-        rates,
-        growth,
+        np.empty(geo.cls.shape[0]),
+        np.empty((n_bodies, nq + 1)),
+        np.zeros(1, dtype=np.bool_),  # rates and growth not computed yet
         np.zeros((n_bodies, nq + 1)),
         np.empty((geo.cls.shape[0], 2)),
         np.empty(n_bodies, dtype=np.int64),
@@ -1433,6 +1459,7 @@ def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
         ctx.delta,
         ctx.rates,
         ctx.growth,
+        ctx.ready,
         ctx.lever,
         ctx.terms,
         ctx.rows,
@@ -1444,9 +1471,9 @@ def _spacetime_query(ctx, u, mask, d, r):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _spacetime_probe(ctx, u):  # pragma: no cover - compiled
+def _spacetime_probe(ctx, u, mask):  # pragma: no cover - compiled
     _spacetime_config(ctx, u)
-    return not is_free(ctx.geo, ctx.q, ctx.rot, ctx.pos, ctx.world)
+    return _open_contact(ctx.geo, ctx.q, ctx.rot, ctx.pos, ctx.world, mask)
 
 
 @nb.njit(cache=True)
@@ -1468,7 +1495,6 @@ def _spacetime_context(
     trajectory_speed(ta, tb, t0, dt, line, v0, pa, deltas, speed)
     for k in range(theirs.shape[0]):
         delta[theirs[k]] = speed[k] * window
-    rates, growth = _bounds(jt, geo.bd, geo.bound, geo.coef, geo.owner, geo.reach, delta)
     n_bodies = geo.bd.shape[0]
     return SpaceTime(
         geo,
@@ -1477,8 +1503,9 @@ def _spacetime_context(
         np.empty((jt.shape[0], 3)),
         np.empty((n_bodies, WORLD_COLUMNS)),
         delta,
-        rates,
-        growth,
+        np.empty(geo.cls.shape[0]),
+        np.empty((n_bodies, nq + 1)),
+        np.zeros(1, dtype=np.bool_),
         np.zeros((n_bodies, nq + 1)),
         np.empty((geo.cls.shape[0], 2)),
         np.empty(n_bodies, dtype=np.int64),

@@ -51,7 +51,6 @@ class Bounded(NamedTuple):
     seg: kernel.Segment
     token: int
     exact_below: float
-    everything: np.ndarray
     out: np.ndarray
     least: float
     inner: np.ndarray
@@ -105,6 +104,7 @@ def _bounded_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
     kernel.place_bodies(bd, rot, pos, world)
     if _inner_contact(bd, world, pr, margin, mask, d, rot, pos, ctx.inner, ctx.placed) >= 0:
         return  # d holds the contact's inner clearance: the march refuses here
+    kernel.ensure_bounds(geo, seg.delta, seg.rates, seg.growth, seg.ready)
     n = kernel.needed_rows(pr, mask, seg.seen, seg.rows)
     kernel.levers(geo.jt, bd, geo.reach, rot, pos, world, seg.delta, seg.lever, seg.rows, n)
     below = ctx.exact_below
@@ -259,7 +259,8 @@ def _exact_rows(ctx, rows, d, r):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _bounded_probe(ctx, s):  # pragma: no cover - compiled
+def _bounded_probe(ctx, s, mask):  # pragma: no cover - compiled
+    # the pairs of ``mask`` alone: the others are proven free over the whole segment
     seg = ctx.seg
     q, a, b = seg.q, seg.a, seg.b
     for k in range(q.shape[0]):
@@ -274,7 +275,7 @@ def _bounded_probe(ctx, s):  # pragma: no cover - compiled
         seg.rot,
         seg.pos,
         seg.world,
-        ctx.everything,
+        mask,
         ctx.out,
         ctx.inner,
         ctx.placed,
@@ -344,9 +345,9 @@ def _query_overload(ctx, s, mask, d, r):  # pragma: no cover - compiled
 
 
 @overload(march.probe, jit_options={"cache": True})
-def _probe_overload(ctx, s):  # pragma: no cover - compiled
+def _probe_overload(ctx, s, mask):  # pragma: no cover - compiled
     if kernel.context_of(ctx, Bounded):
-        return lambda ctx, s: _bounded_probe(ctx, s)
+        return lambda ctx, s, mask: _bounded_probe(ctx, s, mask)
     return None
 
 
@@ -357,7 +358,6 @@ def _bounded_context(geo, a, b, token, exact_below, least, inner, hulls):  # pra
         kernel.segment_context(geo, a, b),
         token,
         exact_below,
-        np.ones(n, dtype=np.bool_),
         np.empty(n),
         least,
         inner,

@@ -18,8 +18,10 @@ one source serves both back-ends:
 
 * :func:`query` ``(ctx, s, mask, d, r)`` writes the clearance (m) and the proven radius
   (in s) of every class ``c`` with ``mask[c]`` at parameter s into ``d[c]`` and ``r[c]``;
-* :func:`probe` ``(ctx, s)`` is True when the configuration at s is in collision (distance
-  within the margin for some pair): such a configuration proves the segment is not free.
+* :func:`probe` ``(ctx, s, mask)`` is True when the configuration at s is in collision
+  (distance within the margin for some pair): such a configuration proves the segment is
+  not free. ``mask`` holds the classes not yet proven free over the whole segment: a probe
+  may look at those alone (the others cannot be in contact anywhere on it), or at all.
 
 In plain Python they call the context's own ``query``/``probe`` methods (the Coal back-end).
 The kernel (:mod:`bpfps.collision.kernel`) overloads them for its tuple contexts and
@@ -49,8 +51,9 @@ def query(ctx, s, mask, d, r):
     ctx.query(s, mask, d, r)
 
 
-def probe(ctx, s):
-    """True when the configuration at s is in collision (plain Python: ``ctx.probe``)."""
+def probe(ctx, s, mask):
+    """True when the configuration at s is in collision (plain Python: ``ctx.probe``, which
+    looks at every class)."""
     return ctx.probe(s)
 
 
@@ -117,7 +120,7 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
                 if front_lo < t < front_hi:
                     tried += 1
                     used += 1
-                    if probe(ctx, t):
+                    if probe(ctx, t, mask):
                         return False, used, s_valid
             level *= 2
     # march from both ends in turn; when the proven radius shrinks fast, the segment is
@@ -169,7 +172,7 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
             front_lo, front_hi = _fronts(lo, hi, mask)
             if front_lo < t < front_hi:
                 used += 1
-                if probe(ctx, t):
+                if probe(ctx, t, mask):
                     return False, used, s_valid
         prev_s[side] = s
         prev_r[side] = radius
