@@ -119,6 +119,41 @@ def test_certified_segments_within_a_centimetre_of_contact_are_free(name, group)
     assert refused > 0  # near contact some are refused: the test reaches the edge
 
 
+def test_baxter_extensions_in_its_group_coordinates_equal_those_of_whole_configurations(
+    bookshelf,
+):
+    """Baxter's two-arm group is not in the model's joint order: its extensions place the
+    group's vectors in the configuration inside the compiled code. Each gives the state,
+    the flag and the query count of the same extension on whole configurations."""
+    _, _, fixed = bookshelf.endpoints("both_arms", 0)
+    checker = bookshelf.scene.checker("both_arms", fixed=fixed)
+    assert checker.backend.extends_groups and not np.array_equal(checker._idx, np.arange(14))
+    rng = np.random.default_rng(6)
+    g, kinds = checker.group, {"none": 0, "whole": 0, "part": 0}
+    for _ in range(300):
+        near = rng.uniform(g.lower, g.upper)
+        if not checker.is_valid(near):
+            continue
+        scale = 0.8 if rng.random() < 0.5 else 0.12  # beyond the step, or within it
+        toward = np.clip(near + rng.normal(scale=scale, size=14), g.lower, g.upper)
+        for certified in (False, True):
+            before = checker.queries
+            new, reached = checker.extend(near, toward, 1.0, True, certified)
+            used = checker.queries - before
+            before = checker.queries
+            whole_new, whole_reached = checker.motion.extend(
+                checker.full(near).copy(), checker.full(toward).copy(), 1.0, True, certified
+            )
+            assert checker.queries - before == used and reached == whole_reached
+            if new is None:
+                assert whole_new is None
+                kinds["none"] += 1
+            else:
+                np.testing.assert_array_equal(new, whole_new[checker._idx])
+                kinds["whole" if reached else "part"] += 1
+    assert min(kinds.values()) > 5, kinds
+
+
 def test_certified_baxter_segments_within_a_centimetre_of_contact_are_free(bookshelf):
     certified, refused = _near_segments(
         bookshelf, "both_arms", max(NEAR_SEGMENTS // 3, 20), np.random.default_rng(3)

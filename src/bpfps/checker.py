@@ -428,6 +428,8 @@ class GroupChecker:
         """One planner extension (see :meth:`CertifiedMotionValidator.extend`)."""
         if self._direct:
             return self.motion.extend(near, toward, length, forward, certified)
+        if self.backend.extends_groups:  # the compiled code places the group's vectors
+            return self.motion.extend(near, toward, length, forward, certified, self._idx, self._q)
         new, reached = self.motion.extend(
             self.full(near).copy(), self.full(toward).copy(), length, forward, certified
         )

@@ -89,10 +89,12 @@ class CoalBackend:
     name = "coal"
     #: What a back-end offers beyond the common queries is declared, never probed for: the
     #: kernel's joint tables (None: Pinocchio's kinematics), one compiled extension
-    #: (``extend``) and a lazy planner's sampled motion in one call (``sampled_motion``);
-    #: None where the back-end has no such call.
+    #: (``extend``; ``extends_groups``: of a group's vectors too, placed in the
+    #: configuration by the compiled code) and a lazy planner's sampled motion in one call
+    #: (``sampled_motion``); None where the back-end has no such call.
     jt: np.ndarray | None = None
     extend = None
+    extends_groups = False
     sampled_motion = None
     #: The bodies checked as the capsules that contain them (the kernel's cylinders).
     stand_ins: tuple[str, ...] = ()
@@ -602,6 +604,7 @@ class KernelBackend(_KernelTables):
 
     name = "kernel"
     sampled_motion = None  # its certified extension costs what sampled states would
+    extends_groups = True
 
     def __init__(
         self,
@@ -636,6 +639,7 @@ class KernelBackend(_KernelTables):
         self.certify(q, b, 1e-4, 4, 2)
         self.advance(q, b, 1e-4, 4, 2, 2, 0.02)
         self.extend(q, b, 0.5, True, 1e-4, 4, 0.2, 2, 0.02)
+        self.extend(q, b, 0.5, True, 1e-4, 4, 0.2, 2, 0.02, np.arange(q.size), q)
         path = np.stack([q, b])
         self.min_clearance_batch(path)
         kernel.batch_frames(self.jt, path, 0, np.eye(3), np.zeros(3))
@@ -702,9 +706,27 @@ class KernelBackend(_KernelTables):
         probe_resolution: float,
         max_steps: int,
         min_radius: float,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
     ) -> tuple[float, int, np.ndarray, bool]:
-        """:func:`bpfps.collision.kernel.extend_segment`: steer and certify in one call."""
-        return kernel.extend_from(
+        """:func:`bpfps.collision.kernel.extend_segment`: steer and certify in one call
+        (``near`` and ``toward`` a group's ``columns`` of the configuration, its other
+        values ``base``'s, and the target returned in the group's coordinates; None: whole
+        configurations)."""
+        if columns is None or base is None:
+            return kernel.extend_from(
+                *self.geo,
+                writable(near),
+                writable(toward),
+                float(length),
+                certified,
+                least,
+                max_queries,
+                probe_resolution,
+                max_steps,
+                min_radius,
+            )
+        return kernel.extend_group_from(
             *self.geo,
             writable(near),
             writable(toward),
@@ -715,6 +737,8 @@ class KernelBackend(_KernelTables):
             probe_resolution,
             max_steps,
             min_radius,
+            columns,
+            base,
         )
 
     def shorten(

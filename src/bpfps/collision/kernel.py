@@ -1642,6 +1642,57 @@ def extend_from(
 
 
 @nb.njit(cache=True)
+def extend_group_from(
+    jt,
+    bd,
+    pr,
+    cls,
+    bound,
+    coef,
+    owner,
+    reach,
+    margin,
+    near,
+    toward,
+    length,
+    certified,
+    least,
+    max_queries,
+    probe_resolution,
+    max_steps,
+    min_radius,
+    columns,
+    base,
+):  # pragma: no cover
+    """:func:`extend_from` of a group's vectors ``near`` and ``toward``: they are the
+    configuration's ``columns``, its other values ``base``'s, and the steered target comes
+    back in the group's coordinates (a group whose joints are not in the model's order:
+    Baxter's two arms; no copies in Python)."""
+    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
+    whole_near = base.copy()
+    whole_toward = base.copy()
+    for k in range(columns.shape[0]):
+        whole_near[columns[k]] = near[k]
+        whole_toward[columns[k]] = toward[k]
+    s, used, target, whole = extend_segment(
+        geo,
+        whole_near,
+        whole_toward,
+        length,
+        certified,
+        least,
+        max_queries,
+        probe_resolution,
+        max_steps,
+        min_radius,
+    )
+    out = np.empty(columns.shape[0])
+    for k in range(columns.shape[0]):
+        out[k] = target[columns[k]]
+    return s, used, out, whole
+
+
+@nb.njit(cache=True)
 def certify_spacetime_from(
     jt,
     bd,

@@ -165,10 +165,20 @@ class CertifiedMotionValidator:
         return float(s)
 
     def extend(
-        self, near: np.ndarray, toward: np.ndarray, length: float, forward: bool, certified: bool
+        self,
+        near: np.ndarray,
+        toward: np.ndarray,
+        length: float,
+        forward: bool,
+        certified: bool,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
     ) -> tuple[np.ndarray | None, bool]:
         """One planner extension: the state at most ``length`` from ``near`` toward
         ``toward`` (or, with ``certified``, as far along as is proven free), or None.
+        ``columns`` and ``base``: ``near`` and ``toward`` are those columns of the
+        configuration, its other values ``base``'s, and so is the state returned (only
+        where the back-end ``extends_groups``).
 
         Returns:
             (new state or None, whether it is ``toward`` itself). With ``near`` equal to
@@ -189,6 +199,8 @@ class CertifiedMotionValidator:
             self.probe_resolution,
             self.advance_steps,
             self.advance_min_fraction,
+            columns,
+            base,
         )
         self.counter.queries += used
         if s < 0.0:
