@@ -60,9 +60,9 @@ class SceneView(Protocol):
 
 Backend = Literal["auto", "kernel", "bounded", "coal"]
 """Which geometry back-end a checker uses: ``"auto"`` is the kernel where it covers the
-scene (capsules, spheres, fixed boxes; revolute/prismatic joints), else ``"bounded"`` (Coal's
-exact answers, with the kernel's distances between bounding capsules and boxes as lower
-bounds that spare most Coal calls), else ``"coal"`` (Coal alone)."""
+scene (capsules, spheres, boxes, cylinders as capsules; revolute/prismatic joints), else
+``"bounded"`` (Coal's exact answers, with the kernel's distances between bounding capsules
+and boxes as lower bounds that spare most Coal calls), else ``"coal"`` (Coal alone)."""
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ validators` are written against this interface; a new back-end is a new class he
   kinematics and every pair's distance in one compiled call, the march compiled around it
   with one class per pair (a tighter bound: each pair moves only with its own joints).
   It raises :class:`~bpfps.collision.kernel.KernelUnsupported` for geometry it does not
-  cover (meshes, cylinders, moving boxes) and for joints other than revolute/prismatic.
+  cover (meshes, cones, planes) and for joints other than revolute/prismatic (cylinders go
+  as the capsules that contain them, boxes fixed or moving as they are).
 """
 
 from __future__ import annotations
