@@ -714,33 +714,11 @@ class KernelBackend(_KernelTables):
         (``near`` and ``toward`` a group's ``columns`` of the configuration, its other
         values ``base``'s, and the target returned in the group's coordinates; None: whole
         configurations)."""
+        args = (writable(near), writable(toward), float(length), certified, least, max_queries)
+        steps = (probe_resolution, max_steps, min_radius)
         if columns is None or base is None:
-            return kernel.extend_from(
-                *self.geo,
-                writable(near),
-                writable(toward),
-                float(length),
-                certified,
-                least,
-                max_queries,
-                probe_resolution,
-                max_steps,
-                min_radius,
-            )
-        return kernel.extend_group_from(
-            *self.geo,
-            writable(near),
-            writable(toward),
-            float(length),
-            certified,
-            least,
-            max_queries,
-            probe_resolution,
-            max_steps,
-            min_radius,
-            columns,
-            base,
-        )
+            return kernel.extend_from(*self.geo, *args, *steps)
+        return kernel.extend_group_from(*self.geo, *args, *steps, columns, base)
 
     def shorten(
         self,
