@@ -34,6 +34,16 @@ def _cluttered(dual_arm, rng) -> Scene:
     return scene
 
 
+def _tight_coal_data(gm: pin.GeometryModel) -> pin.GeometryData:
+    """Geometry data whose distance requests run Coal's GJK to its tightest tolerance (the
+    reference for boxes)."""
+    gd = gm.createData()
+    for request in gd.distanceRequests:
+        request.gjk_tolerance = 1e-12
+        request.gjk_max_iterations = 1000
+    return gd
+
+
 def test_kernel_forward_kinematics_equals_pinocchio(dual_arm):
     km = kernel.kernel_model(dual_arm.model, dual_arm.collision_model)
     data = dual_arm.model.createData()
@@ -56,10 +66,7 @@ def test_kernel_pair_distances_equal_coal_to_1e_9_for_capsules_spheres_and_boxes
     model = dual_arm.model
     km = kernel.kernel_model(model, gm)
     pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
-    data, gd = model.createData(), gm.createData()
-    for request in gd.distanceRequests:  # Coal's GJK to its tightest tolerance (boxes)
-        request.gjk_tolerance = 1e-12
-        request.gjk_max_iterations = 1000
+    data, gd = model.createData(), _tight_coal_data(gm)
     rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
     world = np.empty((km.bd.shape[0], kernel.WORLD_COLUMNS))
     out, mask = np.empty(len(pairs)), np.ones(len(pairs), dtype=np.bool_)
@@ -109,10 +116,7 @@ def test_moving_boxes_are_measured_as_coal_measures_them(dual_arm):
         i for i, g in enumerate(gm.geometryObjects) if g.name in held
     )
     pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
-    data, gd = model.createData(), gm.createData()
-    for request in gd.distanceRequests:
-        request.gjk_tolerance = 1e-12
-        request.gjk_max_iterations = 1000
+    data, gd = model.createData(), _tight_coal_data(gm)
     rot, pos = np.empty((km.joints, 3, 3)), np.empty((km.joints, 3))
     world = np.empty((km.bd.shape[0], kernel.WORLD_COLUMNS))
     out, mask = np.empty(len(pairs)), np.ones(len(pairs), dtype=np.bool_)

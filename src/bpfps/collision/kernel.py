@@ -723,14 +723,22 @@ def class_clearances(geo, q, mask, out, rot, pos, world):  # pragma: no cover - 
         c = class_distances(geo, world, mask, out, -math.inf, c + 1, math.inf)
 
 
+@nb.njit(cache=True, inline="always")
+def _open_contact(geo, q, rot, pos, world, mask):  # pragma: no cover - compiled
+    """True when some class of ``mask`` (a probe's: those the march has not proven free
+    over the whole segment, no other can be in contact on it; empty: every class) is
+    within the margin at ``q``, or not a number (fails closed); the first such class ends
+    the check."""
+    forward(geo.jt, q, rot, pos)
+    place_bodies(geo.bd, rot, pos, world)
+    return class_distances(geo, world, mask, np.empty(0), 0.0, 0, 0.0) >= 0
+
+
 @nb.njit(cache=True)
 def is_free(geo, q, rot, pos, world):  # pragma: no cover - compiled
     """True when every class is farther apart than the margin: a bound above it settles a
     class, and the check stops at the first class that is not (fails closed on NaN)."""
-    forward(geo.jt, q, rot, pos)
-    place_bodies(geo.bd, rot, pos, world)
-    every, unstored = np.empty(0, dtype=np.bool_), np.empty(0)
-    return class_distances(geo, world, every, unstored, 0.0, 0, 0.0) < 0
+    return not _open_contact(geo, q, rot, pos, world, np.empty(0, dtype=np.bool_))
 
 
 @nb.njit(cache=True, inline="always")
@@ -1157,16 +1165,6 @@ def _segment_query(ctx, s, mask, d, r):  # pragma: no cover - compiled
         d,
         r,
     )
-
-
-@nb.njit(cache=True, inline="always")
-def _open_contact(geo, q, rot, pos, world, mask):  # pragma: no cover - compiled
-    """True when some class of ``mask`` (those the march has not proven free over the whole
-    segment: no other can be in contact on it) is within the margin at ``q``, or not a
-    number (fails closed); the first such class ends the check."""
-    forward(geo.jt, q, rot, pos)
-    place_bodies(geo.bd, rot, pos, world)
-    return class_distances(geo, world, mask, np.empty(0), 0.0, 0, 0.0) >= 0
 
 
 @nb.njit(cache=True)
