@@ -214,3 +214,43 @@ def test_a_garbage_mesh_is_named_with_what_was_wrong(tmp_path):
 def test_the_cli_runs_as_a_module():
     proc = subprocess.run([*BPFPS, "--help"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "plan" in proc.stdout
+
+
+_ENTRY = "import sys; sys.argv = ['bpfps', *sys.argv[1:]]; from bpfps.cli import entry; entry()"
+
+
+def test_the_command_ends_without_the_teardown_yet_flushes_and_runs_its_exit_handlers():
+    """The console command skips the interpreter's teardown (``os._exit``): what it printed
+    into a pipe still arrives, the exit handlers still run, and the status is the command's."""
+    handler = "import atexit; atexit.register(lambda: print('exit handler ran')); "
+    proc = subprocess.run(
+        [sys.executable, "-c", handler + _ENTRY, "scenarios"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    lines = proc.stdout.splitlines()
+    assert proc.returncode == 0, proc.stderr
+    assert any(line.startswith("paper-table5: ") for line in lines), lines
+    assert lines[-1] == "exit handler ran", lines
+    bad = subprocess.run(
+        [sys.executable, "-c", _ENTRY, "plan", "no-such-scenario"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and "unknown scenario 'no-such-scenario'" in bad.stderr
+
+
+def test_the_command_waits_for_a_thread_that_is_not_a_daemon():
+    thread = (
+        "import threading, time; threading.Thread("
+        "target=lambda: (time.sleep(0.3), print('thread done', flush=True))).start(); "
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", thread + _ENTRY, "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0 and "thread done" in proc.stdout, proc.stderr

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import signal
 import sys
@@ -591,5 +592,28 @@ def _run(args: argparse.Namespace) -> int:
         return 1
 
 
+def entry() -> None:
+    """The ``bpfps`` console command: :func:`main`, then the process ends at once.
+
+    When :func:`main` returns, the command's files are whole and closed. What is left is
+    the interpreter's own teardown, which frees numba's, LLVM's and Pinocchio's objects one
+    by one: about 0.25 s after a plan, longer than the plan. It is skipped; the rest of
+    what an exit does is not. The exit handlers registered with :mod:`atexit` run, and the
+    output is flushed. While a thread that is not a daemon still runs, the process exits
+    the usual way, which waits for it.
+    """
+    status = main()
+    others = [t for t in threading.enumerate() if t is not threading.main_thread()]
+    if any(t.is_alive() and not t.daemon for t in others):
+        sys.exit(status)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed stream, or a pipe whose reader left
+            pass
+    os._exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

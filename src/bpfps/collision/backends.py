@@ -671,9 +671,10 @@ class KernelBackend(_KernelTables):
     def certify(
         self, a: np.ndarray, b: np.ndarray, least: float, max_queries: int, probe_count: int
     ) -> tuple[bool, int]:
-        return kernel.certify_from(
-            *self.geo, writable(a), writable(b), least, max_queries, probe_count
+        s, used, _, _ = self._motion(
+            a, b, kernel.CERTIFY, math.inf, least, max_queries, probe_count
         )
+        return s == 1.0, used
 
     def advance(
         self,
@@ -685,16 +686,19 @@ class KernelBackend(_KernelTables):
         max_steps: int,
         min_radius: float,
     ) -> tuple[float, int]:
-        return kernel.advance_from(
-            *self.geo,
-            writable(a),
-            writable(b),
+        s, used, _, _ = self._motion(
+            a,
+            b,
+            kernel.ADVANCE,
+            math.inf,
             least,
             max_queries,
             probe_count,
+            0.0,
             max_steps,
             min_radius,
         )
+        return s, used
 
     def extend(
         self,
@@ -714,11 +718,56 @@ class KernelBackend(_KernelTables):
         (``near`` and ``toward`` a group's ``columns`` of the configuration, its other
         values ``base``'s, and the target returned in the group's coordinates; None: whole
         configurations)."""
-        args = (writable(near), writable(toward), float(length), certified, least, max_queries)
-        steps = (probe_resolution, max_steps, min_radius)
+        kind = kernel.EXTEND_ADVANCING if certified else kernel.EXTEND
+        return self._motion(
+            near,
+            toward,
+            kind,
+            length,
+            least,
+            max_queries,
+            0,
+            probe_resolution,
+            max_steps,
+            min_radius,
+            columns,
+            base,
+        )
+
+    def _motion(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        kind: int,
+        length: float,
+        least: float,
+        max_queries: int,
+        probe_count: int,
+        probe_resolution: float = 0.0,
+        max_steps: int = 0,
+        min_radius: float = 0.0,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
+    ) -> tuple[float, int, np.ndarray, bool]:
+        """:func:`bpfps.collision.kernel.motion_from`, every argument of the type its one
+        compiled version takes."""
         if columns is None or base is None:
-            return kernel.extend_from(*self.geo, *args, *steps)
-        return kernel.extend_group_from(*self.geo, *args, *steps, columns, base)
+            columns, base = _NO_COLUMNS, _NO_BASE
+        return kernel.motion_from(
+            *self.geo,
+            writable(a),
+            writable(b),
+            kind,
+            float(length),
+            float(least),
+            int(max_queries),
+            int(probe_count),
+            float(probe_resolution),
+            int(max_steps),
+            float(min_radius),
+            columns,
+            base,
+        )
 
     def shorten(
         self,

@@ -1569,17 +1569,12 @@ def clearances_into(jt, bd, pr, cls, bound, coef, owner, reach, margin, q, out):
     clearances_at(geo, q, out)
 
 
-@nb.njit(cache=True)
-def certify_from(
-    jt, bd, pr, cls, bound, coef, owner, reach, margin, a, b, least, max_queries, probe_count
-):  # pragma: no cover
-    """:func:`certify_segment` from Python (``*geo, ...``)."""
-    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
-    return certify_segment(geo, a, b, least, max_queries, probe_count)
+#: The motions :func:`motion_from` checks (its ``kind``).
+CERTIFY, ADVANCE, EXTEND, EXTEND_ADVANCING = 0, 1, 2, 3
 
 
 @nb.njit(cache=True)
-def advance_from(
+def motion_from(
     jt,
     bd,
     pr,
@@ -1589,101 +1584,69 @@ def advance_from(
     owner,
     reach,
     margin,
-    a,
-    b,
+    near,
+    toward,
+    kind,
+    length,
     least,
     max_queries,
     probe_count,
-    max_steps,
-    min_radius,
-):  # pragma: no cover
-    """:func:`advance_segment` from Python (``*geo, ...``)."""
-    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
-    return advance_segment(geo, a, b, least, max_queries, probe_count, max_steps, min_radius)
-
-
-@nb.njit(cache=True)
-def extend_from(
-    jt,
-    bd,
-    pr,
-    cls,
-    bound,
-    coef,
-    owner,
-    reach,
-    margin,
-    near,
-    toward,
-    length,
-    certified,
-    least,
-    max_queries,
-    probe_resolution,
-    max_steps,
-    min_radius,
-):  # pragma: no cover
-    """:func:`extend_segment` from Python (``*geo, ...``)."""
-    geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
-    return extend_segment(
-        geo,
-        near,
-        toward,
-        length,
-        certified,
-        least,
-        max_queries,
-        probe_resolution,
-        max_steps,
-        min_radius,
-    )
-
-
-@nb.njit(cache=True)
-def extend_group_from(
-    jt,
-    bd,
-    pr,
-    cls,
-    bound,
-    coef,
-    owner,
-    reach,
-    margin,
-    near,
-    toward,
-    length,
-    certified,
-    least,
-    max_queries,
     probe_resolution,
     max_steps,
     min_radius,
     columns,
     base,
 ):  # pragma: no cover
-    """:func:`extend_from` of a group's vectors ``near`` and ``toward``: they are the
-    configuration's ``columns``, its other values ``base``'s, and the steered target comes
-    back in the group's coordinates (a group whose joints are not in the model's order:
-    Baxter's two arms; no copies in Python)."""
+    """Every motion check Python asks of the kernel, in one compiled function (``*geo,
+    ...``): one cache entry to load in a new process, not one for each kind.
+
+    ``kind``:
+
+    * :data:`CERTIFY`: :func:`certify_segment` of near → toward (``probe_count`` probes);
+    * :data:`ADVANCE`: :func:`advance_segment` of it (``max_steps``, ``min_radius``);
+    * :data:`EXTEND` and :data:`EXTEND_ADVANCING`: :func:`extend_segment`, steered at most
+      ``length`` toward ``toward``, then certified all or nothing, or advanced along as far
+      as proven (probes every ``probe_resolution``).
+
+    ``columns`` (int64): ``near`` and ``toward`` are those columns of the configuration, its
+    other values ``base``'s (a group whose joints are not in the model's order: Baxter's two
+    arms), and the target comes back in the group's coordinates; empty: whole
+    configurations.
+
+    Returns:
+        (s, queries, target, whole): the proven fraction s of near → target (certify: 1.0
+        free, 0.0 refused; extend: -1.0 when ``near`` already is ``toward``), the target
+        (``toward`` unless steered) and whether it is ``toward`` itself.
+    """
     geo = KernelGeometry(jt, bd, pr, cls, bound, coef, owner, reach, margin)
-    whole_near = base.copy()
-    whole_toward = base.copy()
-    for k in range(columns.shape[0]):
-        whole_near[columns[k]] = near[k]
-        whole_toward[columns[k]] = toward[k]
-    s, used, target, whole = extend_segment(
-        geo,
-        whole_near,
-        whole_toward,
-        length,
-        certified,
-        least,
-        max_queries,
-        probe_resolution,
-        max_steps,
-        min_radius,
-    )
+    a, b = near, toward
+    if columns.shape[0] > 0:
+        a = base.copy()
+        b = base.copy()
+        for k in range(columns.shape[0]):
+            a[columns[k]] = near[k]
+            b[columns[k]] = toward[k]
+    if kind == CERTIFY:
+        free, used = certify_segment(geo, a, b, least, max_queries, probe_count)
+        s, target, whole = (1.0 if free else 0.0), b, True
+    elif kind == ADVANCE:
+        s, used = advance_segment(geo, a, b, least, max_queries, probe_count, max_steps, min_radius)
+        target, whole = b, True
+    else:
+        s, used, target, whole = extend_segment(
+            geo,
+            a,
+            b,
+            length,
+            kind == EXTEND_ADVANCING,
+            least,
+            max_queries,
+            probe_resolution,
+            max_steps,
+            min_radius,
+        )
+    if columns.shape[0] == 0:
+        return s, used, target, whole
     out = np.empty(columns.shape[0])
     for k in range(columns.shape[0]):
         out[k] = target[columns[k]]
