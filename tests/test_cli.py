@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import io
 import json
 
+import numpy as np
 import pytest
 
 from bpfps.cli import build_parser, main
@@ -186,3 +188,55 @@ def test_robot_reports_what_loaded_what_is_checked_and_plans(capsys, tmp_path):
     assert "no-such-robot" in capsys.readouterr().err
     assert main(["robot", "so100", "--srdf", "x.srdf"]) == 2
     assert "srdf" in capsys.readouterr().err
+
+
+def _curves(seed: int, sizes=(6, 6)):
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, 10.1, 1011)
+    panels = []
+    for label, size in zip(("main arm, deg", "slave arm, deg"), sizes, strict=True):
+        q = np.cumsum(rng.normal(size=(times.size, size)), axis=0) * 3.0
+        panels.append((label, [f"θ{k + 1}" for k in range(size)], q))
+    return times, panels
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)))
+
+
+def test_a_prepared_figure_filled_in_is_the_image_a_new_figure_draws():
+    from bpfps.figures import figure_png, layout_of, prepared_figure
+
+    times, panels = _curves(0)
+    title = "paper-table5: prioritised"
+    layout = layout_of(panels, title)
+    filled = figure_png(times, panels, title, (layout, prepared_figure(layout)))
+    new = figure_png(times, panels, title)
+    assert filled[:8] == b"\x89PNG\r\n\x1a\n"
+    np.testing.assert_array_equal(_pixels(filled), _pixels(new))
+    # a figure of another layout (three joints in a panel, another title) is drawn anew
+    other_times, other = _curves(1, (6, 3))
+    drawn = figure_png(other_times, other, "another", (layout, prepared_figure(layout)))
+    new = figure_png(other_times, other, "another")
+    np.testing.assert_array_equal(_pixels(drawn), _pixels(new))
+
+
+def test_the_painter_child_draws_what_it_was_sent():
+    from bpfps.figures import Painter, figure_png, layout_of
+
+    times, panels = _curves(2)
+    painter = Painter.start()
+    assert painter is not None
+    try:
+        painter.prepare(layout_of(panels, "title"))
+        painter.submit(times, panels, "title")
+        prepared = painter.png()
+        painter.submit(times, panels, "not the prepared title")
+        new = painter.png()
+    finally:
+        painter.close()
+    np.testing.assert_array_equal(_pixels(prepared), _pixels(figure_png(times, panels, "title")))
+    expected = figure_png(times, panels, "not the prepared title")
+    np.testing.assert_array_equal(_pixels(new), _pixels(expected))

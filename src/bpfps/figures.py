@@ -18,7 +18,7 @@ import numpy as np
 
 from bpfps.files import save_figure
 
-__all__ = ["Painter", "draw_joint_angles"]
+__all__ = ["Painter", "draw_joint_angles", "figure_png", "layout_of", "prepared_figure"]
 
 
 def draw_joint_angles(times: np.ndarray, panels: list[tuple], path=None, title: str = ""):
@@ -51,10 +51,39 @@ def draw_joint_angles(times: np.ndarray, panels: list[tuple], path=None, title: 
     return fig
 
 
-def _png(times: np.ndarray, panels: list[tuple], title: str) -> bytes:
-    """:func:`draw_joint_angles`' figure as PNG bytes."""
+def layout_of(panels: list[tuple], title: str) -> tuple:
+    """What a figure of :func:`draw_joint_angles` looks like before its data: each panel's
+    label and curve names, and the title."""
+    return tuple((label, tuple(names)) for label, names, *_ in panels), title
+
+
+def prepared_figure(layout: tuple):
+    """A figure of ``layout`` (:func:`layout_of`) drawn once on stand-in data, so that its
+    artists (ticks, legends, text) exist before the data does; :func:`figure_png` fills it."""
+    panels, title = layout
+    stand_in = [(label, list(names), np.zeros((2, len(names)))) for label, names in panels]
+    figure = draw_joint_angles(np.array([0.0, 1.0]), stand_in, None, title)
+    figure.savefig(io.BytesIO(), format="png")
+    return figure
+
+
+def figure_png(times: np.ndarray, panels: list[tuple], title: str, prepared=None) -> bytes:
+    """:func:`draw_joint_angles`' figure as PNG bytes: ``prepared`` (a
+    :func:`prepared_figure`) with its curves' data replaced, when it has this layout (the
+    same image, about 30 % sooner), else a new figure."""
+    figure = None
+    if prepared is not None and layout_of(panels, title) == prepared[0]:
+        figure = prepared[1]
+        for ax, (_, _, q) in zip(figure.axes, panels, strict=True):
+            for k, line in enumerate(ax.get_lines()):
+                line.set_data(times, q[:, k])
+            ax.relim()
+            ax.autoscale_view()
+    if figure is None:
+        figure = draw_joint_angles(times, panels, None, title)
     buffer = io.BytesIO()
-    draw_joint_angles(times, panels, None, title).savefig(buffer, format="png")
+    # zlib's fastest level: a few per cent more bytes, a fifth of the encoding time
+    figure.savefig(buffer, format="png", pil_kwargs={"compress_level": 1})
     return buffer.getvalue()
 
 
@@ -79,10 +108,19 @@ class Painter:
         except (OSError, ValueError):  # no fork on this platform, or no resources
             return None
 
+    def prepare(self, layout: tuple) -> None:
+        """Say what the next figure will look like (:func:`layout_of`) before its data
+        exists: the child draws it once meanwhile (:func:`prepared_figure`), and then only
+        fills in the curves. A figure of another layout is drawn anew."""
+        try:
+            self._conn.send(("layout", layout))
+        except OSError:  # the child is gone (interrupted, killed)
+            pass
+
     def submit(self, times: np.ndarray, panels: list[tuple], title: str) -> None:
         """Send a figure of :func:`draw_joint_angles` to be rendered."""
         try:
-            self._conn.send((np.asarray(times), panels, title))
+            self._conn.send(("figure", np.asarray(times), panels, title))
             self._pending = True
         except OSError:  # the child is gone (interrupted, killed)
             self._pending = False
@@ -121,13 +159,21 @@ def _paint(conn, parents) -> None:  # pragma: no cover - runs in the child proce
         import matplotlib.figure  # noqa: F401
     except ImportError:
         pass
+    prepared = None  # (layout, figure)
     while True:
         try:
-            times, panels, title = conn.recv()
+            message = conn.recv()
         except (EOFError, OSError):
             return
+        if message[0] == "layout":
+            try:
+                prepared = (message[1], prepared_figure(message[1]))
+            except Exception:  # the figure is drawn anew then
+                prepared = None
+            continue
+        _, times, panels, title = message
         try:
-            png = _png(times, panels, title)
+            png = figure_png(times, panels, title, prepared)
         except Exception:  # the parent draws it itself then
             png = None
         try:

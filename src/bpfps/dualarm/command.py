@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bpfps.dualarm.figure import joint_angle_curves
+from bpfps.dualarm.figure import joint_angle_curves, joint_angle_panels
 from bpfps.dualarm.io import plan_to_dict, write_plan
 from bpfps.dualarm.plan import (
     DualArmOptions,
@@ -30,6 +30,7 @@ from bpfps.dualarm.plan import (
 )
 from bpfps.dualarm.replay import replay
 from bpfps.errors import OptionError, UnknownNameError
+from bpfps.figures import layout_of
 from bpfps.files import publish, signals_deferred, write_atomically
 from bpfps.jointspace import flange_path_length, joint_space_planners
 from bpfps.scenario import load_scenario
@@ -92,6 +93,10 @@ def run(
     options = options_for(planner, mode, max_time_s)
     out_dir = Path(out)
     _check_writable(out_dir)
+    if painter is not None:  # the figure drawn once meanwhile, its curves filled in later
+        panels = joint_angle_panels(scenario.scene.robot, ("main", "slave") if dual else (group,))
+        mode_ = options.mode if dual else "single"
+        painter.prepare(layout_of(panels, _title(scenario.name, mode_, planner, seed)))
     if dual:
         plan = plan_dual(scenario.scene, scenario.starts, goals, options, seed)
     else:
@@ -101,7 +106,7 @@ def run(
         plan = plan_group(scenario.scene, group, start, goal, fixed, options.main, seed)
     if plan.status in (DualStatus.INVALID_START, DualStatus.INVALID_GOAL):
         return EXIT_INPUT, f"bpfps: error: {scenario.name}: {plan.message}"
-    title = f"{scenario.name}: {plan.mode}, {planner}, seed {seed}"
+    title = _title(scenario.name, plan.mode, planner, seed)
     if painter is not None and plan.motion is not None:
         painter.submit(*joint_angle_curves(plan.motion), title)  # drawn meanwhile
     reached = {arm: np.array(g["configuration_rad"]) for arm, g in plan.goals.items()}
@@ -117,6 +122,10 @@ def run(
     written = _write_atomically(out_dir, data, plan.motion, title, painter)
     status = EXIT_SOLVED if plan.success else EXIT_NOT_FOUND
     return status, _summary(scenario, plan, planner, seed, straight, flange, written)
+
+
+def _title(name: str, mode: str, planner: str, seed: int) -> str:
+    return f"{name}: {mode}, {planner}, seed {seed}"
 
 
 def _check_writable(out_dir: Path) -> None:

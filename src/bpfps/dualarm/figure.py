@@ -14,22 +14,30 @@ import numpy as np
 from bpfps.figures import draw_joint_angles
 
 
-def joint_angle_curves(motion, rate_hz: float = 100.0) -> tuple[np.ndarray, list[tuple]]:
-    """(times s, panels): each panel (y label, curve labels, angles deg (n, k)) of every
-    arm of ``motion`` (:func:`plot_joint_angles`)."""
-    robot = motion.scene.robot
-    times = np.arange(0.0, motion.duration + 0.5 / rate_hz, 1.0 / rate_hz)
-    q = np.degrees(motion.configurations(np.minimum(times, motion.duration)))
+def joint_angle_panels(robot, groups) -> list[tuple[str, list[str], object]]:
+    """(y label, curve labels, group) of each panel of a motion of ``groups``: both arms of
+    the paper's robot, else one panel per planned group."""
     arms = [a for a in ("main", "slave") if a in robot.groups]
-    if not arms or not set(motion.groups) <= {"main", "slave", "both"}:
-        arms = list(motion.groups)  # another robot: one panel per planned group
+    if not arms or not set(groups) <= {"main", "slave", "both"}:
+        arms = list(groups)  # another robot: one panel per planned group
     panels = []
     for arm in arms:
         group = robot.group(arm)
         label = f"{arm} arm, deg" if arm in ("main", "slave") else f"{arm}, deg"
-        names = [f"θ{k + 1}" for k in range(group.size)]
-        panels.append((label, names, np.ascontiguousarray(q[:, group.q_indices])))
-    return times, panels
+        panels.append((label, [f"θ{k + 1}" for k in range(group.size)], group))
+    return panels
+
+
+def joint_angle_curves(motion, rate_hz: float = 100.0) -> tuple[np.ndarray, list[tuple]]:
+    """(times s, panels): each panel (y label, curve labels, angles deg (n, k)) of every
+    arm of ``motion`` (:func:`plot_joint_angles`)."""
+    times = np.arange(0.0, motion.duration + 0.5 / rate_hz, 1.0 / rate_hz)
+    q = np.degrees(motion.configurations(np.minimum(times, motion.duration)))
+    panels = joint_angle_panels(motion.scene.robot, motion.groups)
+    return times, [
+        (label, names, np.ascontiguousarray(q[:, group.q_indices]))
+        for label, names, group in panels
+    ]
 
 
 def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz: float = 100.0):
