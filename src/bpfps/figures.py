@@ -3,7 +3,9 @@ process that draws them for the command line.
 
 :class:`Painter` is forked before the command line imports the planners; the child imports
 matplotlib while the parent imports and plans (two cores: about 0.6 s of a 2 s ``bpfps
-plan``), renders the figures it is sent (numbers only) to PNG bytes and sends them back.
+plan``), renders the figures it is sent (numbers only) to PNG bytes and sends them back; told a
+figure's layout ahead (:meth:`Painter.prepare`), it draws that figure once meanwhile and
+later only fills in its curves.
 Any failure of the child falls back to drawing in the parent. This module imports nothing
 heavy, so that the fork happens early.
 """
