@@ -296,6 +296,9 @@ def _cli_cases() -> dict[str, Case]:
         "bench arm --step 0": cli(["bench", "arm", "--step", "0"], "--step"),
         "bench arm --connect -1": cli(["bench", "arm", "--connect", "-1"], "--connect"),
         "bench compare --time nan": cli(["bench", "compare", "--time", "nan"], "--time"),
+        "bench compare --groups of no robot": cli(
+            ["bench", "compare", "--groups", "main,left_hand"], "left_hand"
+        ),
         "replay --fps 0": cli(["replay", "TMP/plan.json", "--fps", "0"], "--fps"),
         "replay a file that is not a plan": Case(
             lambda tmp: (

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bpfps.benchmarks import baselines
-from bpfps.benchmarks.compare import run_compare
+from bpfps.benchmarks.compare import run_compare, shipped_problems
 from bpfps.recheck import PathRecheck
 from bpfps.scenario import load_scenario
 
@@ -60,6 +60,16 @@ def test_the_same_seed_gives_pyroboplan_the_same_path():
     a = baselines.plan_pyroboplan(g.lower, g.upper, checker.is_valid, start, goal, 5.0, seed=3)
     b = baselines.plan_pyroboplan(g.lower, g.upper, checker.is_valid, start, goal, 5.0, seed=3)
     assert np.array_equal(a.path, b.path)
+
+
+def test_each_scenario_is_compared_on_the_groups_its_robot_has():
+    # Baxter's group asked beside the PUMA's main arm: the PUMA scenarios plan "main" only
+    # (before, "paper-table5:both_arms" failed minutes into the run), Baxter plans its own
+    problems = shipped_problems(("main", "both_arms"))
+    assert ("paper-table5", "main") in problems
+    assert ("paper-table5", "both_arms") not in problems
+    assert ("baxter-spheres-bookshelf", "both_arms") in problems
+    assert ("panda-spheres-bin", "panda_arm") in problems
 
 
 @needs_ompl

@@ -114,22 +114,38 @@ class Run:
 
 
 def shipped_problems(groups: tuple[str, ...] = ("main", "both")) -> list[tuple[str, str]]:
-    """Every shipped scenario with a main-arm start and goal, for each of ``groups``; the
-    scenarios of other robots (Panda, UR5, Baxter) for their own planning group (as a pose
-    problem too when a ``+pose`` group is asked for and that group has one tip frame)."""
+    """Every shipped scenario with a main-arm start and goal, for each of ``groups`` its
+    robot has; the scenarios of other robots (Panda, UR5, Baxter) for their own planning
+    group (as a pose problem too when a ``+pose`` group is asked for and that group has one
+    tip frame).
+
+    Raises:
+        OptionError: a group that no shipped robot has (checked before anything runs).
+    """
     problems = []
+    known: set[str] = set()
     poses = any(g.endswith(POSE_SUFFIX) for g in groups)
     joints = any(not g.endswith(POSE_SUFFIX) for g in groups)
     for name in shipped_scenarios():
         scenario = load_scenario(name)
+        known.update(scenario.robot.groups)
         if "main" in scenario.starts and "main" in scenario.goals:
-            problems += [(name, group) for group in groups]
+            own = scenario.robot.groups
+            problems += [(name, g) for g in groups if g.removesuffix(POSE_SUFFIX) in own]
         elif "main" not in scenario.robot.groups:
             own = scenario.group
             if joints:
                 problems.append((name, own))
             if poses and len(scenario.robot.tip_frames(own)) == 1:
                 problems.append((name, own + POSE_SUFFIX))
+    unknown = [g for g in groups if g.removesuffix(POSE_SUFFIX) not in known]
+    if unknown:
+        raise OptionError(
+            "groups",
+            unknown,
+            f"groups of the shipped robots, optionally with {POSE_SUFFIX}: "
+            + ", ".join(sorted(known)),
+        )
     return problems
 
 
@@ -437,7 +453,9 @@ def main(
         names = {s.strip() for s in scenarios.split(",")}
         unknown = names - {p[0] for p in problems}
         if unknown:
-            raise OptionError("scenarios", sorted(unknown), "shipped scenarios with a main arm")
+            raise OptionError(
+                "scenarios", sorted(unknown), "shipped scenarios with a problem for those groups"
+            )
         problems = [p for p in problems if p[0] in names]
     chosen = tuple(p.strip() for p in planners.split(",")) if planners else None
     t0 = time.perf_counter()
