@@ -103,6 +103,22 @@ def test_plan_of_a_scenario_with_one_arm_to_move_plans_that_arm(tmp_path, capsys
     assert data["validation"]["free"]
 
 
+def test_plan_of_another_robots_group_takes_that_groups_step_rule(tmp_path, capsys):
+    # Baxter's 14 joints: the CLI planned them at the six-joint arm's 3 rad adaptive step
+    # (the shipped bookshelf hit its 5 s cap at seed 0), not at what plan_arm gives 14 joints
+    from bpfps.dualarm.command import options_for
+    from bpfps.jointspace import default_step
+
+    for planner in ("BPFPS-RRT", "RRT-Connect"):
+        main_options = options_for(planner, "prioritised", joints=14).main
+        assert main_options.step_size == default_step(14)[0] != default_step(6)[0]
+    out = tmp_path / "bx"
+    assert main(["plan", "baxter-spheres-bookshelf", "--out", str(out)]) == 0
+    data = json.loads((out / "plan.json").read_text())
+    assert data["mode"] == "single" and set(data["arms"]) == {"both_arms"}
+    assert data["validation"]["free"]
+
+
 def test_plan_exits_2_for_a_scenario_without_a_goal(tmp_path, capsys):
     path = tmp_path / "s.toml"
     path.write_text('name = "s"\n[groups.main]\nstart_deg = [0, 0, 0, 0, 0, 0]\n')

@@ -39,13 +39,17 @@ from bpfps.scenario import load_scenario
 EXIT_SOLVED, EXIT_INPUT, EXIT_NOT_FOUND = 0, 2, 3
 
 
-def options_for(planner: str, mode: str, max_time_s: float = 5.0) -> DualArmOptions:
-    """The dual-arm options of a planner name (see :func:`bpfps.jointspace.joint_space_planners`).
+def options_for(
+    planner: str, mode: str, max_time_s: float = 5.0, joints: int | None = None
+) -> DualArmOptions:
+    """The dual-arm options of a planner name (see :func:`bpfps.jointspace.joint_space_planners`);
+    ``joints``: the size of the group the main options plan (its step rule; None: an arm
+    of six).
 
     Raises:
         UnknownNameError: an unknown planner.
     """
-    planners = joint_space_planners(max_time_s=max_time_s)
+    planners = joint_space_planners(max_time_s=max_time_s, joints=joints)
     if planner not in planners:
         raise UnknownNameError("planner", planner, planners)
     main = replace(planners[planner], corner_rounds=0)
@@ -90,7 +94,9 @@ def run(
             "a start and a goal for both arms ([groups.main] and [groups.slave]) or for "
             "the scenario's group ([robot] group)",
         )
-    options = options_for(planner, mode, max_time_s)
+    # one group (any robot) is planned at its own size's step rule, as plan_arm plans it
+    joints = None if dual else scenario.scene.robot.group(group).size
+    options = options_for(planner, mode, max_time_s, joints)
     out_dir = Path(out)
     _check_writable(out_dir)
     if painter is not None:  # the figure drawn once meanwhile, its curves filled in later
