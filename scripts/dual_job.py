@@ -26,8 +26,11 @@ def main() -> None:
     ap.add_argument("--mode", choices=("prioritised", "composite"), default="prioritised")
     args = ap.parse_args()
     options = DualArmOptions(mode=args.mode)
-    print("| scenario | solved | total ms | planning | parameterisation | validation | measured |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| scenario | solved | total ms | set-up | planning | parameterisation | validation "
+        "| measured |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for name in args.scenarios.split(","):
         scenario = load_scenario(name)
         plan_dual(scenario.scene, scenario.starts, scenario.goals, options, rng=10_000)
@@ -42,7 +45,8 @@ def main() -> None:
                 shares.append(plan.replay.measured / plan.replay.samples)
         med = {k: float(np.median(v)) for k, v in stages.items()}
         print(
-            f"| {name} | {solved}/{args.seeds} | {med['total']:.1f} | {med['planning']:.1f} | "
+            f"| {name} | {solved}/{args.seeds} | {med['total']:.1f} | {med['setup']:.1f} | "
+            f"{med['planning']:.1f} | "
             f"{med['parameterization']:.1f} | {med['validation']:.1f} | "
             f"{np.median(shares) * 100:.0f} % |"
         )

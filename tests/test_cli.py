@@ -158,7 +158,7 @@ def test_plan_exits_3_when_no_plan_is_found_within_the_caps(tmp_path, capsys, mo
 
     from bpfps.dualarm import command
 
-    def hopeless(planner, mode, max_time_s=5.0):
+    def hopeless(planner, mode, max_time_s=5.0, joints=None):
         o = command.DualArmOptions(mode=mode)
         tiny = replace(
             command.joint_space_planners()["BPFPS-RRT"], max_iterations=1, max_time_s=0.01

@@ -340,3 +340,24 @@ def test_a_space_time_checker_made_before_a_scene_change_refuses_to_answer():
         with pytest.raises(StaleCheckerError):
             query()
     assert not made().is_valid(x)
+
+
+@pytest.mark.parametrize("mode", ["prioritised", "composite"])
+def test_a_new_scenes_checkers_are_its_jobs_setup_not_its_planning(mode):
+    """The first job on a scene builds the checkers and the replay's tables; that is its
+    ``setup``, and a second job on the same scene finds them built and plans the same."""
+    scenario = load_scenario("paper-table5")
+    options = DualArmOptions(mode=mode)
+    first = plan_dual(scenario.scene, scenario.starts, scenario.goals, options, rng=0)
+    t = first.timings_s
+    assert first.success
+    assert set(t) == {"setup", "planning", "parameterization", "validation", "total"}
+    assert sum(t[k] for k in t if k != "total") <= t["total"] + 1e-9
+    assert t["setup"] > 0.0
+    group = "both" if mode == "composite" else "main"
+    assert first.arms[group].result.wall_time_s <= t["planning"] + 1e-9
+    again = plan_dual(scenario.scene, scenario.starts, scenario.goals, options, rng=0)
+    assert again.timings_s["setup"] < t["setup"]
+    for name, arm in first.arms.items():
+        assert np.array_equal(again.arms[name].path, arm.path)
+    assert again.replay.min_clearance_m == first.replay.min_clearance_m

@@ -34,6 +34,7 @@ from typing import Literal
 import numpy as np
 
 from bpfps.dualarm.replay import Motion, Replay, replay
+from bpfps.dualarm.replay import prepare as prepare_replay
 from bpfps.dualarm.spacetime import SpaceTimeChecker
 from bpfps.errors import OptionError, UnknownNameError
 from bpfps.jointspace import ArmPlan, default_options, plan_arm
@@ -172,8 +173,10 @@ class DualPlan:
         trajectories: group → trajectory of the executed motion.
         motion: both arms over time (None unless both arms were planned).
         replay: the replay of ``motion`` (None unless run).
-        timings_s: seconds spent on ``planning``, ``parameterization``, ``validation`` and
-            ``total`` (:func:`plan_group` also ``setup``: building the scene's checkers).
+        timings_s: seconds spent on ``setup`` (the checkers: the scene's, cached by it,
+            and the slave's space-time one; the replay's tables; and, once a process, the
+            compiled code they run, loaded from numba's cache), ``planning``,
+            ``parameterization``, ``validation`` and ``total`` (all of it).
         horizon_s: the slave's arrival time (prioritised), s.
         options: the options used.
         goals: for arms given a pose goal (:class:`~bpfps.ik.PoseTarget`), what was
@@ -268,8 +271,9 @@ def plan_dual(
 def _plan_full(scene, full, o: DualArmOptions, gen, t_start: float, goal_set=None) -> DualPlan:
     """:func:`plan_dual` from full start and goal configurations. ``goal_set`` (composite):
     more full goal configurations, the goal tree rooted at each valid one."""
-    timings = {"planning": 0.0, "parameterization": 0.0, "validation": 0.0}
+    timings = {"setup": 0.0, "planning": 0.0, "parameterization": 0.0, "validation": 0.0}
     result = DualPlan(DualStatus.SOLVED, "", o.mode, timings_s=timings, options=o)
+    _timed(result, "setup", _prepare, scene, full, o)
     if goal_set is not None:  # the valid ones, the first of them the goal
         everything = scene.checker("all")
         valid = [q for q in goal_set if everything.is_valid(q)]
@@ -595,6 +599,19 @@ def _parameterize(path: np.ndarray, vmax: np.ndarray, amax: np.ndarray, o: DualA
     return parameterize(path, vmax, amax, method=o.parameterization)
 
 
+def _prepare(scene, full, o: DualArmOptions) -> None:
+    """The set-up a job would otherwise do inside its planning and validation: the scene's
+    checkers it asks for (the whole robot's, which judges the start and goal, and the one
+    :func:`_prioritised` or :func:`_composite` plans the first arm on; cached by the scene)
+    and the replay's tables and code."""
+    scene.checker("all")
+    if o.mode == "composite":
+        scene.checker("both")
+    else:
+        scene.checker("main", fixed=full["start"], backend="auto", ignore=("slave",))
+    prepare_replay(scene)
+
+
 def _composite(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
     both = scene.robot.group("both").q_indices
     options = o.main if o.main is not None else _main_defaults()
@@ -674,7 +691,7 @@ def _prioritised(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
         full["start"],
         o.time_scale,
     )
-    result.timings_s["planning"] += time.perf_counter() - t0
+    result.timings_s["setup"] += time.perf_counter() - t0  # its tables, the compiled code
     cap = slave_options.max_time_s
     for share, factor in itertools.product(o.rounds, o.horizons):
         horizon = base * factor

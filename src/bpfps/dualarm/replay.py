@@ -346,6 +346,48 @@ def replay(
     )
 
 
+def prepare(scene: Scene) -> None:
+    """What the first :func:`replay` of ``scene`` would otherwise do inside its own time:
+    build the kernel's tables of every pair of the scene (kept by the scene until it
+    changes) and, once a process, load the replay's compiled code from numba's cache (or
+    compile it). Nothing for a scene the kernel does not cover (its replays ask Coal)."""
+    gm = scene.geometry_model
+    try:
+        tables, rate = scene.memo(
+            ("replay tables", scene.safety_margin_m), lambda: _replay_tables(scene, gm)
+        )
+    except KernelUnsupported:
+        return
+    if _WARM.get("replay"):
+        return
+    nq = scene.robot.model.nq
+    q = np.repeat(scene.robot.neutral()[None], 2, axis=0)
+    kernel.replay_min_clearance(tables.geo, q, rate, REPLAY_FIRST_LOOK)
+    out = np.zeros((2, nq))
+    times = np.array([0.0, 1.0])
+    one = np.zeros(1)
+    _positions_into(
+        out,
+        np.arange(1, dtype=np.int64),
+        times,
+        np.array([0.0, 1.0]),
+        one,
+        one,
+        one,
+        one,
+        np.zeros(1, dtype=np.int64),
+        np.zeros((1, 1)),
+        np.ones((1, 1)),
+        np.zeros(1),
+        np.ones(1),
+    )
+    _WARM["replay"] = True
+
+
+#: Which compiled parts of the replay this process has loaded (see :func:`prepare`).
+_WARM: dict[str, bool] = {}
+
+
 def _replay_tables(scene: Scene, gm: pin.GeometryModel):
     """(the kernel's tables of every pair of the scene, their rate bound per joint)."""
     robot = scene.robot
