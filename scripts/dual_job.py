@@ -4,7 +4,8 @@ millisecond over every pair), BPFPS-RRT at the defaults:
 
 Prints, per scenario, solved seeds and the medians (ms) of ``plan_dual(...).timings_s``:
 the whole call and its stages, after one warm-up call per scenario that is not counted,
-and the share of replay samples measured (the rest proven by the motion since).
+and the share of replay samples measured (the rest proven by the motion since); then the
+stages of the process's first call (the first scenario's warm-up: numba's cache loaded).
 """
 
 from __future__ import annotations
@@ -31,9 +32,11 @@ def main() -> None:
         "| measured |"
     )
     print("|---|---|---|---|---|---|---|---|")
+    first = None
     for name in args.scenarios.split(","):
         scenario = load_scenario(name)
-        plan_dual(scenario.scene, scenario.starts, scenario.goals, options, rng=10_000)
+        warm_up = plan_dual(scenario.scene, scenario.starts, scenario.goals, options, rng=10_000)
+        first = first or (name, warm_up.timings_s)
         stages: dict[str, list[float]] = {}
         solved, shares = 0, []
         for seed in range(args.seeds):
@@ -50,6 +53,8 @@ def main() -> None:
             f"{med['parameterization']:.1f} | {med['validation']:.1f} | "
             f"{np.median(shares) * 100:.0f} % |"
         )
+    stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in first[1].items())
+    print(f"\nthe first call in this process ({first[0]}, ms): {stages}")
 
 
 if __name__ == "__main__":
