@@ -608,8 +608,13 @@ def _prepare(scene, full, o: DualArmOptions) -> None:
     if o.mode == "composite":
         scene.checker("both")
     else:
-        scene.checker("main", fixed=full["start"], backend="auto", ignore=("slave",))
+        scene.checker("main", fixed=full["start"], **_MAIN_AMONG_OBSTACLES)
     prepare_replay(scene)
+
+
+#: How :func:`_prioritised` plans the main arm: among the static obstacles, the slave left
+#: out (its checker's arguments, which :func:`_prepare` builds ahead).
+_MAIN_AMONG_OBSTACLES = {"backend": "auto", "ignore": ("slave",)}
 
 
 def _composite(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
@@ -655,9 +660,7 @@ def _prioritised(scene, full, o: DualArmOptions, gen, result: DualPlan) -> None:
         options,
         gen,
         full["start"],
-        None,
-        "auto",
-        ("slave",),
+        **_MAIN_AMONG_OBSTACLES,
     )
     result.arms["main"] = main
     if not main.success:

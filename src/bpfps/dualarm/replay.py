@@ -300,10 +300,7 @@ def replay(
     steps = None  # the largest joint step, where a pass below does not give it
     if backend != "coal":
         try:
-            tables, rate = scene.memo(
-                ("replay tables", scene.safety_margin_m),
-                lambda: _replay_tables(scene, gm),
-            )
+            tables, rate = _scene_tables(scene)
             values, rows, measured, steps = kernel.replay_min_clearance(
                 tables.geo, np.ascontiguousarray(qs), rate, REPLAY_FIRST_LOOK
             )
@@ -351,11 +348,8 @@ def prepare(scene: Scene) -> None:
     build the kernel's tables of every pair of the scene (kept by the scene until it
     changes) and, once a process, load the replay's compiled code from numba's cache (or
     compile it). Nothing for a scene the kernel does not cover (its replays ask Coal)."""
-    gm = scene.geometry_model
     try:
-        tables, rate = scene.memo(
-            ("replay tables", scene.safety_margin_m), lambda: _replay_tables(scene, gm)
-        )
+        tables, rate = _scene_tables(scene)
     except KernelUnsupported:
         return
     if _WARM.get("replay"):
@@ -386,6 +380,15 @@ def prepare(scene: Scene) -> None:
 
 #: Which compiled parts of the replay this process has loaded (see :func:`prepare`).
 _WARM: dict[str, bool] = {}
+
+
+def _scene_tables(scene: Scene):
+    """:func:`_replay_tables` of ``scene``, kept by the scene until it changes (raises
+    :class:`KernelUnsupported` for a scene the kernel does not cover)."""
+    return scene.memo(
+        ("replay tables", scene.safety_margin_m),
+        lambda: _replay_tables(scene, scene.geometry_model),
+    )
 
 
 def _replay_tables(scene: Scene, gm: pin.GeometryModel):
