@@ -22,10 +22,6 @@ from bpfps.planner import optimize as stages
 from bpfps.scenario import load_scenario
 
 
-def joint_length(path: np.ndarray) -> float:
-    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario")
@@ -58,7 +54,7 @@ def main() -> None:
             plan = plan_arm(scenario.scene, group, start, goal, options, rng=p, fixed=fixed)
             times[name].append(plan.wall_time_s * 1e3)
             if plan.result.success:
-                lengths[name].append(joint_length(plan.result.path))
+                lengths[name].append(plan.result.path_length)
     print(f"{args.scenario}:{group}, {args.problems} problems")
     print("| variant | ms | path rad |\n|---|---|---|")
     for name in variants:
