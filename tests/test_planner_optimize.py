@@ -112,6 +112,37 @@ def test_shorten_partial_straightens_one_joint_where_full_shortcuts_are_blocked(
         assert not path_collides_sampled(partial, checker.centres, checker.radii, 0.01)
 
 
+class _Counting(PointSphereChecker):
+    """Counts certified motion checks; ``states=False``: every state passes (a candidate
+    is then decided by its segments alone)."""
+
+    def __init__(self, centres, radii, states: bool = True) -> None:
+        super().__init__(centres, radii)
+        self.states, self.motions = states, 0
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        return super().is_valid(q) if self.states else True
+
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        self.motions += 1
+        return super().check_motion(a, b)
+
+
+def test_a_partial_candidates_waypoints_are_checked_before_its_segments(raw_paths) -> None:
+    """A candidate with a new waypoint in contact is refused before any of its segments is
+    certified: the same paths as deciding by the segments alone, with fewer motion checks."""
+    centres, radii = TABLE4_SPHERES
+    with_states = without = 0
+    for seed, raw in enumerate(raw_paths):
+        a, b = _Counting(centres, radii), _Counting(centres, radii, states=False)
+        np.testing.assert_array_equal(
+            shorten_partial(raw, a, seed, attempts=30), shorten_partial(raw, b, seed, attempts=30)
+        )
+        assert a.motions <= b.motions
+        with_states, without = with_states + a.motions, without + b.motions
+    assert with_states < without
+
+
 def test_shorten_partial_raises_option_error_if_attempts_negative(raw_paths) -> None:
     with pytest.raises(OptionError, match="attempts = -1"):
         shorten_partial(raw_paths[0], PointSphereChecker(*TABLE4_SPHERES), 0, attempts=-1)

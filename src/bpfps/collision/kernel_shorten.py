@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numpy as np
 
 from bpfps import jit  # noqa: F401  (numba's cache folder, chosen before any decoration)
-from bpfps.collision.kernel import certify_segment, context_of
-from bpfps.planner.optimize import certified, free, inherits, norm, now, shorten_stages
+from bpfps.collision.kernel import WORLD_COLUMNS, certify_segment, context_of, is_free
+from bpfps.planner.optimize import certified, free, inherits, norm, now, shorten_stages, valid
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -75,7 +75,7 @@ class Shortening(NamedTuple):
     the queries used so far (``used[0]``), and how a path's points sit in the kernel's
     configurations: ``columns`` (the group's configuration columns; empty when the points
     are whole configurations) and two scratch configurations holding the other joints'
-    values."""
+    values; the scratch of a state check (``rot``, ``pos``, ``world``)."""
 
     geo: object
     least: float
@@ -85,6 +85,9 @@ class Shortening(NamedTuple):
     columns: np.ndarray
     full_a: np.ndarray
     full_b: np.ndarray
+    rot: np.ndarray
+    pos: np.ndarray
+    world: np.ndarray
 
 
 @nb.njit(cache=True)
@@ -122,6 +125,26 @@ def _free_overload(ctx, a, b):  # pragma: no cover - compiled
 def _certified_overload(ctx, a, b):  # pragma: no cover - compiled
     if context_of(ctx, Shortening):
         return lambda ctx, a, b: _free(ctx, a, b)
+    return None
+
+
+@nb.njit(cache=True)
+def _valid(ctx, q):  # pragma: no cover - compiled
+    """The kernel's state check of ``q`` (placed in a whole configuration where
+    ``ctx.columns`` says so), one query; fails closed like every kernel check."""
+    ctx.used[0] += 1
+    columns = ctx.columns
+    if columns.shape[0] > 0:
+        for k in range(columns.shape[0]):
+            ctx.full_a[columns[k]] = q[k]
+        return is_free(ctx.geo, ctx.full_a, ctx.rot, ctx.pos, ctx.world)
+    return is_free(ctx.geo, q, ctx.rot, ctx.pos, ctx.world)
+
+
+@overload(valid, jit_options={"cache": True})
+def _valid_overload(ctx, q):  # pragma: no cover - compiled
+    if context_of(ctx, Shortening):
+        return lambda ctx, q: _valid(ctx, q)
     return None
 
 
@@ -183,6 +206,9 @@ def shorten(
         columns,
         base.copy(),
         base.copy(),
+        np.empty((geo.jt.shape[0], 3, 3)),
+        np.empty((geo.jt.shape[0], 3)),
+        np.empty((geo.bd.shape[0], WORLD_COLUMNS)),
     )
     pts = shorten_stages(ctx, path, draws, patience, corner_rounds, partial, deadline)
     return pts, ctx.used[0]

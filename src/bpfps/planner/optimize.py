@@ -19,8 +19,8 @@ a shorter edge is a different motion in time) says so in its capabilities
 (``Capabilities.subsegments_inherit`` False),
 and the stages then check the parts they keep too.
 
-The stages are written once, over four functions of a *context* (:func:`free`,
-:func:`certified`, :func:`inherits`, :func:`now`), as :mod:`bpfps.collision.march` is: in
+The stages are written once, over five functions of a *context* (:func:`free`,
+:func:`certified`, :func:`valid`, :func:`inherits`, :func:`now`), as :mod:`bpfps.collision.march` is: in
 plain Python the context is a :class:`Motions` (a checker's own methods), and
 :mod:`bpfps.collision.kernel_shorten` overloads them for the kernel's context and compiles
 the same source (:func:`shorten_stages`) into one call. Only constructs numba compiles are
@@ -63,18 +63,23 @@ class Motions(NamedTuple):
         free: ``free(a, b)``, the check of a new segment (``check_motion``, screened by
             sampled states where the checker is lazy: :func:`bpfps.planner.sampled.screened`).
         certified: ``certified(a, b)``, the checker's ``check_motion`` itself.
+        valid: ``valid(q)``, the checker's ``is_valid``.
         inherit: ``Capabilities.subsegments_inherit`` (False: the parts kept are checked too).
     """
 
     free: Callable[[np.ndarray, np.ndarray], bool]
     certified: Callable[[np.ndarray, np.ndarray], bool]
+    valid: Callable[[np.ndarray], bool]
     inherit: bool
 
 
 def motions(checker: ValidityChecker) -> Motions:
     """The :class:`Motions` of ``checker``."""
     return Motions(
-        screened(checker), checker.check_motion, checker.capabilities.subsegments_inherit
+        screened(checker),
+        checker.check_motion,
+        checker.is_valid,
+        checker.capabilities.subsegments_inherit,
     )
 
 
@@ -91,6 +96,12 @@ def free(ctx, a, b):
 def certified(ctx, a, b):
     """True when a → b is certified free (plain Python: ``ctx.certified``)."""
     return ctx.certified(a, b)
+
+
+def valid(ctx, q):
+    """True when the state ``q`` is valid (plain Python: ``ctx.valid``): a motion through an
+    invalid state is not free, so a stage may look at a candidate's new states first."""
+    return ctx.valid(q)
 
 
 def inherits(ctx):
@@ -306,9 +317,16 @@ def partials(ctx, pts, draws, patience, deadline):
                 break
             gains[c] = -1.0
             best = stretches[c]
+            # its new waypoints first (a state check each, the first in contact ends it),
+            # then its segments: the same decision, but most blocked candidates are refused
+            # by a waypoint before any segment is certified (docs/profile.md)
             ok = True
+            for m in range(1, best.shape[0] - 1):
+                if not valid(ctx, best[m]):
+                    ok = False
+                    break
             for m in range(best.shape[0] - 1):
-                if not free(ctx, best[m], best[m + 1]):
+                if not ok or not free(ctx, best[m], best[m + 1]):
                     ok = False
                     break
             i, j = spans[c, 0], spans[c, 1]
@@ -463,7 +481,8 @@ def shorten_partial(
     Between a and b every waypoint keeps its other joints, and joint k moves linearly in the
     arc length from a[k] to b[k]; the candidate's gain is how much shorter that stretch is.
     Each attempt draws :data:`PARTIAL_CANDIDATES` candidates and checks those that shorten,
-    best first, until one has every new segment free; that one replaces its stretch (near
+    best first, until one has every new waypoint valid and every new segment free (the
+waypoints are looked at first: most blocked candidates have one in contact); that one replaces its stretch (near
     obstacles the best one is often blocked, and the next often is not). Deterministic
     under a seed: the draws are one ``(attempts, 3 * PARTIAL_CANDIDATES)`` block of uniforms
     (a, b, joint per candidate), taken whether used or not.
