@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 from test_planner_scenes import path_collides_sampled
 
+from bpfps.errors import OptionError
 from bpfps.planner import (
     TABLE4_SPHERES,
     BPFPSOptions,
     GBIRRTOptions,
     GRRTOptions,
     PlanStatus,
+    PointSphereChecker,
     RRTConnectOptions,
     VTRRTOptions,
     ablation_options,
@@ -246,3 +248,55 @@ def test_a_plan_to_a_pose_samples_goals_where_the_solutions_are_numeric():
     result = plan_to_pose(panda.scene, "panda_arm", start, target, fixed, rng=0)
     assert result.success
     assert np.abs(result.pose_error).max() < 1e-5
+
+
+class _GoalWalledIn(PointSphereChecker):
+    """No motion within 30 mm of the goal is free: the goal tree can never grow."""
+
+    def __init__(self, goal: np.ndarray) -> None:
+        super().__init__(np.array([[500.0, 500.0, 500.0]]), np.array([1.0]))
+        self.goal = goal
+
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        near = min(np.linalg.norm(a - self.goal), np.linalg.norm(b - self.goal)) < 30.0
+        return not near and super().check_motion(a, b)
+
+
+@pytest.mark.parametrize("cls", [BPFPSOptions, RRTConnectOptions])
+def test_balanced_trees_extend_the_smaller_tree_but_never_freeze_the_other(cls) -> None:
+    """With ``balance`` the smaller tree (here the goal tree, which cannot grow) takes most
+    extensions, and after 200 of them in a row are refused the trees take turns for a while:
+    the start tree keeps growing, as it does with the trees in turn."""
+    from bpfps.planner.core import Problem
+    from bpfps.planner.pointspace import PAPER_GOAL_MM, PAPER_START_MM, point_space
+    from bpfps.planner.rrt import ExtensionTrace, plan_bpfps
+
+    goal = np.asarray(PAPER_GOAL_MM, dtype=float)
+    sizes = {}
+    for balance in (None, 2.0):
+        problem = Problem(point_space(), _GoalWalledIn(goal), np.asarray(PAPER_START_MM), goal)
+        options = cls(balance=balance, max_iterations=3000, optimize=False)
+        trace = ExtensionTrace()
+        if cls is BPFPSOptions:
+            result = plan_bpfps(problem, options, 0, recorder=trace)
+        else:
+            result = plan(problem, options, 0)
+        assert result.status == PlanStatus.ITERATION_CAP
+        start_tree, goal_tree = (t.nodes.shape[0] for t in result.trees)
+        assert goal_tree == 1
+        sizes[balance] = start_tree
+        if trace.records:  # BPFPS-RRT: which tree each extension grew
+            goal_share = np.mean([r.tree == 1 for r in trace.records])
+            if balance is None:
+                assert goal_share == pytest.approx(0.5, abs=0.01)
+            else:
+                assert goal_share > 0.75
+    assert sizes[2.0] > 100  # about one extension in six is the start tree's
+    assert sizes[None] > sizes[2.0]
+
+
+@pytest.mark.parametrize("bad", [1.0, 0.5, -2.0, True, "2", float("nan"), float("inf")])
+def test_balance_is_none_or_a_ratio_above_one(bad) -> None:
+    for cls in (BPFPSOptions, RRTConnectOptions):
+        with pytest.raises(OptionError, match="balance"):
+            cls(balance=bad)

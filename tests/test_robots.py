@@ -173,12 +173,13 @@ def test_other_robots_plan_with_the_defaults_and_pass_the_recheck(name):
     assert arm.flange_length_m > 0
 
 
-@pytest.mark.parametrize("seed", [1, 6, 7])
+@pytest.mark.parametrize("seed", [4, 7, 8])
 def test_lazy_bpfps_threads_the_panda_through_a_window(seed):
     """A narrow passage for a mesh robot (lazy checking): the defaults solve it and the path
-    passes the independent re-check. All of seeds 0-9 solve within 10 s (median 1 s, 9-61
-    thousand iterations); these three take 9-15 thousand, so a slow machine stays far from
-    the 30 s cap and the outcome depends on the seed alone."""
+    passes the independent re-check. All of seeds 0-9 solve within 2 s (median 0.9 s, 19-52
+    thousand iterations, 2026-12-24 with balanced trees; within 10 s before); these three
+    take 19-23 thousand, so a slow machine stays far from the 30 s cap and the outcome
+    depends on the seed alone."""
     from bpfps.jointspace import RECHECK_RESOLUTION_RAD, default_options, plan_arm
 
     scenario = load_scenario("panda-window")
@@ -194,7 +195,7 @@ def test_lazy_bpfps_threads_the_panda_through_a_window(seed):
         recheck_resolution=RECHECK_RESOLUTION_RAD,
     )
     assert arm.result.success and arm.recheck.free
-    assert arm.result.iterations < 20_000
+    assert arm.result.iterations < 30_000
 
 
 def test_a_robot_without_an_srdf_disable_list_gets_moveits_rules_and_plans():

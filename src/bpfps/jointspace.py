@@ -164,7 +164,10 @@ def default_options(
     iterations without the trees closing in; and, after the greedy pass, one round of corner
     cutting and one attempt at a partial shortcut per joint (each straightens one joint),
     then the greedy pass again; they replace the random shortcuts, which cost more for
-    longer paths. No obstacle repulsion (it held trees out of shelves).
+    longer paths. No obstacle repulsion (it held trees out of shelves). Balanced trees
+    (``balance=2.0``: the smaller tree is extended while the other holds twice its nodes;
+    the Panda's bin 3.8 → 2.7 ms, its worst problem's tail 0.6 s → 0.1 s, Baxter's bookshelf
+    67 → 42 ms, the narrow passage 25 → 34 ms: docs/planners.md).
     Lazy checking where the checker asks for it (``lazy_resolution="auto"``: meshes on
     bounded Coal grow their trees on sampled motions and certify a joined path edge by
     edge; the kernel certifies every motion as it is added). ``joints``: the group's size,
@@ -184,6 +187,7 @@ def default_options(
         corner_rounds=1,
         partial_attempts="dof",
         lazy_resolution="auto",
+        balance=2.0,
         max_time_s=max_time_s,
         max_iterations=max_iterations,
     )
@@ -198,7 +202,8 @@ def joint_space_planners(
     :func:`default_step` gives ``joints`` joints), the same caps and the same optimisation
     as :func:`default_options` (greedy pass, one round of corner cutting, a
     partial-shortcut attempt per joint and the greedy pass). "BPFPS-RRT" is
-    :func:`default_options`.
+    :func:`default_options`; "RRT-Connect" balances its trees as it does (the control
+    groups GBI-RRT, G-RRT and VT-RRT stay as published).
     """
     if step_rad is None:
         step_rad = default_step(joints)[0]
@@ -207,7 +212,9 @@ def joint_space_planners(
     vt = {"step_min": step_rad / 20, "step_max": step_rad, "clearance_gain": step_rad / 0.1}
     return {
         "BPFPS-RRT": default_options(max_time_s, joints=joints),
-        "RRT-Connect": RRTConnectOptions(step_size=step_rad, lazy_resolution="auto", **d, **caps),
+        "RRT-Connect": RRTConnectOptions(
+            step_size=step_rad, lazy_resolution="auto", balance=2.0, **d, **caps
+        ),
         "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "VT-RRT": VTRRTOptions(connect_distance=step_rad, **vt, **d, **caps),

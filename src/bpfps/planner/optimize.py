@@ -20,8 +20,9 @@ a shorter edge is a different motion in time) says so in its capabilities
 and the stages then check the parts they keep too.
 
 The stages are written once, over five functions of a *context* (:func:`free`,
-:func:`certified`, :func:`valid`, :func:`inherits`, :func:`now`), as :mod:`bpfps.collision.march` is: in
-plain Python the context is a :class:`Motions` (a checker's own methods), and
+:func:`certified`, :func:`valid`, :func:`inherits`, :func:`now`), as
+:mod:`bpfps.collision.march` is: in plain Python the context is a :class:`Motions` (a
+checker's own methods), and
 :mod:`bpfps.collision.kernel_shorten` overloads them for the kernel's context and compiles
 the same source (:func:`shorten_stages`) into one call. Only constructs numba compiles are
 used in the stages; :func:`norm` sums in order in both, so both give the same path.
@@ -482,8 +483,9 @@ def shorten_partial(
     arc length from a[k] to b[k]; the candidate's gain is how much shorter that stretch is.
     Each attempt draws :data:`PARTIAL_CANDIDATES` candidates and checks those that shorten,
     best first, until one has every new waypoint valid and every new segment free (the
-waypoints are looked at first: most blocked candidates have one in contact); that one replaces its stretch (near
-    obstacles the best one is often blocked, and the next often is not). Deterministic
+    waypoints are looked at first: most blocked candidates have one in contact); that one
+    replaces its stretch (near obstacles the best one is often blocked, and the next often
+    is not). Deterministic
     under a seed: the draws are one ``(attempts, 3 * PARTIAL_CANDIDATES)`` block of uniforms
     (a, b, joint per candidate), taken whether used or not.
 

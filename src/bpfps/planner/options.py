@@ -39,6 +39,16 @@ def _check_lazy(resolution: object, step_rule: str) -> None:
         raise OptionError("lazy_resolution", resolution, "None with step_rule='certified'")
 
 
+def _check_balance(value: object) -> None:
+    if value is not None and (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 1.0
+    ):
+        raise OptionError("balance", value, "None or a finite ratio > 1 (2.0: VAMP's)")
+
+
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
         raise OptionError(name, value, "a finite number > 0")
@@ -271,7 +281,8 @@ class RRTConnectOptions:
 
     Each iteration: a uniform sample, EXTEND the current tree one step toward it, then
     CONNECT the other tree greedily toward the new node (repeated steps until it is reached
-    or a step collides), then swap the trees. No goal bias.
+    or a step collides), then swap the trees (or, with ``balance``, extend the smaller tree
+    again). No goal bias.
 
     Attributes:
         step_size: step length (OMPL's "range"), space unit, > 0. Default 10.0.
@@ -299,6 +310,10 @@ class RRTConnectOptions:
             group checkers give one where certifying a motion costs many state checks:
             meshes on bounded Coal; None elsewhere). None (default): every motion certified
             as it is added.
+        balance: beyond OMPL: balanced trees, a ratio > 1: while one tree holds at least
+            this many times the other's nodes, the smaller one is extended on every
+            iteration (VAMP's rule), except for a pause of 100 iterations after 200 of its
+            extensions in a row were refused. None (default): the trees take turns.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -314,11 +329,13 @@ class RRTConnectOptions:
     shortcut_patience: int | None = None
     partial_attempts: int | Literal["dof"] = 0
     lazy_resolution: float | Literal["auto"] | None = None
+    balance: float | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
         _check_partial(self.partial_attempts)
+        _check_balance(self.balance)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)
@@ -411,6 +428,11 @@ class BPFPSOptions:
             group checkers give one where certifying a motion costs many state checks:
             meshes on bounded Coal; None elsewhere). None (default): every motion certified
             as it is added.
+        balance: beyond the paper: balanced trees, a ratio > 1: while one tree holds at
+            least this many times the other's nodes, the smaller one is extended on every
+            iteration (VAMP's rule), except for a pause of 100 iterations after 200 of its
+            extensions in a row were refused. None (default, the paper): the trees take
+            turns.
 
     Raises:
         OptionError: for a value outside its range (carries the value).
@@ -443,11 +465,13 @@ class BPFPSOptions:
     shortcut_patience: int | None = None
     partial_attempts: int | Literal["dof"] = 0
     lazy_resolution: float | Literal["auto"] | None = None
+    balance: float | None = None
 
     def __post_init__(self) -> None:
         _check_count("shortcut_attempts", self.shortcut_attempts)
         _check_count("corner_rounds", self.corner_rounds)
         _check_partial(self.partial_attempts)
+        _check_balance(self.balance)
         if self.shortcut_patience is not None:
             _check_count("shortcut_patience", self.shortcut_patience, 1)
         _check_positive("step_size", self.step_size)

@@ -84,6 +84,14 @@ STUCK_RATIO = 5
 #: A certified extension shorter than this share of its segment is not worth a node.
 MIN_PROGRESS = 1e-3
 
+#: Balanced trees (``balance``): after this many forced extensions of the smaller tree in a
+#: row were refused ...
+BALANCE_PATIENCE = 200
+#: ... the trees take turns again for this many iterations: a tree that cannot grow (the
+#: mouth of a narrow passage) does not hold the other back for ever (docs/planners.md, the
+#: sweep: without it the narrow passage solved 1 of 30).
+BALANCE_PAUSE = 100
+
 
 class _Draws:
     """Per-iteration random numbers drawn in batches of rows (γ, uniform state).
@@ -113,6 +121,41 @@ class _Draws:
             k = 0
         self.k = k + 1
         return self.gammas[k], self.states[k]
+
+
+class _Balance:
+    """Which tree an iteration extends: the trees in turn, or, with a ``ratio``, the
+    smaller one while the other holds at least ``ratio`` times its nodes (VAMP's balanced
+    RRT-Connect), until :data:`BALANCE_PATIENCE` of those forced extensions in a row are
+    refused: then the trees take turns for :data:`BALANCE_PAUSE` iterations."""
+
+    __slots__ = ("forced", "pause", "ratio", "refused")
+
+    def __init__(self, ratio: float | None) -> None:
+        self.ratio = ratio
+        self.forced = False
+        self.pause = 0
+        self.refused = 0
+
+    def side(self, trees: list[ArrayTree], side: int) -> int:
+        """The tree to extend now, ``side`` being the one whose turn it is."""
+        self.forced = False
+        if self.ratio is None:
+            return side
+        if self.pause > 0:
+            self.pause -= 1
+            return side
+        if trees[side].n >= self.ratio * trees[1 - side].n:
+            self.forced = True
+            return 1 - side
+        return side
+
+    def extended(self, ok: bool) -> None:
+        """The outcome of this iteration's extension (True: a node was added)."""
+        if self.forced:
+            self.refused = 0 if ok else self.refused + 1
+            if self.refused >= BALANCE_PATIENCE:
+                self.refused, self.pause = 0, BALANCE_PAUSE
 
 
 def steer(near: np.ndarray, toward: np.ndarray, length: float) -> tuple[np.ndarray, float]:
@@ -714,6 +757,7 @@ def _plan_bidirectional(
     # lazy trees: stuck later, and CONNECT at full steps (a refused lazy step costs a few
     # state checks, a short one a node and more CONNECT targets)
     stuck_min = STUCK_MIN if lazy is None else LAZY_STUCK_MIN
+    balance = _Balance(o.balance)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
@@ -722,6 +766,7 @@ def _plan_bidirectional(
             status = PlanStatus.TIME_CAP
             break
         it += 1
+        side = balance.side(trees, side)
         a = trees[side]
         b = trees[1 - side]
         forward = side == 0
@@ -805,6 +850,7 @@ def _plan_bidirectional(
             proposed = None
             q_new, _ = extend(q_near, q_rand, step, forward, careful)
         ok = q_new is not None
+        balance.extended(ok)
         if recorder is not None:
             recorder(
                 ExtensionRecord(
@@ -1016,6 +1062,7 @@ def plan_rrt_connect(
     cap = _capacity(o.max_iterations)
     trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
     delta = o.step_size
+    balance = _Balance(o.balance)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
@@ -1024,6 +1071,7 @@ def plan_rrt_connect(
             status = PlanStatus.TIME_CAP
             break
         it += 1
+        side = balance.side(trees, side)
         a = trees[side]
         b = trees[1 - side]
         forward = side == 0
@@ -1035,6 +1083,7 @@ def plan_rrt_connect(
         if d2 > 0.0:
             careful = bool(a.careful[i_near])
             q_new, _ = extend(a.nodes[i_near], q_rand, delta, forward, careful)
+            balance.extended(q_new is not None)
             if q_new is not None:
                 j = a.add(q_new, i_near, lazy is None or careful)
                 i_b, _ = b.nearest(a.nodes[j])
