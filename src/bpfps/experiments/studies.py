@@ -335,6 +335,7 @@ def joint_default_candidates() -> dict[str, PlannerOptions]:
         "nearest CONNECT": replace(d, connect="nearest", connect_distance=3.0),
         "no adaptive steps": replace(d, adaptive_step=False),
         "no stall fallback": replace(d, stall_iterations=0),
+        "trees in turn": replace(d, balance=None),
         "repulsion gain 2": replace(d, repulsion_gain=2.0, repulsion_distance=0.1),
         "20 shortcuts": replace(d, shortcut_attempts=20),
         "no shortcuts": replace(d, shortcut_attempts=0),
