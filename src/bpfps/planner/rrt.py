@@ -1038,8 +1038,9 @@ def plan_rrt_connect(
     Each iteration draws a uniform sample, EXTENDs the current tree one step (at most
     ``step_size``) toward it and, when that step is free, CONNECTs the other tree toward the
     new node: repeated steps of ``step_size`` from its nearest node, each checked and added,
-    until the new node is reached (solved) or a step collides. Then the trees swap roles.
-    No goal bias. ``iterations`` counts samples.
+    until the new node is reached (solved) or a step collides. Then the trees swap roles
+    (with ``balance``, the smaller tree keeps its turn while the other holds ``balance``
+    times its nodes). No goal bias. ``iterations`` counts samples.
 
     Args:
         problem: the query.
