@@ -326,10 +326,11 @@ def partials(ctx, pts, draws, patience, deadline):
                 if not valid(ctx, best[m]):
                     ok = False
                     break
-            for m in range(best.shape[0] - 1):
-                if not ok or not free(ctx, best[m], best[m + 1]):
-                    ok = False
-                    break
+            if ok:
+                for m in range(best.shape[0] - 1):
+                    if not free(ctx, best[m], best[m + 1]):
+                        ok = False
+                        break
             i, j = spans[c, 0], spans[c, 1]
             if ok and (
                 inherits(ctx)
