@@ -149,6 +149,11 @@ def default_step(joints: int | None) -> tuple[float, bool]:
     return STEP_RAD, True
 
 
+#: The toolkit's planners balance their trees at this ratio (VAMP's; docs/planners.md,
+#: Balanced trees): BPFPS-RRT's defaults and the toolkit's RRT-Connect alike.
+BALANCE_RATIO = 2.0
+
+
 @lru_cache(maxsize=16)  # frozen options: validating them costs ~40 µs of a ~1.3 ms plan
 def default_options(
     max_time_s: float = 5.0, max_iterations: int = 200_000, joints: int | None = None
@@ -187,7 +192,7 @@ def default_options(
         corner_rounds=1,
         partial_attempts="dof",
         lazy_resolution="auto",
-        balance=2.0,
+        balance=BALANCE_RATIO,
         max_time_s=max_time_s,
         max_iterations=max_iterations,
     )
@@ -213,7 +218,7 @@ def joint_space_planners(
     return {
         "BPFPS-RRT": default_options(max_time_s, joints=joints),
         "RRT-Connect": RRTConnectOptions(
-            step_size=step_rad, lazy_resolution="auto", balance=2.0, **d, **caps
+            step_size=step_rad, lazy_resolution="auto", balance=BALANCE_RATIO, **d, **caps
         ),
         "GBI-RRT": GBIRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
         "G-RRT": GRRTOptions(step_size=step_rad, connect_distance=step_rad, **d, **caps),
