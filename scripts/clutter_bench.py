@@ -3,7 +3,9 @@
 
 N boxes and spheres (1–5 cm) are placed 0.9–1.6 m from the robot's base (seeded), so the
 problems stay about as hard while the scene grows. Prints the number of classes the
-kernel measures, the checker's set-up (ms), the solved count, the medians of the whole
+kernel measures, the checker's set-up (ms: the scene's geometry, its pairs classified and
+culled, the kernel's tables; the compiled code is loaded before, on the bare scene's
+checker, so that it is not counted), the solved count, the medians of the whole
 ``plan_arm`` call (ms) and its certified queries, the cost of a state check (µs), and how
 many paths fail the independent fine re-check.
 """
@@ -27,6 +29,7 @@ def main() -> None:
     args = ap.parse_args()
     scenario = load_scenario("panda-spheres-bin")
     scene, group = scenario.scene, scenario.group
+    scene.checker(group, fixed=scenario.endpoints(group, 0)[2])  # numba's cache loaded
     rng = np.random.default_rng(0)
     for i in range(args.obstacles):
         r, a = rng.uniform(0.9, 1.6), rng.uniform(-np.pi, np.pi)

@@ -742,3 +742,19 @@ def test_replay_does_not_trust_the_files_verdict(saved_plan, tmp_path):
     assert loaded["validation_in_file"]["free"] is True
     assert loaded["validation"]["free"] is False
     assert loaded["validation"]["first_contact"] is not None
+
+
+def test_a_problem_a_scenario_does_not_define_names_what_it_does():
+    """A problem index out of range names the valid ones, and None (the scenario's own
+    start and goal) where it defines none, not a reversed range such as "0..-1"."""
+    from bpfps.scenario import load_scenario
+
+    paper = load_scenario("paper-table5")
+    assert not paper.problems
+    with pytest.raises(errors.UnknownNameError) as caught:
+        paper.endpoints("main", 0)
+    assert "0..-1" not in str(caught.value)
+    assert "None (the scenario's own start and goal)" in str(caught.value)
+    shelf = load_scenario("panda-spheres-bin")
+    with pytest.raises(errors.UnknownNameError, match=r"0\.\.29, None"):
+        shelf.endpoints(shelf.group, 30)

@@ -175,6 +175,9 @@ def test_load_robot_locks_prismatic_joints_and_refuses_a_robot_with_nothing_to_p
     with pytest.raises(ModelFileError) as info:
         load_robot(path)
     assert "no revolute joint" in info.value.reason and "'j'" in info.value.reason
+    assert "plan_prismatic names the prismatic ones to plan" in info.value.reason
+    slider = load_robot(path, plan_prismatic=["j"])  # a linear axis alone: planned in m
+    assert slider.group("all").joints == ("j",) and slider.group("all").unit(0) == "m"
 
 
 def test_load_robot_plans_a_continuous_joint_within_its_range_and_refuses_a_planar_one(

@@ -261,3 +261,24 @@ def test_a_plans_flange_length_is_computed_when_read_and_survives_a_scene_change
     expected = real(table5.scene.checker("main", fixed=fixed), plan.path)
     assert plan.flange_length_m == expected and len(calls) == 1
     assert plan.flange_length_m == expected and len(calls) == 1  # computed once
+
+
+def test_an_invalid_start_or_goal_names_the_pair_in_contact():
+    """``plan_arm``'s ``result.detail`` says why an end is invalid: the goal's pair in
+    contact (Coal's), or a pair the group cannot move (a slab through the robot's base),
+    in which case no configuration of the group is valid at all."""
+    scenario = load_scenario("panda-spheres-bin")
+    scene, group = scenario.scene, scenario.group
+    start, goal, fixed = scenario.endpoints(group, 0)
+    bent = goal.copy()
+    bent[1], bent[3] = 1.7, -0.1  # the hand down into the bin's side
+    plan = plan_arm(scene, group, start, bent, rng=0, fixed=fixed)
+    assert plan.result.status == PlanStatus.INVALID_GOAL
+    assert plan.result.detail.startswith("the goal is in collision: ")
+    assert "side_cap" in plan.result.detail and " mm (margin " in plan.result.detail
+    assert plan_arm(scene, group, start, goal, rng=0, fixed=fixed).result.detail == ""
+    scene.add_box("slab", [0.0, 0.0, 0.0], [0.3, 0.3, 0.1])
+    plan = plan_arm(scene, group, start, goal, rng=0, fixed=fixed)
+    assert plan.result.status == PlanStatus.INVALID_START
+    assert "slab" in plan.result.detail
+    assert plan.result.detail.endswith("no configuration of it is valid")

@@ -677,3 +677,200 @@ def _plans_between(scene, group, states, count):
         )
         for k in range(count)
     ]
+
+
+@pytest.mark.parametrize("backend", ["kernel", "bounded", "coal"])
+def test_a_scene_with_no_pair_to_check_is_set_up_planned_and_replayed(tmp_path, backend):
+    """Two links whose one pair is adjacent (disabled) and no obstacle: nothing can touch.
+    Every back-end's checker is made (the kernel's warm-up once raised an IndexError on an
+    empty pair list), states are valid at an infinite clearance, and a whole job's replay
+    says there is no pair to check instead of indexing the empty list."""
+    import bpfps.collision.backends as backends
+    from bpfps.dualarm.plan import plan_group
+    from bpfps.dualarm.replay import replay
+
+    backends._WARM.pop("kernel", None)  # the kernel's warm-up runs on this checker
+    scene = Scene(_cylinder_arm(tmp_path), safety_margin_m=0.005)
+    checker = scene.checker("all", backend=backend)
+    assert checker.pairs.size == 0
+    q = np.array([0.3, -0.4])
+    assert checker.is_valid(q) and checker.check_motion(q, -q)
+    plan = plan_group(scene, "all", q, -q, rng=0)
+    assert plan.success
+    assert plan.replay.free and plan.replay.backend == "none"
+    assert plan.replay.min_clearance_m == np.inf
+    assert "no pair of bodies to check" in plan.replay.summary()
+    assert replay(plan.motion).free
+
+
+def _rail_robot(tmp_path, **options):
+    """A two-link arm (capsule, sphere, a box on the forearm) on a 1.8 m linear rail."""
+    (tmp_path / "rail.urdf").write_text(
+        "<robot name='rail'>"
+        "<link name='base'><collision><origin xyz='0 0 -0.05'/><geometry>"
+        "<box size='2 0.2 0.1'/></geometry></collision></link>"
+        "<link name='cart'><collision><geometry><box size='0.2 0.2 0.1'/></geometry>"
+        "</collision></link>"
+        "<link name='upper'><collision><origin xyz='0 0 0.25'/><geometry>"
+        "<capsule radius='0.05' length='0.4'/></geometry></collision></link>"
+        "<link name='fore'><collision><origin xyz='0 0 0.2'/><geometry>"
+        "<sphere radius='0.06'/></geometry></collision>"
+        "<collision><origin xyz='0 0 0.35'/><geometry><box size='0.08 0.05 0.1'/></geometry>"
+        "</collision></link>"
+        "<joint name='slide' type='prismatic'><parent link='base'/><child link='cart'/>"
+        "<origin xyz='0 0 0.05'/><axis xyz='1 0 0'/>"
+        "<limit lower='-0.9' upper='0.9' effort='1' velocity='0.5'/></joint>"
+        "<joint name='j1' type='revolute'><parent link='cart'/><child link='upper'/>"
+        "<origin xyz='0 0 0.05'/><axis xyz='0 1 0'/>"
+        "<limit lower='-2' upper='2' effort='1' velocity='1'/></joint>"
+        "<joint name='j2' type='revolute'><parent link='upper'/><child link='fore'/>"
+        "<origin xyz='0 0 0.5'/><axis xyz='0 1 0'/>"
+        "<limit lower='-2.5' upper='2.5' effort='1' velocity='1'/></joint>"
+        "</robot>"
+    )
+    return load_robot(tmp_path / "rail.urdf", **options)
+
+
+def test_a_prismatic_joint_named_to_plan_is_planned_in_metres_and_certified_soundly(tmp_path):
+    """A rail is locked unless ``plan_prismatic`` names it; then it is a planned joint in
+    metres: its range errors say so, the kernel's clearances are Coal's, certified motions
+    that slide and turn together are free when Coal re-checks them every 2 mm/mrad, and a
+    plan slides the cart under a wall the arm must stoop to pass."""
+    from bpfps.jointspace import RECHECK_RESOLUTION_RAD, plan_arm
+    from bpfps.recheck import PathRecheck
+
+    assert load_robot(_rail_robot(tmp_path).urdf_path).group("all").joints == ("j1", "j2")
+    robot = _rail_robot(tmp_path, plan_prismatic=["slide"])
+    group = robot.group("all")
+    assert group.joints == ("slide", "j1", "j2") and group.prismatic == (True, False, False)
+    assert group.lower[0] == -0.9 and group.upper[0] == 0.9
+    with pytest.raises(
+        JointLimitError, match=r"value 1\.2 m is outside its range \[-0\.9, 0\.9\] m"
+    ):
+        group.check(np.array([1.2, 0.0, 0.0]))
+    scene = Scene(robot, safety_margin_m=0.005)
+    scene.add_box("wall", [0.0, 0.0, 1.0], [0.06, 0.6, 1.1])  # hangs 0.45 m above the rail
+    scene.add_sphere("lamp", [0.5, 0.0, 0.75], 0.08)
+    kernel = scene.checker("all")
+    coal = scene.checker("all", backend="coal")
+    assert kernel.backend_name == "kernel"
+    rng = np.random.default_rng(11)
+    free = 0
+    for q in rng.uniform(group.lower, group.upper, (200, 3)):
+        exact = coal.clearance(q)
+        if exact > 0.0:  # in contact the kernel's boxes say 0, not a depth
+            free += 1
+            assert kernel.clearance(q) == pytest.approx(exact, abs=1e-9)
+        else:
+            assert kernel.clearance(q) <= 0.0
+    assert free > 60
+    fixed = robot.neutral()
+    for backend in ("kernel", "coal"):
+        _certificate_is_sound(scene, "all", fixed, rng, 25, (0.1, 0.8), backend)
+    # slides alone and slides with a turn, close past the lamp
+    recheck = PathRecheck(scene, "all", fixed)
+    for a, b in [([0.1, 0.0, 0.0], [0.9, 0.0, 0.0]), ([0.2, 0.3, -0.5], [0.85, -0.2, 0.4])]:
+        a, b = np.array(a), np.array(b)
+        if kernel.check_motion(a, b):
+            assert recheck.path(np.stack([a, b]), 0.002).free
+    start, goal = np.array([-0.6, 0.2, 0.3]), np.array([0.8, -0.3, 0.5])
+    assert kernel.is_valid(start) and kernel.is_valid(goal)
+    assert not kernel.check_motion(start, goal)  # the arm must stoop to pass under the wall
+    plan = plan_arm(scene, "all", start, goal, rng=0, recheck_resolution=RECHECK_RESOLUTION_RAD)
+    assert plan.success and plan.recheck.free
+    assert np.ptp(plan.path[:, 0]) >= 1.4  # the cart slid from one side to the other
+    # a pose goal beyond the wall: numeric IK moves the rail too, and the job is replayed
+    from bpfps.dualarm.plan import plan_group
+    from bpfps.ik import PoseTarget, solve_ik
+
+    target = PoseTarget(frame="fore", position=np.array([0.5, 0.0, 0.6]))
+    goals = solve_ik(scene, "all", target, start=start, rng=0)
+    assert goals and np.abs(goals.errors[0]).max() < 1e-6
+    job = plan_group(scene, "all", start, target, rng=0)
+    assert job.success and job.replay.free
+
+
+def test_plan_prismatic_names_only_prismatic_joints_that_are_not_locked(tmp_path):
+    from bpfps.errors import OptionError
+
+    _rail_robot(tmp_path)  # writes the file
+    path = tmp_path / "rail.urdf"
+    with pytest.raises(UnknownNameError, match=r"prismatic joint to plan 'rail'.*slide"):
+        load_robot(path, plan_prismatic=["rail"])
+    with pytest.raises(ModelFileError, match="'j1', which is JointModelRY, not prismatic"):
+        load_robot(path, plan_prismatic=["j1"])
+    with pytest.raises(OptionError, match="not locked too"):
+        load_robot(path, plan_prismatic=["slide"], locked={"slide": 0.2})
+    with pytest.raises(OptionError, match="a list of prismatic joint names"):
+        load_robot(path, plan_prismatic="slide")
+
+
+def test_a_scenario_plans_a_rail_its_entry_in_metres(tmp_path):
+    """``[robot] plan_prismatic`` in a scenario file: the rail's entries of start_deg and
+    goal_deg are metres, the others degrees, and limits_deg refuses the rail."""
+    _rail_robot(tmp_path)
+    body = (
+        'name = "rail"\n[robot]\nurdf = "rail.urdf"\nplan_prismatic = ["slide"]\n'
+        '[[obstacles]]\nname = "wall"\n'
+        "box = { centre = [0.0, 0.0, 1.0], size = [0.06, 0.6, 1.1] }\n"
+        "[groups.all]\nstart_deg = [-0.6, 10.0, 20.0]\ngoal_deg = [0.6, -10.0, -20.0]\n"
+    )
+    (tmp_path / "rail.toml").write_text(body)
+    scenario = load_scenario(tmp_path / "rail.toml")
+    assert scenario.group == "all"
+    np.testing.assert_allclose(scenario.starts["all"], [-0.6, np.radians(10), np.radians(20)])
+    (tmp_path / "limits.toml").write_text(body + "[limits_deg]\nslide = [-60, 60]\n")
+    with pytest.raises(ModelFileError, match="prismatic joint keeps its URDF range"):
+        load_scenario(tmp_path / "limits.toml")
+
+
+def test_bpfps_robot_plans_a_rail_it_is_told_to(tmp_path, capsys):
+    from bpfps.cli import main
+
+    _rail_robot(tmp_path)
+    path = str(tmp_path / "rail.urdf")
+    assert main(["robot", path, "--plans", "0"]) == 0
+    assert "2 joints planned, locked {'slide': 0.0}" in capsys.readouterr().out
+    assert main(["robot", path, "--plan-prismatic", "slide", "--plans", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "3 joints planned" in out and "locked" not in out.splitlines()[0]
+    assert "2 solved" in out and "0 failing the independent re-check" in out
+
+
+def test_a_rail_robots_far_obstacles_are_culled_by_the_capsule_its_rail_sweeps(tmp_path):
+    """With the rail planned, every body stays inside the capsule its reach ball sweeps
+    along the rail: obstacles beyond it are culled, near ones are checked, and no culled
+    pair comes closer than its bound at 2,000 random configurations (Coal)."""
+    from bpfps.collision.pairs import CULL_DISTANCE_M, ball_lower_bound
+
+    robot = _rail_robot(tmp_path, plan_prismatic=["slide"])
+    scene = Scene(robot, safety_margin_m=0.005)
+    scene.add_sphere("far_end", [2.6, 0.0, 0.5], 0.1)  # beyond the rail's end and the arm
+    scene.add_box("far_side", [0.0, 1.6, 0.5], [0.4, 0.1, 0.4])
+    scene.add_sphere("near", [0.95, 0.0, 0.5], 0.05)  # within the arm's reach at x = 0.9
+    scene.add_sphere("slid_to", [1.5, 0.0, 0.6], 0.05)  # reached only with the cart slid
+    checker = scene.checker("all")
+    culled = {frozenset(p) for p in checker.culled_pairs}
+    names = {g.name for g in robot.collision_model.geometryObjects if g.parentJoint}
+    for body in names:
+        assert frozenset((body, "far_end")) in culled
+        assert frozenset((body, "far_side")) in culled
+        if not body.startswith("cart"):  # the cart stays low on the rail: culled there too
+            assert frozenset((body, "near")) not in culled
+        if body.startswith("fore"):  # a ball about the rail's origin would cull it
+            assert frozenset((body, "slid_to")) not in culled
+    gm, model = checker.geometry_model, checker.model
+    objects = {g.name: k for k, g in enumerate(gm.geometryObjects)}
+    data, gd = model.createData(), gm.createData()
+    g = robot.group("all")
+    pairs = [(objects[a], objects[b]) for a, b in checker.culled_pairs]
+    bounds = [
+        ball_lower_bound(model, gm.geometryObjects[a], gm.geometryObjects[b]) for a, b in pairs
+    ]
+    assert min(bounds) > CULL_DISTANCE_M
+    index = {(p.first, p.second): k for k, p in enumerate(gm.collisionPairs)}
+    for q in np.random.default_rng(2).uniform(g.lower, g.upper, (2000, g.size)):
+        pin.updateGeometryPlacements(model, data, gm, gd, q)
+        for (a, b), bound in zip(pairs, bounds, strict=True):
+            k = index[(min(a, b), max(a, b))]
+            assert pin.computeDistance(gm, gd, k).min_distance >= bound - 1e-9

@@ -285,3 +285,61 @@ def test_range_check_accepts_the_bounds_exactly_and_rejects_one_ulp_beyond(dual_
     q = (group.lower + group.upper) / 2
     q[3] = np.nan
     assert not in_range(q)
+
+
+def test_a_scene_of_many_obstacles_lists_its_pairs_in_order_and_culls_as_each_pair_would():
+    """A scene's pairs come from one collision map (Pinocchio's addCollisionPair made a
+    thousand obstacles take seconds): ``pair_bodies`` is ``collisionPairs`` in order, every
+    robot body meets every obstacle once, an object in hand keeps its allowed links out, and
+    the checker's culling (vectorised) is each moving–fixed pair's own ball bound."""
+    from bpfps.collision.pairs import CULL_DISTANCE_M, ball_lower_bound, classify_pairs
+    from bpfps.scenario import load_scenario
+
+    scenario = load_scenario("panda-spheres-bin")
+    scene, group = scenario.scene, scenario.group
+    rng = np.random.default_rng(5)
+    for i in range(120):  # near and far, boxes and spheres
+        centre = rng.uniform([-1.6, -1.6, -0.2], [1.6, 1.6, 1.6])
+        if i % 2:
+            scene.add_sphere(f"pebble{i}", centre, rng.uniform(0.01, 0.05))
+        else:
+            scene.add_box(f"chip{i}", centre, rng.uniform(0.01, 0.08, 3))
+    from bpfps.scene import Sphere
+
+    scene.attach("held", Sphere(np.zeros(3), 0.03), "panda_hand", allowed=("panda_hand",))
+    gm = scene.geometry_model
+    listed = np.array([(p.first, p.second) for p in gm.collisionPairs], dtype=np.int64)
+    assert np.array_equal(listed, scene.pair_bodies)
+    assert (listed[:, 0] < listed[:, 1]).all()
+    n_robot = scene.robot.collision_model.ngeoms
+    held = n_robot  # the object in hand: the first body after the robot's
+    obstacle_pairs = listed[listed[:, 1] > held]
+    assert len(obstacle_pairs) == (n_robot + 1) * (gm.ngeoms - n_robot - 1)
+    assert len({tuple(p) for p in obstacle_pairs.tolist()}) == len(obstacle_pairs)
+    own = {(p.first, p.second) for p in scene.robot.collision_model.collisionPairs}
+    assert own == {tuple(p) for p in listed[listed[:, 1] < n_robot].tolist()}
+    model = scene.robot.model
+    links = [model.frames[g.parentFrame].name for g in gm.geometryObjects]
+    with_held = listed[listed[:, 1] == held, 0]
+    assert set(with_held.tolist()) == {i for i in range(n_robot) if links[i] != "panda_hand"}
+
+    fixed = scenario.endpoints(group, 0)[2]
+    checker = scene.checker(group, fixed=fixed)
+    model, reduced = checker.model, checker.geometry_model
+    classified = classify_pairs(model, reduced, scene.safety_margin_m, scene.pair_bodies)
+    read = classify_pairs(model, reduced, scene.safety_margin_m)  # the pairs read from Pinocchio
+    assert classified.names == read.names and classified.culled == read.culled
+    objects = reduced.geometryObjects
+    names = [g.name for g in objects]
+    expected, least = [], np.inf
+    for a, b in listed.tolist():
+        if (objects[a].parentJoint == 0) == (objects[b].parentJoint == 0):
+            continue  # fixed–fixed or moving–moving: never culled
+        bound = ball_lower_bound(model, objects[a], objects[b]) - scene.safety_margin_m
+        if bound > CULL_DISTANCE_M:
+            expected.append((names[a], names[b]))
+            least = min(least, bound)
+    assert len(expected) > 1000
+    assert list(classified.culled) == expected
+    assert classified.culled_clearance_m == pytest.approx(least, abs=1e-9)
+    assert checker.culled_pairs == expected

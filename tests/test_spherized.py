@@ -382,7 +382,7 @@ def test_a_mesh_replay_asks_coal_for_every_pair_the_kernel_cannot_bound():
         bounding_geometry(gm),
         scenario.scene.safety_margin_m,
         robot.collision_model.ngeoms,
-        pairs_of=gm,
+        scenario.scene.pair_bodies,
     )
     geo = tables.geo
     n_pairs, joints = geo.pr.shape[0], geo.jt.shape[0]

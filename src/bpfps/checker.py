@@ -54,6 +54,7 @@ class SceneView(Protocol):
 
     robot: RobotModel
     geometry_model: pin.GeometryModel
+    pair_bodies: np.ndarray  # (P, 2): the geometry's pairs, in its order
     safety_margin_m: float
     body_identities: dict  # the objects fixed to the robot, by what they are (caches)
 
@@ -151,7 +152,7 @@ class GroupChecker:
         self._q[self._idx] = fixed[group.q_indices]
         self.names = [g.name for g in self.geometry_model.geometryObjects]
         #: The classified pairs (frozen): active, fixed, culled, per-pair rate coefficients.
-        classified = classify_pairs(self.model, self.geometry_model, self.margin)
+        classified = classify_pairs(self.model, self.geometry_model, self.margin, scene.pair_bodies)
         self.ignored = _bodies_of(scene, ignore)
         if self.ignored:
             keep = np.array(
@@ -166,7 +167,9 @@ class GroupChecker:
             )
             classified = PairSet(**{**classified.subset(keep).__dict__, "fixed": fixed_pairs})
         self.pairs: PairSet = self._range_culled(classified, fixed)
-        self.fixed_clearance_m = self._fixed_clearance()
+        #: The clearance (m) of the pairs the group cannot move, and the nearest such pair
+        #: (None when there is none): in contact, no configuration of the group is valid.
+        self.fixed_clearance_m, self.fixed_pair = self._fixed_clearance()
         self.fixed_valid = self.fixed_clearance_m > 0.0
         self._coal: CoalBackend | _StaleBackend | None = None  # built on first use
         self.backend = self._backend(backend)
@@ -266,12 +269,13 @@ class GroupChecker:
             robot.signature,  # kept on disk too (bpfps.store)
         )
 
-    def _fixed_clearance(self) -> float:
-        """Clearance of the pairs the group cannot move (evaluated once), m."""
+    def _fixed_clearance(self) -> tuple[float, tuple[str, str] | None]:
+        """Clearance of the pairs the group cannot move (evaluated once), m, and the pair."""
         if not self.pairs.fixed:
-            return math.inf
+            return math.inf, None
         objects, pairs = self.geometry_model.geometryObjects, self.geometry_model.collisionPairs
         least = math.inf
+        nearest = None
         for k in self.pairs.fixed:  # both bodies on the universe: placed where they stand
             a, b = objects[pairs[k].first], objects[pairs[k].second]
             dist = coal.distance(
@@ -284,9 +288,10 @@ class GroupChecker:
             )
             if not dist >= least:  # smaller, or not a number (it stays: fails closed)
                 least = dist
+                nearest = (a.name, b.name)
                 if dist != dist:
                     break
-        return float(least - self.margin)
+        return float(least - self.margin), nearest
 
     @property
     def coal(self) -> CoalBackend:

@@ -135,13 +135,16 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         print(f"{what}: no solution -- {goals.reason}: {goals.detail}", file=sys.stderr)
         return 3
     print(f"{what}: {len(goals)} solutions from {goals.seeds} candidates, nearest the start first")
-    names = robot.group(group).joints
+    g = robot.group(group)
+    names = g.joints
+    metres = g.metres
     print("| # | " + " | ".join(names) + " | pose error |")
     print("|---" * (len(names) + 2) + "|")
     for k, (q, err) in enumerate(zip(goals.configurations, goals.errors, strict=True)):
-        cells = " | ".join(f"{v:.2f}" for v in np.degrees(q))
+        cells = " | ".join(f"{v:.2f}" for v in np.where(metres, q, np.degrees(q)))
         print(f"| {k} | {cells} | {np.abs(err).max():.1e} |")
-    print("(degrees; pose error: the largest of m and rad)")
+    unit = "degrees, a prismatic joint in metres" if metres.any() else "degrees"
+    print(f"({unit}; pose error: the largest of m and rad)")
     return 0
 
 
@@ -153,6 +156,8 @@ def _cmd_robot(args: argparse.Namespace) -> int:
         options["spheres"] = args.spheres
     if args.package_dir:
         options["package_dirs"] = args.package_dir
+    if args.plan_prismatic:
+        options["plan_prismatic"] = tuple(args.plan_prismatic)
     robot = load(args.robot, args.srdf, **options)
     report = check_robot(robot, args.group, args.plans, args.seed)
     print(report.text)
@@ -417,6 +422,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         help="every body in about N spheres that contain it (kernel; 1..64)",
+    )
+    p.add_argument(
+        "--plan-prismatic",
+        action="append",
+        metavar="JOINT",
+        help="plan this prismatic joint (metres) instead of locking it (repeatable)",
     )
     p.add_argument("--plans", type=int, default=3, help="test plans (3)")
     p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the states and plans (0)")

@@ -38,7 +38,7 @@ from functools import cached_property, lru_cache, partial
 import numpy as np
 import pinocchio as pin
 
-from bpfps.checker import Backend, GroupChecker
+from bpfps.checker import Backend, Closest, GroupChecker
 from bpfps.collision.kernel import batch_frames, path_frames_length
 from bpfps.collision.validators import check_resolution, densify
 from bpfps.errors import OptionError
@@ -438,6 +438,30 @@ def flange_path_length(
     return float(np.linalg.norm(np.diff(points, axis=0), axis=2).sum())
 
 
+def in_collision(what: str, closest: Closest, margin: float) -> str:
+    """ "the ``what`` is in collision: A–B at d mm (margin m)", for people."""
+    return (
+        f"the {what} is in collision: {closest.pair[0]}–{closest.pair[1]} at "
+        f"{closest.distance_m * 1e3:.1f} mm (margin {margin} m)"
+    )
+
+
+def invalid_end_detail(checker: GroupChecker, status: PlanStatus, problem: Problem) -> str:
+    """Why the start or goal of ``problem`` is invalid, naming the pair: a pair the group
+    cannot move in contact (so that no configuration is valid), or the end's nearest pair
+    (Coal)."""
+    which = "start" if status == PlanStatus.INVALID_START else "goal"
+    if not checker.fixed_valid and checker.fixed_pair is not None:
+        a, b = checker.fixed_pair
+        return (
+            f"{a}–{b} is within the margin ({checker.margin} m) at "
+            f"{checker.fixed_clearance_m * 1e3:.1f} mm of clearance, and the group moves "
+            "neither: no configuration of it is valid"
+        )
+    closest = checker.closest(problem.start if which == "start" else problem.goal)
+    return in_collision(which, closest, checker.margin)
+
+
 def plan_arm(
     scene: Scene,
     group: str,
@@ -516,6 +540,8 @@ def plan_arm(
         result = plan_staged(problem, options, blocks, rng)
     else:
         result = plan(problem, options, rng)
+    if result.status in (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL):
+        result.detail = invalid_end_detail(checker, result.status, problem)
     recheck = None
     length: float | Callable[[], float] = 0.0
     if result.success:

@@ -74,8 +74,10 @@ class JointGroup:
         arms: for each joint, the arm it belongs to (its name prefix, or the group name).
         q_indices: indices of the joints in the full Pinocchio configuration vector.
         joint_ids: Pinocchio joint ids.
-        lower: lower limits, rad.
-        upper: upper limits, rad.
+        lower: lower limits, rad (m for a prismatic joint).
+        upper: upper limits, rad (m for a prismatic joint).
+        prismatic: for each joint, True when it is prismatic (planned in metres: see
+            ``RobotModel(plan_prismatic=...)``); empty: all revolute.
     """
 
     name: str
@@ -85,6 +87,16 @@ class JointGroup:
     joint_ids: tuple[int, ...]
     lower: np.ndarray
     upper: np.ndarray
+    prismatic: tuple[bool, ...] = ()
+
+    @property
+    def metres(self) -> np.ndarray:
+        """(size,) bool: the joints whose values are metres (prismatic), not radians."""
+        return np.array(self.prismatic or (False,) * self.size, dtype=bool)
+
+    def unit(self, i: int) -> str:
+        """The unit of joint ``i``'s value: "m" for a prismatic joint, else "rad"."""
+        return "m" if self.metres[i] else "rad"
 
     @property
     def size(self) -> int:
@@ -102,7 +114,12 @@ class JointGroup:
         if out.any():
             i = int(np.flatnonzero(out)[0])
             raise JointLimitError(
-                self.arms[i], self.joints[i], float(arr[i]), self.lower[i], self.upper[i]
+                self.arms[i],
+                self.joints[i],
+                float(arr[i]),
+                self.lower[i],
+                self.upper[i],
+                self.unit(i),
             )
         return arr
 
@@ -135,8 +152,9 @@ class RobotModel:
     URIs resolve against ``package_dirs`` and example-robot-data's own folder. Joints that
     are not planned -- prismatic fingers, a head, the other arm -- are locked at fixed
     values (:attr:`locked`) in a reduced model; prismatic joints are locked automatically
-    (at 0 clipped into their range) when no value is given. Continuous joints must be given
-    limits in the URDF (type ``revolute``) or be locked.
+    (at 0 clipped into their range) when no value is given, unless ``plan_prismatic`` names
+    them (a linear rail, a torso lift: planned in metres beside the revolute joints'
+    radians). Continuous joints are planned within ``continuous_range``.
 
     Args:
         urdf_path: the URDF.
@@ -177,6 +195,9 @@ class RobotModel:
             only (every pair is checked without one).
         continuous_range: (lower, upper) rad of every continuous joint (default ±π),
             listed in :attr:`continuous_joints`.
+        plan_prismatic: prismatic joints to plan (within their URDF limits, in metres)
+            instead of locking them; their groups' distances, steps and speeds then mix
+            metres with radians, one metre counted as one radian.
 
     Attributes:
         name: robot name.
@@ -210,6 +231,7 @@ class RobotModel:
         name: str | None = None,
         self_collisions: str = "auto",
         continuous_range: tuple[float, float] = CONTINUOUS_RANGE,
+        plan_prismatic: tuple[str, ...] | list[str] = (),
     ) -> None:
         if self_collisions not in SELF_COLLISION_RULES:
             raise OptionError("self_collisions", self_collisions, f"one of {SELF_COLLISION_RULES}")
@@ -235,7 +257,8 @@ class RobotModel:
         self._urdf_text = ET.tostring(urdf_root, encoding="unicode") if edited else None
         self.package_dirs = tuple(dirs)
         full, collision = self._build(pin.GeometryType.COLLISION, urdf_path)
-        lock = _locked_values(full, urdf_path, dict(locked or {}))
+        planned = _planned_prismatic(full, urdf_path, plan_prismatic, dict(locked or {}))
+        lock = _locked_values(full, urdf_path, dict(locked or {}), planned)
         if srdf_path is not None:
             log = NativeStderr()
             try:
@@ -260,7 +283,9 @@ class RobotModel:
             model = full
         if model.nq == 0:
             raise ModelFileError(
-                str(urdf_path), f"no revolute joint left to plan (locked: {sorted(lock)})"
+                str(urdf_path),
+                f"no revolute joint left to plan (locked: {sorted(lock)}; plan_prismatic "
+                "names the prismatic ones to plan)",
             )
         if convex:
             collision = convex_hulls(collision)
@@ -389,6 +414,7 @@ class RobotModel:
             joint_ids=tuple(ids),
             lower=model.lowerPositionLimit[idx].copy(),
             upper=model.upperPositionLimit[idx].copy(),
+            prismatic=tuple(model.joints[j].shortname() in AUTO_LOCKED_TYPES for j in ids),
         )
 
     def _chain_root(self, joint_id: int) -> int:
@@ -585,8 +611,40 @@ def _one_line(exc: Exception) -> str:
     return lines[0] if lines else type(exc).__name__
 
 
-def _locked_values(model: pin.Model, urdf_path: Path, locked: dict[str, float]) -> dict:
-    """Validated joint → value to lock: the given ones, plus prismatic joints not given."""
+def _planned_prismatic(
+    model: pin.Model, urdf_path: Path, names: object, locked: dict[str, float]
+) -> frozenset[str]:
+    """The validated ``plan_prismatic`` names: prismatic joints of the model, not locked."""
+    if isinstance(names, str) or not isinstance(names, tuple | list):
+        raise OptionError("plan_prismatic", names, "a list of prismatic joint names")
+    out = set()
+    for name in names:
+        if not isinstance(name, str) or not model.existJointName(name):
+            valid = [
+                model.names[j]
+                for j in range(1, model.njoints)
+                if model.joints[j].shortname() in AUTO_LOCKED_TYPES
+            ]
+            raise UnknownNameError("prismatic joint to plan", str(name), valid)
+        kind = model.joints[model.getJointId(name)].shortname()
+        if kind not in AUTO_LOCKED_TYPES:
+            raise ModelFileError(
+                str(urdf_path), f"plan_prismatic names {name!r}, which is {kind}, not prismatic"
+            )
+        if name in locked:
+            raise OptionError(f"plan_prismatic {name!r}", name, "a joint that is not locked too")
+        out.add(name)
+    return frozenset(out)
+
+
+def _locked_values(
+    model: pin.Model,
+    urdf_path: Path,
+    locked: dict[str, float],
+    planned: frozenset[str] = frozenset(),
+) -> dict:
+    """Validated joint → value to lock: the given ones, plus prismatic joints not given and
+    not ``planned``."""
     out = {}
     for joint, value in locked.items():
         if not model.existJointName(joint):
@@ -608,7 +666,7 @@ def _locked_values(model: pin.Model, urdf_path: Path, locked: dict[str, float]) 
         out[joint] = number
     for j in range(1, model.njoints):
         name, kind = model.names[j], model.joints[j].shortname()
-        if name in out or kind in REVOLUTE_TYPES:
+        if name in out or name in planned or kind in REVOLUTE_TYPES:
             continue
         if kind in AUTO_LOCKED_TYPES:
             idx = model.joints[j].idx_q
@@ -846,7 +904,7 @@ def _reduce(full: pin.Model, reduced: pin.Model, q: np.ndarray) -> np.ndarray:
 
 def load_robot(urdf_path: Path | str, srdf_path: Path | str | None = None, **options) -> RobotModel:
     """Load a robot from URDF (+ optional SRDF); ``options`` as :class:`RobotModel`'s
-    (``package_dirs``, ``locked``, ``convex``, ``groups``, ``name``)."""
+    (``package_dirs``, ``locked``, ``plan_prismatic``, ``convex``, ``groups``, ``name``)."""
     return RobotModel(urdf_path, srdf_path, **options)
 
 

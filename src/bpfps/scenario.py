@@ -13,7 +13,8 @@ reproduces). Format::
     name = "sphere1"
     sphere = { centre = [0, 0, 0], radius = 0.1 }
     # box = { centre = [...], size = [...] }   capsule = { start = [...], end = [...], radius = r }
-    [groups.main]                # start and goal per joint group, degrees
+    [groups.main]                # start and goal per joint group, degrees (a planned
+                                 # prismatic joint's entry: metres)
     start_deg = [...]
     goal_deg = [...]
     [groups.slave]               # or a pose goal: where the group's flange must be
@@ -48,6 +49,7 @@ The robot is the generated dual PUMA560 unless a ``[robot]`` section says otherw
     capsules = true              # or: a capsule around every body (kernel speed; not with convex)
     spheres = 16                 # or: about 16 spheres containing each body (kernel speed)
     locked = { head_pan = 0.0 }  # joints held at fixed values (prismatic ones: at 0)
+    plan_prismatic = ["rail"]    # prismatic joints planned (metres) instead of locked
     self_collisions = "auto"     # or "srdf": only the SRDF's disabled pairs (see RobotModel)
     group = "arm"                # the group to plan (default: main, or the only one)
     [robot.groups]               # extra joint groups
@@ -67,7 +69,7 @@ import numpy as np
 from bpfps.errors import BpfpsError, ModelFileError, OptionError, UnknownNameError
 from bpfps.files import read_text
 from bpfps.ik import PoseTarget
-from bpfps.model import RobotModel, load_dual_arm
+from bpfps.model import AUTO_LOCKED_TYPES, JointGroup, RobotModel, load_dual_arm
 from bpfps.scene import MAX_EXTENT_M, Box, Capsule, Obstacle, Scene, Sphere
 
 _TOP_KEYS = {
@@ -96,6 +98,7 @@ _ROBOT_KEYS = {
     "self_collisions",
     "group",
     "groups",
+    "plan_prismatic",
 }
 #: Largest scenario file accepted, bytes.
 MAX_SCENARIO_BYTES = 1_000_000
@@ -170,9 +173,9 @@ class Scenario:
             raise UnknownNameError(f"start of group {group!r} in {self.name}", group, self.starts)
         if problem is not None:
             if not 0 <= problem < len(self.problems):
-                raise UnknownNameError(
-                    f"problem of {self.name}", str(problem), [f"0..{len(self.problems) - 1}"]
-                )
+                valid = [f"0..{len(self.problems) - 1}"] if self.problems else []
+                valid.append("None (the scenario's own start and goal)")
+                raise UnknownNameError(f"problem of {self.name}", str(problem), valid)
             own = self.robot.group(self.group).q_indices
             start_full[own], goal_full[own] = self.problems[problem]
         return start_full[indices], goal_full[indices], start_full
@@ -266,6 +269,11 @@ def _robot(section: object, path: Path) -> RobotModel:
         ):
             raise ModelFileError(where, "[robot] locked must map joint names to numbers")
         options["locked"] = {str(k): float(v) for k, v in locked.items()}
+    if "plan_prismatic" in section:
+        planned = section["plan_prismatic"]
+        if not isinstance(planned, list) or not all(isinstance(j, str) for j in planned):
+            raise ModelFileError(where, "[robot] plan_prismatic must be a list of joint names")
+        options["plan_prismatic"] = tuple(planned)
     if "groups" in section:
         groups = section["groups"]
         if not isinstance(groups, dict) or not all(
@@ -313,6 +321,14 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
         if not all(_is_number(v) for v in pair):
             raise ModelFileError(where, f"limits_deg.{joint} must be two numbers, got {pair!r}")
         lower, upper = (float(v) for v in pair)
+        model = robot.model
+        if (
+            model.existJointName(joint)
+            and model.joints[model.getJointId(joint)].shortname() in AUTO_LOCKED_TYPES
+        ):
+            raise ModelFileError(
+                where, f"limits_deg.{joint}: a prismatic joint keeps its URDF range (metres)"
+            )
         robot.with_limits(joint, np.radians(lower), np.radians(upper))
         limits[joint] = (lower, upper)
     margin = data.get("safety_margin_m", 0.0)
@@ -356,7 +372,7 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
             raise ModelFileError(where, f"groups.{group_name}: goal_deg or goal_pose, not both")
         for key, table in (("start_deg", scenario.starts), ("goal_deg", scenario.goals)):
             if key in entry:
-                q = _degrees(entry[key], where, f"groups.{group_name}.{key}")
+                q = _degrees(entry[key], where, f"groups.{group_name}.{key}", group)
                 table[group_name] = group.check(q, f"{scenario.name} {group_name} {key[:-4]}")
         if "goal_pose" in entry:
             scenario.goal_poses[group_name] = _goal_pose(
@@ -376,7 +392,7 @@ def _build(data: dict, path: Path, robot: RobotModel) -> Scenario:
             raise ModelFileError(where, f"problems[{n}] needs exactly start_deg and goal_deg")
         ends = [
             group.check(
-                _degrees(entry[key], where, f"problems[{n}].{key}"),
+                _degrees(entry[key], where, f"problems[{n}].{key}", group),
                 f"{scenario.name} problem {n} {key[:-4]}",
             )
             for key in ("start_deg", "goal_deg")
@@ -462,11 +478,16 @@ def _table(data: dict, key: str, where: str) -> dict:
     return value
 
 
-def _degrees(values: object, where: str, what: str) -> np.ndarray:
-    """A list of numbers in degrees as radians (raises ModelFileError)."""
+def _degrees(values: object, where: str, what: str, group: JointGroup | None = None) -> np.ndarray:
+    """A list of numbers in degrees as radians, a prismatic joint's entry of ``group`` as
+    metres, kept (raises ModelFileError)."""
     if not (isinstance(values, list) and all(_is_number(v) or _non_finite(v) for v in values)):
         raise ModelFileError(where, f"{what} must be a list of numbers (degrees)")
-    return np.radians(np.asarray(values, dtype=np.float64))
+    q = np.asarray(values, dtype=np.float64)
+    out = np.radians(q)
+    if group is not None and len(q) == group.size:
+        out[group.metres] = q[group.metres]
+    return out
 
 
 def _non_finite(value: object) -> bool:

@@ -405,14 +405,23 @@ class Scene:
     @property
     def geometry_model(self) -> pin.GeometryModel:
         """Robot bodies + obstacles with every checked pair (rebuilt after a change)."""
-        return self.memo(("geometry model",), self._build_geometry)
+        return self.memo(("geometry model",), self._build_geometry)[0]
 
-    def _build_geometry(self) -> pin.GeometryModel:
+    @property
+    def pair_bodies(self) -> np.ndarray:
+        """(P, 2) int64: the two geometry objects of every pair of :attr:`geometry_model`,
+        in its ``collisionPairs``' order (first < second; read without a Python call per
+        pair)."""
+        return self.memo(("geometry model",), self._build_geometry)[1]
+
+    def _build_geometry(self) -> tuple[pin.GeometryModel, np.ndarray]:
         gm = self.robot.collision_model.copy()
         model = self.robot.model
         n_robot = gm.ngeoms
         # names and links copied first: adding objects reallocates the vector under them
         robot_bodies = [(g.name, model.frames[g.parentFrame].name) for g in gm.geometryObjects]
+        own = np.array([(p.first, p.second) for p in gm.collisionPairs], dtype=np.int64)
+        pairs = [np.sort(own.reshape(-1, 2), axis=1)]
         for attached in self._attached.values():  # robot bodies of this scene
             frame_id = model.getFrameId(attached.frame)
             frame = model.frames[frame_id]
@@ -421,26 +430,34 @@ class Scene:
             k = gm.addGeometryObject(
                 pin.GeometryObject(attached.name, frame.parentJoint, frame_id, where, shape)
             )
-            for i, (body, link) in enumerate(robot_bodies):
-                if body not in attached.allowed and link not in attached.allowed:
-                    gm.addCollisionPair(pin.CollisionPair(i, k))
-            for i in range(n_robot, k):  # the objects attached before this one
-                gm.addCollisionPair(pin.CollisionPair(i, k))
+            near = [
+                i
+                for i, (body, link) in enumerate(robot_bodies)
+                if body not in attached.allowed and link not in attached.allowed
+            ]
+            near += range(n_robot, k)  # the objects attached before this one
+            pairs.append(np.array([(i, k) for i in near], dtype=np.int64).reshape(-1, 2))
         n_moving = gm.ngeoms
         for name, obstacle in self._obstacles.items():
             shape, placement = obstacle.geometry()
             gm.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
-        for i in range(n_moving):
-            for k in range(n_moving, gm.ngeoms):
-                gm.addCollisionPair(pin.CollisionPair(i, k))
-        return gm
+        n = gm.ngeoms
+        moving, fixed = np.meshgrid(np.arange(n_moving), np.arange(n_moving, n), indexing="ij")
+        pairs.append(np.column_stack((moving.ravel(), fixed.ravel())))
+        # one map for every pair: Pinocchio's addCollisionPair looks for a duplicate first,
+        # which made a scene of a thousand obstacles take seconds; the map's pairs come in
+        # row-major order (the robot's own are already: first < second, sorted)
+        checked = np.zeros((n, n), dtype=bool)
+        for rows in pairs:
+            checked[rows[:, 0], rows[:, 1]] = True
+        gm.setCollisionPairs(checked, True)
+        return gm, np.argwhere(checked).astype(np.int64)
 
     @property
     def pairs(self) -> list[tuple[str, str]]:
         """Names of every checked pair."""
-        gm = self.geometry_model
-        names = [g.name for g in gm.geometryObjects]
-        return [(names[p.first], names[p.second]) for p in gm.collisionPairs]
+        names = [g.name for g in self.geometry_model.geometryObjects]
+        return [(names[a], names[b]) for a, b in self.pair_bodies.tolist()]
 
     def checker(
         self,

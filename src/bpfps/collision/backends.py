@@ -806,4 +806,6 @@ class KernelBackend(_KernelTables):
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Smallest clearance at each configuration and the row (in ``pairs``) of its pair."""
         values, which = kernel.batch_min_clearance(self.geo, np.ascontiguousarray(qs))
+        if not self.pair_rows.size:  # nothing to check: every clearance is infinite
+            return values, np.full(which.shape, -1, dtype=np.int64)
         return values, np.where(which >= 0, self.pair_rows[np.maximum(which, 0)], -1)

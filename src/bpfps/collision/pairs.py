@@ -113,45 +113,68 @@ def _column_max(rows: np.ndarray, width: int) -> np.ndarray:
     return rows.max(axis=0) if rows.shape[0] else np.zeros(width)
 
 
-def classify_pairs(model: pin.Model, geometry_model: pin.GeometryModel, margin: float) -> PairSet:
+def classify_pairs(
+    model: pin.Model,
+    geometry_model: pin.GeometryModel,
+    margin: float,
+    pair_bodies: np.ndarray | None = None,
+) -> PairSet:
     """Classify every collision pair of ``geometry_model`` for the joints of ``model``.
 
     ``model`` is the (reduced) model whose joints all belong to the group: every joint
-    moves, the bodies on the universe (joint 0) are fixed.
+    moves, the bodies on the universe (joint 0) are fixed. ``pair_bodies``: the (P, 2)
+    geometry indices of ``geometry_model.collisionPairs`` in their order, where the caller
+    has them (:attr:`bpfps.scene.Scene.pair_bodies`); None: read from the model.
     """
     objects = geometry_model.geometryObjects
     names = [g.name for g in objects]
     supports = body_supports(model, geometry_model)
     reach = body_reach(model, geometry_model, supports)
     moves = moving_columns(model, supports)
-    all_pairs = np.array(
-        [(p.first, p.second) for p in geometry_model.collisionPairs], dtype=np.int64
-    ).reshape(-1, 2)
+    if pair_bodies is None:
+        pair_bodies = [(p.first, p.second) for p in geometry_model.collisionPairs]
+    all_pairs = np.asarray(pair_bodies, dtype=np.int64).reshape(-1, 2)
     first_moves = moves[all_pairs[:, 0]].any(axis=1)
     second_moves = moves[all_pairs[:, 1]].any(axis=1)
     fixed = np.flatnonzero(~first_moves & ~second_moves).tolist()
     keep = first_moves | second_moves
-    culled: list[tuple[str, str]] = []
-    culled_clearance = math.inf
-    balls: dict[int, tuple[np.ndarray, float] | None] = {}
-    centre_gap: dict[tuple[int, int], float] = {}  # (ball centre's joint, fixed body) → m
-    for k in np.flatnonzero(first_moves ^ second_moves).tolist():
-        i, f = (int(x) for x in (all_pairs[k] if first_moves[k] else all_pairs[k, ::-1]))
-        if i not in balls:
-            balls[i] = _reach_ball(model, objects[i])
-        ball = balls[i]
-        if ball is None:
-            continue
-        # the ball's distance is its centre's less its radius where that is positive (a
-        # ball that meets the body is never culled): one Coal call per centre and body
-        key = (int(model.supports[objects[i].parentJoint][1]), f)
-        if key not in centre_gap:
-            centre_gap[key] = _ball_distance((ball[0], 0.0), objects[f])
-        bound = centre_gap[key] - ball[1]
-        if bound - margin > CULL_DISTANCE_M:
-            culled.append((names[all_pairs[k, 0]], names[all_pairs[k, 1]]))
-            culled_clearance = min(culled_clearance, bound - margin)
-            keep[k] = False
+    # moving–fixed pairs: the moving body's reach ball against the fixed body, one Coal
+    # call per ball centre (the group's first joint above the body) and fixed body; the
+    # ball's distance is its centre's less its radius where that is positive (a ball that
+    # meets the body is never culled)
+    one = np.flatnonzero(first_moves ^ second_moves)
+    mover = np.where(first_moves[one], all_pairs[one, 0], all_pairs[one, 1])
+    still = np.where(first_moves[one], all_pairs[one, 1], all_pairs[one, 0])
+    radius = np.full(len(objects), np.nan)  # nan: no ball (a prismatic joint moves it)
+    centre = np.zeros(len(objects), dtype=np.int64)  # the ball centre's joint
+    centres: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # a point, or a rail's segment
+    for i in np.unique(mover).tolist():
+        ball = _reach_ball(model, objects[i])
+        if ball is not None:
+            radius[i] = ball[2]
+            centre[i] = int(model.supports[objects[i].parentJoint][1])
+            centres[int(centre[i])] = ball[:2]
+    has_ball = ~np.isnan(radius[mover])
+    keys, where = np.unique(
+        centre[mover][has_ball] * len(objects) + still[has_ball], return_inverse=True
+    )
+    gaps = np.array(
+        [
+            _ball_distance((*centres[c], 0.0), objects[f])
+            for c, f in np.stack(np.divmod(keys, len(objects)), axis=1).tolist()
+        ],
+        dtype=float,
+    )
+    bound = np.full(one.shape, -math.inf)
+    bound[has_ball] = gaps[where.reshape(-1)] - radius[mover[has_ball]]
+    cut = bound - margin > CULL_DISTANCE_M
+    labels = np.array(names, dtype=object)
+    cut_pairs = all_pairs[one[cut]]
+    culled = list(
+        zip(labels[cut_pairs[:, 0]].tolist(), labels[cut_pairs[:, 1]].tolist(), strict=True)
+    )
+    culled_clearance = float((bound[cut] - margin).min()) if cut.any() else math.inf
+    keep[one[cut]] = False
     both = first_moves & second_moves
     order = np.concatenate([np.flatnonzero(keep & ~both), np.flatnonzero(keep & both)])
     bodies = np.ascontiguousarray(all_pairs[order])
@@ -459,9 +482,11 @@ def ball_lower_bound(model: pin.Model, a: pin.GeometryObject, b: pin.GeometryObj
     """Lower bound (m) of a moving body's distance to a fixed one, in every configuration.
 
     Every point of a body moved by the joints lies within R of the origin of the first joint
-    above it (a fixed point), R being the joint-origin offsets down to the body plus its own
-    offset and extent. The distance from the fixed body to that ball bounds the pair's
-    distance from below. -inf when it does not apply (both moving, or prismatic joints).
+    above it, R being the joint-origin offsets down to the body plus its own offset and
+    extent. That origin is a fixed point, or, when the first joint is a prismatic one (a
+    rail), a point on the segment its travel sweeps: the body stays inside that ball, or
+    that capsule. The distance from the fixed body to it bounds the pair's distance from
+    below. -inf when it does not apply (both moving, or a prismatic joint further down).
     """
     moving, fixed = (a, b) if a.parentJoint else (b, a)
     if fixed.parentJoint != 0 or moving.parentJoint == 0:
@@ -469,34 +494,57 @@ def ball_lower_bound(model: pin.Model, a: pin.GeometryObject, b: pin.GeometryObj
     return _ball_distance(_reach_ball(model, moving), fixed)
 
 
-def _reach_ball(model: pin.Model, moving: pin.GeometryObject) -> tuple[np.ndarray, float] | None:
-    """The fixed ball (centre, radius) that holds a moving body in every configuration (see
-    :func:`ball_lower_bound`), or None when a prismatic joint moves it."""
+def _reach_ball(
+    model: pin.Model, moving: pin.GeometryObject
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """The fixed region that holds a moving body in every configuration (see
+    :func:`ball_lower_bound`): (segment start, segment end, radius), the two ends one point
+    unless the chain's first joint is prismatic; None when a prismatic joint further down
+    moves it."""
     chain = [j for j in model.supports[moving.parentJoint] if j > 0]
-    if any(_is_prismatic(model.joints[j]) for j in chain):
+    if any(_is_prismatic(model.joints[j]) for j in chain[1:]):
         return None
-    origin = model.jointPlacements[chain[0]].translation
+    first = model.jointPlacements[chain[0]]
+    start = end = np.array(first.translation)
+    if _is_prismatic(model.joints[chain[0]]):  # its origin slides along its axis
+        i = model.joints[chain[0]].idx_q
+        axis = first.rotation @ joint_axis(model.joints[chain[0]])
+        start = start + model.lowerPositionLimit[i] * axis
+        end = end + model.upperPositionLimit[i] * axis
     radius = sum(float(np.linalg.norm(model.jointPlacements[i].translation)) for i in chain[1:])
     radius += float(np.linalg.norm(moving.placement.translation)) + shape_extent(moving.geometry)
-    return np.array(origin), radius
+    return start, end, radius
 
 
-def _ball_distance(ball: tuple[np.ndarray, float] | None, fixed: pin.GeometryObject) -> float:
-    """Coal's distance from a ball (None: no ball, -inf) to a fixed body, m."""
+def _ball_distance(
+    ball: tuple[np.ndarray, np.ndarray, float] | None, fixed: pin.GeometryObject
+) -> float:
+    """Coal's distance from a ball or capsule (start, end, radius; None: no region, -inf)
+    to a fixed body, m."""
     if ball is None:
         return -math.inf
+    start, end, radius = ball
     result = coal.DistanceResult()
-    tiny = 1e-12  # a point: Coal's sphere of (next to) no radius
+    tiny = 1e-12  # a point or a segment: Coal's sphere or capsule of (next to) no radius
+    length = float(np.linalg.norm(end - start))
+    if length > 0.0:
+        shape = coal.Capsule(max(radius, tiny), length)
+        z = (end - start) / length
+        x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+        x /= np.linalg.norm(x)
+        rotation = np.column_stack((x, np.cross(z, x), z))
+    else:
+        shape, rotation = coal.Sphere(max(radius, tiny)), np.eye(3)
     return float(
         coal.distance(
-            coal.Sphere(max(ball[1], tiny)),
-            coal.Transform3s(np.eye(3), ball[0]),
+            shape,
+            coal.Transform3s(rotation, 0.5 * (start + end)),
             fixed.geometry,
             coal.Transform3s(fixed.placement.rotation, fixed.placement.translation),
             coal.DistanceRequest(),
             result,
         )
-    ) - (tiny if ball[1] < tiny else 0.0)
+    ) - (tiny if radius < tiny else 0.0)
 
 
 def _travel(model: pin.Model, joint: int) -> float:

@@ -124,20 +124,21 @@ def scene_geometry(
     geometry_model: pin.GeometryModel,
     margin: float,
     robot_bodies: int = 0,
-    pairs_of: pin.GeometryModel | None = None,
+    pair_bodies: np.ndarray | None = None,
 ) -> Tables:
     """The kernel's geometry of every collision pair of a model, in ``collisionPairs``'
     order (for state checks and replays over the whole scene), with the hierarchy: its
-    ``pr`` rows are the pairs' indices after :attr:`Tables.pair_rows`. ``pairs_of``: the
-    model whose pairs to take (same objects in the same order: bounding bodies of it).
+    ``pr`` rows are the pairs' indices after :attr:`Tables.pair_rows`. ``pair_bodies``:
+    the (P, 2) geometry indices of the pairs, where the caller has them (a scene's
+    :attr:`~bpfps.scene.Scene.pair_bodies`; the pairs of a model with the same objects in
+    the same order, for its bounding bodies); None: ``geometry_model``'s own.
 
     Raises:
         KernelUnsupported: joints or bodies the kernel does not cover.
     """
-    source = geometry_model if pairs_of is None else pairs_of
-    bodies = np.array([(p.first, p.second) for p in source.collisionPairs], dtype=np.int64).reshape(
-        -1, 2
-    )
+    if pair_bodies is None:
+        pair_bodies = [(p.first, p.second) for p in geometry_model.collisionPairs]
+    bodies = np.asarray(pair_bodies, dtype=np.int64).reshape(-1, 2)
     reach = body_reach(model, geometry_model)
     internal = np.zeros(len(bodies), dtype=bool)
     return _tables(model, geometry_model, bodies, internal, reach, margin, True, robot_bodies)

@@ -24,7 +24,8 @@ def joint_angle_panels(robot, groups) -> list[tuple[str, list[str], object]]:
     for arm in arms:
         group = robot.group(arm)
         label = f"{arm} arm, deg" if arm in ("main", "slave") else f"{arm}, deg"
-        panels.append((label, [f"θ{k + 1}" for k in range(group.size)], group))
+        names = [f"d{k + 1}, cm" if m else f"θ{k + 1}" for k, m in enumerate(group.metres)]
+        panels.append((label, names, group))
     return panels
 
 
@@ -32,12 +33,14 @@ def joint_angle_curves(motion, rate_hz: float = 100.0) -> tuple[np.ndarray, list
     """(times s, panels): each panel (y label, curve labels, angles deg (n, k)) of every
     arm of ``motion`` (:func:`plot_joint_angles`)."""
     times = np.arange(0.0, motion.duration + 0.5 / rate_hz, 1.0 / rate_hz)
-    q = np.degrees(motion.configurations(np.minimum(times, motion.duration)))
+    q = motion.configurations(np.minimum(times, motion.duration))
     panels = joint_angle_panels(motion.scene.robot, motion.groups)
-    return times, [
-        (label, names, np.ascontiguousarray(q[:, group.q_indices]))
-        for label, names, group in panels
-    ]
+    curves = []
+    for label, names, group in panels:
+        values = q[:, group.q_indices]
+        values = np.where(group.metres, values * 100.0, np.degrees(values))  # cm for a rail
+        curves.append((label, names, np.ascontiguousarray(values)))
+    return times, curves
 
 
 def plot_joint_angles(motion, path: Path | None = None, title: str = "", rate_hz: float = 100.0):

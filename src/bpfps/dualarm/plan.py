@@ -37,7 +37,7 @@ from bpfps.dualarm.replay import Motion, Replay, replay
 from bpfps.dualarm.replay import prepare as prepare_replay
 from bpfps.dualarm.spacetime import SpaceTimeChecker
 from bpfps.errors import OptionError, UnknownNameError
-from bpfps.jointspace import ArmPlan, default_options, plan_arm
+from bpfps.jointspace import ArmPlan, default_options, in_collision, plan_arm
 from bpfps.planner import PlannerOptions, PlanResult, Problem, RngLike, make_rng, plan
 from bpfps.scene import Scene
 from bpfps.trajectory import (
@@ -282,10 +282,7 @@ def _plan_full(scene, full, o: DualArmOptions, gen, t_start: float, goal_set=Non
         closest = scene.checker("all").closest(full[which])
         if closest.clearance_m <= 0.0:
             result.status = status
-            result.message = (
-                f"the {which} of both arms is in collision: {closest.pair[0]}–{closest.pair[1]}"
-                f" at {closest.distance_m * 1e3:.1f} mm (margin {scene.safety_margin_m} m)"
-            )
+            result.message = in_collision(f"{which} of both arms", closest, scene.safety_margin_m)
             return _finish(result, t_start)
     if o.mode == "composite":
         _composite(scene, full, o, gen, result)
@@ -379,10 +376,7 @@ def plan_group(
         closest = scene.checker("all").closest(full[which])  # Coal, to name the pair
         if closest.clearance_m <= 0.0:
             result.status = status
-            result.message = (
-                f"the {which} of {group} is in collision: {closest.pair[0]}–{closest.pair[1]}"
-                f" at {closest.distance_m * 1e3:.1f} mm (margin {scene.safety_margin_m} m)"
-            )
+            result.message = in_collision(f"{which} of {group}", closest, scene.safety_margin_m)
             return _finish(result, t_start)
     if options is None:
         options = _main_defaults(scene.robot.group(group).size)

@@ -230,15 +230,16 @@ class Replay:
 
     Attributes:
         free: no sample has a pair within the safety margin.
-        min_clearance_m: the smallest distance minus margin over every sample and pair.
+        min_clearance_m: the smallest distance minus margin over every sample and pair
+            (infinite in a scene with no pair to check).
         min_time_s: when it occurs.
-        min_pair: the pair it occurs for.
+        min_pair: the pair it occurs for (``("", "")`` when there is none).
         samples: samples checked.
         step_s: time between samples.
         max_joint_step_rad: the largest joint motion between two samples.
         first_contact: the first sample in contact (None when free).
         backend: ``"kernel"``, ``"coal-bounded"`` (Coal where the kernel's bounding bodies
-            leave it open) or ``"coal"``.
+            leave it open), ``"coal"``, or ``"none"`` (no pair to check).
         measured: samples whose pairs were measured; on the kernel, a sample that the
             clearance of the last one measured and the motion since prove to be neither
             in contact nor the smallest is bounded, not measured (see
@@ -259,6 +260,8 @@ class Replay:
 
     def summary(self) -> str:
         """One line for people."""
+        if self.free and self.backend == "none":
+            return f"free: {self.samples} samples, no pair of bodies to check"
         if self.free:
             return (
                 f"free: {self.samples} samples every {self.step_s * 1e3:.2f} ms, smallest "
@@ -292,13 +295,16 @@ def replay(
     gm = scene.geometry_model
     times = motion.sample_times(step_s, max_step_rad)
     qs = motion.configurations(times)
-    pairs = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
+    pairs = scene.pair_bodies
     names = [g.name for g in gm.geometryObjects]
     used = "coal"
     values = which = None
     measured = None  # every sample measured (Coal)
     steps = None  # the largest joint step, where a pass below does not give it
-    if backend != "coal":
+    if not pairs.size:  # nothing that can touch: free, with no pair the nearest
+        values, which = np.full(len(qs), math.inf), np.full(len(qs), -1)
+        used, measured = "none", np.zeros(len(qs), dtype=bool)
+    elif backend != "coal":
         try:
             tables, rate = _scene_tables(scene)
             values, rows, measured, steps = kernel.replay_min_clearance(
@@ -333,7 +339,7 @@ def replay(
         free=contact is None,
         min_clearance_m=float(values[k]),
         min_time_s=float(times[k]),
-        min_pair=(names[pairs[which[k], 0]], names[pairs[which[k], 1]]),
+        min_pair=(names[pairs[which[k], 0]], names[pairs[which[k], 1]]) if pairs.size else ("", ""),
         samples=len(times),
         step_s=float(times[1] - times[0]) if len(times) > 1 else 0.0,
         max_joint_step_rad=float(steps),
@@ -394,7 +400,9 @@ def _scene_tables(scene: Scene):
 def _replay_tables(scene: Scene, gm: pin.GeometryModel):
     """(the kernel's tables of every pair of the scene, their rate bound per joint)."""
     robot = scene.robot
-    tables = scene_geometry(robot.model, gm, scene.safety_margin_m, robot.collision_model.ngeoms)
+    tables = scene_geometry(
+        robot.model, gm, scene.safety_margin_m, robot.collision_model.ngeoms, scene.pair_bodies
+    )
     return tables, _rate(tables.geo, robot.model.nq)
 
 
@@ -471,14 +479,14 @@ def _bounded_replay_tables(scene: Scene):
     robot = scene.robot
     gm = scene.geometry_model
     bounds = bounding_geometry(gm)
+    pair_bodies = scene.pair_bodies
     tables = scene_geometry(
-        robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pairs_of=gm
+        robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pair_bodies
     )
     # how far the motion can bring any real body closer between two samples: each body's
     # reach without the symmetry exemption (a mesh inside a capsule symmetric about its
     # joint's axis turns with the joint), summed over each pair's two bodies
     reach = body_reach(robot.model, bounds, symmetric=False)
-    pair_bodies = np.array([[p.first, p.second] for p in gm.collisionPairs], dtype=np.int64)
     nq = robot.model.nq
     pair_rate = (
         reach[pair_bodies[:, 0]] + reach[pair_bodies[:, 1]]

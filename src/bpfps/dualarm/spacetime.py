@@ -416,7 +416,7 @@ def _tables(scene: Scene, group, other, full: np.ndarray, margin: float, compile
     ids = lambda g: [model.getJointId(j) for j in g.joints]  # noqa: E731
     mine = np.array([model.joints[j].idx_q for j in ids(group)], np.int64)
     theirs = np.array([model.joints[j].idx_q for j in ids(other)], np.int64)
-    pairs = classify_pairs(model, geometry_model, margin)
+    pairs = classify_pairs(model, geometry_model, margin, scene.pair_bodies)
     mine_cols = np.zeros(model.nq, dtype=bool)
     mine_cols[mine] = True
     involves_me = np.any(pairs.coef[:, mine_cols] > 0, axis=1)

@@ -289,6 +289,9 @@ class PlanResult:
         trees: the search trees (one or two), for plots.
         collision_queries: geometry queries made during the run (planning + optimisation).
         planner: the planner's name.
+        detail: what the status alone does not say, for people ("" when nothing): for an
+            invalid start or goal, the pair in contact (set by
+            :func:`bpfps.jointspace.plan_arm`, which knows the geometry).
     """
 
     status: PlanStatus
@@ -299,6 +302,7 @@ class PlanResult:
     trees: list[Tree] = field(default_factory=list)
     collision_queries: int = 0
     planner: str = ""
+    detail: str = ""
 
     @property
     def success(self) -> bool:
