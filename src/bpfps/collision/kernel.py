@@ -4,7 +4,10 @@ What it covers: a Pinocchio model whose joints are revolute (any fixed axis) or 
 bodies that are Coal capsules, spheres and boxes (moving or fixed), and cylinders as the
 capsules that contain them. For such a scene
 one call does forward kinematics and every pair's distance (VAMP's "fkcc"), and the
-certified march of :mod:`bpfps.collision.march` runs whole edges inside compiled code.
+certified march of :mod:`bpfps.collision.march` runs whole edges inside compiled code. On a
+robot of spheres a straight motion is certified by its bodies' chords instead
+(:func:`sweep_certify`: a body strays from its chord by the square of the piece, so a
+motion that passes close to an obstacle is proven in a few halvings).
 Coal stays the reference: the tests compare every pair distance against Coal to 1e-9 m,
 and anything the kernel does not cover (meshes, other joints)
 raises :class:`KernelUnsupported` so that the caller falls back to Coal.
@@ -1319,11 +1322,452 @@ def segment_context(geo, a, b):  # pragma: no cover - compiled
     )
 
 
+# --------------------------------------------------------------------------- swept chords
+#
+# The march proves a motion from the radii its queries prove: a radius is the clearance
+# over a bound on how fast the distance can change, so it shrinks with the clearance, and a
+# motion that passes an obstacle at a few millimetres takes dozens of queries. The swept
+# certificate follows a body's points along their *chords* instead: over a piece of the
+# motion each point stays within a distance of the straight line between its two end
+# positions that shrinks with the square of the piece (sweep_deviation), so a class is
+# proven over a piece when its bodies, swept along their chords and grown by that
+# deviation, stay apart (sweep_gap). A piece that neither this nor the march's radii prove
+# is halved. Every bound is a lower bound on a distance; anything not a number fails closed.
+
+#: The swept certificate (:func:`sweep_certify`) halves a piece at most this many times
+#: (a piece is then 2⁻¹⁴ of its segment); a piece still unproven there is refused.
+SWEEP_DEPTH = 14
+
+
+@nb.njit(cache=True, inline="always")
+def sweep_deviation(jt, reach, delta, growth, lev_lo, lev_hi, b, h):  # pragma: no cover
+    """A bound (m) on how far any point of body row ``b`` strays from its chord (the
+    straight line between where it is at the two ends) over a piece of length ``h`` of
+    the segment's parameter.
+
+    The point p(s) is the forward kinematics of a straight joint motion, so (Taylor, with
+    every joint's speed ``delta[c]``) ``|p''| ≤ Σ_l δ_l ρ_l (δ_l + 2 Σ_{k above l} δ_k)``,
+    where ρ_l bounds the point's distance from joint l's axis (1 for a prismatic joint,
+    which is at least its term) over the piece; a C² curve strays at most
+    ``max|p''|·h²/8`` from its chord. ρ_l is the body's lever at the piece's two ends
+    (``lev_lo``, ``lev_hi``: their half sum) plus half the piece times the lever's growth
+    rate (``growth``): the largest value a function of that slope can take between two
+    known ends. The levers include the body's radius: conservative by that much.
+    Not a number (a lever or speed that overflowed) comes back as NaN: not proven."""
+    acc = 0.0
+    above = 0.0
+    for j in range(jt.shape[0]):
+        c = int(jt[j, 2])
+        if reach[b, c] <= 0.0 or delta[c] == 0.0:
+            continue
+        rho = 0.5 * (lev_lo[b, c] + lev_hi[b, c]) + 0.5 * h * growth[b, c]
+        acc += delta[c] * rho * (delta[c] + 2.0 * above)
+        above += delta[c]
+    dev = acc * h * h * 0.125 * (1.0 + RATE_INFLATION)
+    return dev if dev >= 0.0 and dev < math.inf else math.nan
+
+
+@nb.njit(cache=True, inline="always")
+def _swept_centre(bd, world, a):  # pragma: no cover - compiled
+    """(x, y, z, R): a body's centre as placed and the radius of a ball about it that holds
+    the body (a segment's middle and half length + radius; a box's centre and half
+    diagonal)."""
+    if bd[a, 1] == 0.0:
+        return (
+            0.5 * (world[a, 0] + world[a, 3]),
+            0.5 * (world[a, 1] + world[a, 4]),
+            0.5 * (world[a, 2] + world[a, 5]),
+            bd[a, 2] + bd[a, 9],
+        )
+    return (
+        world[a, 3],
+        world[a, 4],
+        world[a, 5],
+        math.sqrt(bd[a, 6] ** 2 + bd[a, 7] ** 2 + bd[a, 8] ** 2),
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def sweep_gap(bd, w_lo, w_hi, a, b, need):  # pragma: no cover - compiled
+    """A lower bound (m) on the distance of bodies ``a`` and ``b`` over a piece whose ends
+    place them in ``w_lo`` and ``w_hi``, *before* their deviations from their chords are
+    taken off: a moving body is the ball of :func:`_swept_centre` swept along the chord of
+    its centre, a fixed body is itself. NaN where it overflowed (not proven). Where a
+    cheaper lower bound (the chords' middles, less their half lengths) already exceeds
+    ``need``, that bound is returned instead."""
+    a_moves = bd[a, 0] >= 0.0
+    b_moves = bd[b, 0] >= 0.0
+    if not a_moves and not b_moves:  # neither moves: its distance is constant
+        return body_distance(bd, w_lo, a, b)
+    if not a_moves:
+        a, b = b, a
+        b_moves = False
+    ax0, ay0, az0, ra = _swept_centre(bd, w_lo, a)
+    ax1, ay1, az1, _ = _swept_centre(bd, w_hi, a)
+    # first the chord's middle, less half the chord: a lower bound that is often enough
+    mx, my, mz = 0.5 * (ax0 + ax1), 0.5 * (ay0 + ay1), 0.5 * (az0 + az1)
+    half = 0.5 * math.sqrt((ax1 - ax0) ** 2 + (ay1 - ay0) ** 2 + (az1 - az0) ** 2)
+    if b_moves:
+        bx0, by0, bz0, rb = _swept_centre(bd, w_lo, b)
+        bx1, by1, bz1, _ = _swept_centre(bd, w_hi, b)
+        quick = (
+            math.sqrt(
+                (0.5 * (bx0 + bx1) - mx) ** 2
+                + (0.5 * (by0 + by1) - my) ** 2
+                + (0.5 * (bz0 + bz1) - mz) ** 2
+            )
+            - half
+            - 0.5 * math.sqrt((bx1 - bx0) ** 2 + (by1 - by0) ** 2 + (bz1 - bz0) ** 2)
+            - ra
+            - rb
+        )
+        if quick > need:
+            return quick
+        gap = segment_segment(ax0, ay0, az0, ax1, ay1, az1, bx0, by0, bz0, bx1, by1, bz1)
+        return finite_distance(gap - ra - rb)
+    if bd[b, 1] != 0.0:  # a fixed box
+        quick = point_box(mx, my, mz, bd, b) - half - ra
+        if quick > need:
+            return quick
+        return finite_distance(segment_box(ax0, ay0, az0, ax1, ay1, az1, bd, b) - ra)
+    gap = segment_segment(
+        ax0, ay0, az0, ax1, ay1, az1, bd[b, 3], bd[b, 4], bd[b, 5], bd[b, 6], bd[b, 7], bd[b, 8]
+    )
+    return finite_distance(gap - ra - bd[b, 2])
+
+
+@nb.njit(cache=True, inline="always")
+def _swept_class(
+    geo, growth, delta, w_lo, w_hi, lev_lo, lev_hi, c, h, least, devs, stamps, piece, d_end
+):  # pragma: no cover
+    """True when class ``c`` is proven clear of contact over the piece (its chords, see
+    :func:`sweep_gap`, farther apart than the margin and ``least`` once the bound rows'
+    deviations are taken off): the bound rows first, then each pair of the class.
+    ``devs[b]`` keeps a body's deviation over piece number ``stamps[b]``."""
+    bd = geo.bd
+    i, k = geo.cls[c, 0], geo.cls[c, 1]
+    dev = 0.0
+    for side in (i, k):
+        if bd[side, 0] >= 0.0:
+            if stamps[side] != piece:
+                devs[side] = sweep_deviation(
+                    geo.jt, geo.reach, delta, growth, lev_lo, lev_hi, side, h
+                )
+                stamps[side] = piece
+            dev += devs[side]
+    if not dev >= 0.0:  # not a number
+        return False
+    # a pair's chord passes through its end positions: a class no farther than its
+    # deviation at an end (``d_end``, its clearance there) cannot be proven by chords
+    if not d_end > least + dev:
+        return False
+    need = geo.margin + least + dev
+    if sweep_gap(bd, w_lo, w_hi, i, k, need) > need:
+        return True
+    start, end = geo.cls[c, 2], geo.cls[c, 3]
+    if end - start == 1 and geo.pr[start, 0] == i and geo.pr[start, 1] == k:
+        return False  # the class is its one pair: nothing finer to look at
+    for p in range(start, end):
+        if not sweep_gap(bd, w_lo, w_hi, geo.pr[p, 0], geo.pr[p, 1], need) > need:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _grown(worlds, levs, ds, rs, where, refs):  # pragma: no cover - compiled
+    """The sweep's slots, twice as many, the old ones copied."""
+    n = where.shape[0]
+    w = np.empty((2 * n, worlds.shape[1], worlds.shape[2]))
+    lv = np.empty((2 * n, levs.shape[1], levs.shape[2]))
+    d = np.empty((2 * n, ds.shape[1]))
+    r = np.empty((2 * n, rs.shape[1]))
+    at = np.empty(2 * n)
+    rf = np.zeros(2 * n, dtype=np.int64)
+    w[:n] = worlds
+    lv[:n] = levs
+    d[:n] = ds
+    r[:n] = rs
+    at[:n] = where
+    rf[:n] = refs
+    return w, lv, d, r, at, rf
+
+
+@nb.njit(cache=True, inline="always")
+def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - compiled
+    """Measure the configuration at s of the segment for the classes of ``mask`` (their
+    clearance and proven radius, the bodies placed in ``world``, their levers in
+    ``lever``); False when one is at or below ``least``, or not a number."""
+    a, b, q = ctx.a, ctx.b, ctx.q
+    for k in range(q.shape[0]):
+        q[k] = a[k] + s * (b[k] - a[k])
+    hit = _radii(
+        ctx.geo,
+        q,
+        ctx.rot,
+        ctx.pos,
+        world,
+        ctx.delta,
+        ctx.rates,
+        ctx.growth,
+        ctx.ready,
+        lever,
+        ctx.terms,
+        ctx.rows,
+        ctx.seen,
+        mask,
+        d,
+        r,
+    )
+    if hit >= 0:
+        return False
+    for c in range(d.shape[0]):
+        if mask[c] and not d[c] > least:  # within reach of contact, or not a number
+            return False
+    return True
+
+
+@nb.njit(cache=True, inline="always")
+def _place(ctx, s, mask, world, lever):  # pragma: no cover - compiled
+    """Place the bodies at s of the segment in ``world`` and take the levers of the bound
+    rows of the classes of ``mask`` into ``lever`` (the segment's rates ready)."""
+    a, b, q = ctx.a, ctx.b, ctx.q
+    for k in range(q.shape[0]):
+        q[k] = a[k] + s * (b[k] - a[k])
+    geo = ctx.geo
+    forward(geo.jt, q, ctx.rot, ctx.pos)
+    place_bodies(geo.bd, ctx.rot, ctx.pos, world)
+    ensure_bounds(geo, ctx.delta, ctx.rates, ctx.growth, ctx.ready)
+    n = needed_rows(geo.bound, mask, ctx.seen, ctx.rows)
+    levers(geo.jt, geo.bd, geo.reach, ctx.rot, ctx.pos, world, ctx.delta, lever, ctx.rows, n)
+
+
+@nb.njit(cache=True, inline="always")
+def _measure_placed(ctx, mask, world, lever, d, r, least):  # pragma: no cover - compiled
+    """The clearance and proven radius of the classes of ``mask`` with the bodies as placed
+    by :func:`_place` (their levers too); False when one is at or below ``least``, or not a
+    number."""
+    geo = ctx.geo
+    if class_distances(geo, world, mask, d, 0.0, 0, COARSE_M) >= 0:
+        return False
+    for c in range(d.shape[0]):
+        if mask[c] and not d[c] > least:
+            return False
+    pair_radii(geo.bound, ctx.delta, ctx.rates, geo.owner, ctx.growth, lever, ctx.terms, mask, d, r)
+    return True
+
+
+@nb.njit(cache=True)
+def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - compiled
+    """Prove the straight motion of :class:`Segment` ``ctx`` free, or refuse, by halving.
+
+    The ends are measured first (clearance and proven radius of every class, as the march
+    measures them, see :func:`_radii`). A class is proven over a piece when the radii its
+    two ends prove cover it (the march's argument), or when its chords are clear
+    (:func:`_swept_class`): a body's points stray from their chords only by the square of
+    the piece's length (:func:`sweep_deviation`), so near an obstacle, where the radii
+    shrink with the clearance, a few halvings prove what the march needs dozens of steps
+    for. A piece with a class unproven is halved (the middle measured, every open class
+    of it), depth first, at most :data:`SWEEP_DEPTH` times. Before halving, up to
+    ``probe_count`` − 1 coarse probes look for a configuration in contact (as the march's).
+    Refused: a clearance at or below ``least`` or not a number anywhere measured, a piece
+    unproven at the depth limit, or ``max_queries`` spent. Fails closed throughout.
+
+    Returns:
+        (free, queries used, 0.0): the march's triple (this certificate reports no partial
+        progress).
+    """
+    geo = ctx.geo
+    n_cls = geo.cls.shape[0]
+    a, b, q = ctx.a, ctx.b, ctx.q
+    pending = np.ones(n_cls, dtype=np.bool_)
+    d_end = np.empty(n_cls)
+    r_end = np.empty(n_cls)
+    # the end first, in the context's own arrays: most refused motions end in contact,
+    # and need nothing more
+    if not _measured(ctx, 1.0, pending, ctx.world, ctx.lever, d_end, r_end, least):
+        return False, 1, 0.0
+    used = 1
+    # a piece's ends, in slots (grown as the halving deepens: most motions need three)
+    slots = 3
+    n_bodies = geo.bd.shape[0]
+    worlds = np.empty((slots, n_bodies, WORLD_COLUMNS))
+    levs = np.empty((slots, n_bodies, ctx.lever.shape[1]))
+    ds = np.empty((slots, n_cls))
+    rs = np.empty((slots, n_cls))
+    where = np.zeros(slots)
+    refs = np.zeros(slots, dtype=np.int64)
+    worlds[1] = ctx.world
+    levs[1] = ctx.lever
+    ds[1] = d_end
+    rs[1] = r_end
+    where[1] = 1.0
+    # the start, for the classes the end's radii do not prove over the whole segment
+    open_classes = 0
+    for c in range(n_cls):
+        pending[c] = not r_end[c] > 1.0
+        open_classes += pending[c]
+    if open_classes == 0:
+        return True, used, 0.0
+    used += 1
+    if not _measured(ctx, 0.0, pending, worlds[0], levs[0], ds[0], rs[0], least):
+        return False, used, 0.0
+    masks = np.empty((SWEEP_DEPTH + 2, n_cls), dtype=np.bool_)
+    st_lo = np.empty(SWEEP_DEPTH + 2, dtype=np.int64)
+    st_hi = np.empty(SWEEP_DEPTH + 2, dtype=np.int64)
+    st_depth = np.empty(SWEEP_DEPTH + 2, dtype=np.int64)
+    mask = np.empty(n_cls, dtype=np.bool_)
+    upper = np.empty(n_cls, dtype=np.bool_)
+    lower = np.empty(n_cls, dtype=np.bool_)
+    # the radii of the two ends, then a look for a configuration in contact, then the chords
+    open_classes = 0
+    for c in range(n_cls):
+        pending[c] = pending[c] and not rs[0, c] + rs[1, c] > 1.0
+        open_classes += pending[c]
+    if open_classes == 0:
+        return True, used, 0.0
+    if probe_count > 1:
+        level = 2
+        tried = 0
+        while tried < probe_count - 1 and level <= 4 * probe_count:
+            for k in range(1, level, 2):
+                if tried >= probe_count - 1:
+                    break
+                s = k / level
+                for m in range(q.shape[0]):
+                    q[m] = a[m] + s * (b[m] - a[m])
+                tried += 1
+                used += 1
+                if _open_contact(geo, q, ctx.rot, ctx.pos, ctx.world, pending):
+                    return False, used, 0.0
+            level *= 2
+    devs = np.empty(n_bodies)
+    stamps = np.full(n_bodies, -1, dtype=np.int64)
+    piece = 0
+    open_classes = 0
+    for c in range(n_cls):
+        pending[c] = pending[c] and not _swept_class(
+            geo,
+            ctx.growth,
+            ctx.delta,
+            worlds[0],
+            worlds[1],
+            levs[0],
+            levs[1],
+            c,
+            1.0,
+            least,
+            devs,
+            stamps,
+            piece,
+            min(ds[0, c], ds[1, c]),
+        )
+        open_classes += pending[c]
+    if open_classes == 0:
+        return True, used, 0.0
+    refs[0] = refs[1] = 1
+    top = 0
+    st_lo[0], st_hi[0], st_depth[0] = 0, 1, 0
+    masks[0, :] = pending
+    while top >= 0:
+        lo, hi, depth = st_lo[top], st_hi[top], st_depth[top]
+        mask[:] = masks[top]
+        top -= 1
+        if depth >= SWEEP_DEPTH or used >= max_queries:
+            return False, used, 0.0
+        # the middle, measured for the piece's open classes
+        mid = -1
+        for m in range(slots):
+            if refs[m] == 0:
+                mid = m
+                break
+        if mid < 0:  # every slot holds a piece's end: twice as many (depth first holds
+            # at most SWEEP_DEPTH + 2 ends)
+            mid = slots
+            worlds, levs, ds, rs, where, refs = _grown(worlds, levs, ds, rs, where, refs)
+            slots = where.shape[0]
+        s = 0.5 * (where[lo] + where[hi])
+        used += 1
+        # the middle placed, with the levers of the piece's open classes; first the chords
+        # of the two halves, then the clearance and radii of the classes they leave open
+        _place(ctx, s, mask, worlds[mid], levs[mid])
+        where[mid] = s
+        h = 0.5 * (where[hi] - where[lo])
+        refs[lo] -= 1
+        refs[hi] -= 1
+        measure = False
+        for c in range(n_cls):
+            upper[c] = lower[c] = False
+        for side in range(2):
+            p_lo, p_hi = (mid, hi) if side == 0 else (lo, mid)
+            piece += 1
+            for c in range(n_cls):
+                if mask[c] and not _swept_class(
+                    geo,
+                    ctx.growth,
+                    ctx.delta,
+                    worlds[p_lo],
+                    worlds[p_hi],
+                    levs[p_lo],
+                    levs[p_hi],
+                    c,
+                    h,
+                    least,
+                    devs,
+                    stamps,
+                    piece,
+                    ds[hi if side == 0 else lo, c],
+                ):
+                    if side == 0:
+                        upper[c] = True
+                    else:
+                        lower[c] = True
+                    measure = True
+        if measure:
+            for c in range(n_cls):
+                pending[c] = upper[c] or lower[c]
+            if not _measure_placed(ctx, pending, worlds[mid], levs[mid], ds[mid], rs[mid], least):
+                return False, used, 0.0
+        # the halves the chords left open (upper first: the lower is popped first), less
+        # the classes the radii of their ends prove
+        for side in range(2):
+            p_lo, p_hi = (mid, hi) if side == 0 else (lo, mid)
+            keep = upper if side == 0 else lower
+            open_classes = 0
+            for c in range(n_cls):
+                if keep[c] and rs[p_lo, c] + rs[p_hi, c] > h:
+                    keep[c] = False
+                open_classes += keep[c]
+            if open_classes > 0:
+                top += 1
+                st_lo[top], st_hi[top], st_depth[top] = p_lo, p_hi, depth + 1
+                masks[top, :] = keep
+                refs[p_lo] += 1
+                refs[p_hi] += 1
+    return True, used, 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def sweeps(geo):  # pragma: no cover - compiled
+    """True when every moving body of ``geo`` is a sphere (a segment of no length): then a
+    body's chord follows it exactly and :func:`sweep_certify` proves near obstacles what
+    the march needs many steps for. A capsule or box that moves would be swept as the ball
+    around it, a loose bound: those robots keep the march."""
+    bd = geo.bd
+    for b in range(bd.shape[0]):
+        if bd[b, 0] >= 0.0 and (bd[b, 1] != 0.0 or bd[b, 9] != 0.0):
+            return False
+    return True
+
+
 @nb.njit(cache=True)
 def certify_segment(geo, a, b, least, max_queries, probe_count):  # pragma: no cover
-    """:func:`bpfps.collision.march.certify` of the straight motion a → b, compiled."""
+    """The certificate of the straight motion a → b, compiled: :func:`sweep_certify` on a
+    robot of spheres (:func:`sweeps`), else :func:`bpfps.collision.march.certify`."""
     ctx = segment_context(geo, a, b)
-    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
+    if sweeps(geo):
+        free, used, _ = sweep_certify(ctx, least, max_queries, probe_count)
+    else:
+        free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
     return free, used
 
 

@@ -1,0 +1,114 @@
+"""The swept certificate against the march on a scenario's own segments:
+``python scripts/sweep_bench.py SCENARIO [--problems 10]``.
+
+Records the segments the shortening certifies on ``--problems`` plans (their stages run in
+plain Python on the checker, each certification recorded) and the segments the search's
+extensions check (``kernel.motion_from``, steered as it steers them), then certifies each
+set with the swept certificate (``kernel.sweep_certify``) and with the march
+(``march.certify`` compiled on the kernel), interleaved in compiled loops in one process:
+the verdicts, the queries, and the medians of five timed passes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+import numba as nb
+import numpy as np
+from kernel_parts import record, segments
+
+from bpfps.collision import kernel as K
+from bpfps.jointspace import default_options, plan_arm
+from bpfps.planner import optimize as stages
+from bpfps.scenario import load_scenario
+
+
+def shortening_segments(name: str, problems: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every segment the shortening stages certify on the raw paths of ``problems`` plans
+    (whole configurations)."""
+    scenario = load_scenario(name)
+    group = scenario.group
+    count = len(scenario.problems)
+    starts, ends = [], []
+    for seed in range(problems):
+        start, goal, fixed = scenario.endpoints(group, seed % count if count else None)
+        options = replace(default_options(joints=start.size), optimize=False)
+        raw = plan_arm(scenario.scene, group, start, goal, options, seed, fixed).result.raw_path
+        checker = scenario.scene.checker(group, fixed=fixed)
+        backend = checker.backend
+        original = backend.certify
+
+        def spy(a, b, *rest, original=original):
+            starts.append(a.copy())
+            ends.append(b.copy())
+            return original(a, b, *rest)
+
+        backend.certify = spy
+        try:
+            ctx = stages.motions(checker)
+            pts = stages.greedy(ctx, stages._points(raw), False, np.inf)
+            pts = stages.corners(ctx, pts, 1, np.array(stages.CORNER_FRACTIONS), np.inf)
+            draws = np.random.default_rng(seed).random(
+                (raw.shape[1], 3 * stages.PARTIAL_CANDIDATES)
+            )
+            stages.greedy(ctx, stages.partials(ctx, pts, draws, 0, np.inf), False, np.inf)
+        finally:
+            del backend.certify
+    return np.array(starts), np.array(ends)
+
+
+@nb.njit
+def _certify_all(geo, a, b, probes, swept, out):  # pragma: no cover - compiled
+    """Each segment certified; ``out[i]`` = (free, queries). Returns the queries in all."""
+    total = 0
+    for i in range(a.shape[0]):
+        ctx = K.segment_context(geo, a[i], b[i])
+        if swept:
+            free, used, _ = K.sweep_certify(ctx, 1e-4, 500, probes[i])
+        else:
+            free, used, _ = K._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes[i])
+        out[i, 0], out[i, 1] = free, used
+        total += used
+    return total
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario")
+    ap.add_argument("--problems", type=int, default=10)
+    args = ap.parse_args()
+    scenario = load_scenario(args.scenario)
+    geo = scenario.scene.checker(scenario.group).backend.geo
+    sets = {"shortening": shortening_segments(args.scenario, args.problems)}
+    _, calls = record(args.scenario, min(args.problems, 5))
+    sets["search"] = segments(calls)
+    print(f"{args.scenario}: robot of spheres {K.sweeps(geo)}")
+    print("| segments | n | free, swept / marched | queries | time |")
+    print("|---|---|---|---|---|")
+    for label, (a, b) in sets.items():
+        probes = np.array(
+            [math.ceil(np.linalg.norm(e - s) / 0.4) for s, e in zip(a, b, strict=True)],
+            dtype=np.int64,
+        )
+        out = np.zeros((2, a.shape[0], 2), dtype=np.int64)
+        times = np.zeros((2, 5))
+        for which in (0, 1):  # compiled first
+            _certify_all(geo, a[:1], b[:1], probes[:1], which == 0, out[which, :1])
+        for rep in range(5):
+            for which in (0, 1):
+                t = time.perf_counter()
+                _certify_all(geo, a, b, probes, which == 0, out[which])
+                times[which, rep] = time.perf_counter() - t
+        t_s, t_m = np.median(times, axis=1)
+        print(
+            f"| {label} | {a.shape[0]} | {out[0, :, 0].sum()} / {out[1, :, 0].sum()} | "
+            f"{out[0, :, 1].sum()} / {out[1, :, 1].sum()} | {t_s * 1e3:.1f} / {t_m * 1e3:.1f} ms "
+            f"({t_s / t_m:.2f}) |"
+        )
+
+
+if __name__ == "__main__":
+    main()
