@@ -1,12 +1,15 @@
 """The swept certificate against the march on a scenario's own segments:
-``python scripts/sweep_bench.py SCENARIO [--problems 10]``.
+``python scripts/sweep_bench.py SCENARIO [--problems 10] [--plans 30]``.
 
 Records the segments the shortening certifies on ``--problems`` plans (their stages run in
 plain Python on the checker, each certification recorded) and the segments the search's
 extensions check (``kernel.motion_from``, steered as it steers them), then certifies each
 set with the swept certificate (``kernel.sweep_certify``) and with the march
 (``march.certify`` compiled on the kernel), interleaved in compiled loops in one process:
-the verdicts, the queries, and the medians of five timed passes.
+the verdicts, the queries, and the medians of five timed passes. With ``--plans N``, whole
+``plan_arm`` calls at the defaults too (problem p with seed p, the two certificates in turn
+in one process): the march forced by giving one moving sphere a half length of 1e-300 m,
+so that ``kernel.sweeps`` is False (a staged plan's one-arm checkers keep the sweep).
 """
 
 from __future__ import annotations
@@ -75,10 +78,40 @@ def _certify_all(geo, a, b, probes, swept, out):  # pragma: no cover - compiled
     return total
 
 
+def whole_plans(name: str, n: int) -> None:
+    """Median ``plan_arm`` times of ``n`` problems with each certificate, interleaved."""
+    scenario = load_scenario(name)
+    group, count = scenario.group, len(scenario.problems)
+    checker = scenario.scene.checker(group, fixed=scenario.endpoints(group, 0)[2])
+    swept = checker.backend.geo
+    bd = swept.bd.copy()
+    bd[int(np.flatnonzero(bd[:, 0] >= 0)[0]), 9] = 1e-300
+    geos = {"swept": swept, "marched": swept._replace(bd=bd)}
+    options = default_options(joints=checker.group.size)
+    times: dict[str, list[float]] = {k: [] for k in geos}
+    lengths: dict[str, list[float]] = {k: [] for k in geos}
+    for p in range(-1, n):  # -1: a warm-up plan of each
+        start, goal, fixed = scenario.endpoints(group, p % count if count else None)
+        for label in geos if p % 2 == 0 else reversed(geos):
+            checker.backend.geo = geos[label]
+            plan = plan_arm(scenario.scene, group, start, goal, options, max(p, 0), fixed)
+            if p >= 0:
+                times[label].append(plan.wall_time_s * 1e3)
+                lengths[label].append(plan.result.path_length if plan.result.success else np.nan)
+    checker.backend.geo = swept
+    for label in geos:
+        print(
+            f"plan_arm, {label}: median {np.median(times[label]):.2f} ms, "
+            f"{np.sum(np.isfinite(lengths[label]))}/{n} solved, "
+            f"path {np.nanmedian(lengths[label]):.2f} rad"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario")
     ap.add_argument("--problems", type=int, default=10)
+    ap.add_argument("--plans", type=int, default=0)
     args = ap.parse_args()
     scenario = load_scenario(args.scenario)
     geo = scenario.scene.checker(scenario.group).backend.geo
@@ -108,6 +141,8 @@ def main() -> None:
             f"{out[0, :, 1].sum()} / {out[1, :, 1].sum()} | {t_s * 1e3:.1f} / {t_m * 1e3:.1f} ms "
             f"({t_s / t_m:.2f}) |"
         )
+    if args.plans:
+        whole_plans(args.scenario, args.plans)
 
 
 if __name__ == "__main__":
