@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 import pytest
+from sampling import near_contact_segment
 
 from bpfps.collision import kernel
 from bpfps.recheck import PathRecheck
@@ -105,7 +106,7 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
     group = "panda_arm"
     _, _, fixed = bin_scenario.endpoints(group, 0)
     checker = bin_scenario.scene.checker(group, fixed=fixed)
-    geo, g = checker.backend.geo, checker.group
+    geo = checker.backend.geo
     recheck = PathRecheck(bin_scenario.scene, group, fixed)
     rng = np.random.default_rng(8)
     swept = marched = refused = 0
@@ -113,11 +114,10 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
     tries = 0
     while swept < NEAR_SEGMENTS and tries < 2000 * NEAR_SEGMENTS:
         tries += 1
-        a = rng.uniform(g.lower, g.upper)
-        if not (checker.is_valid(a) and min(checker.clearances(a)) < 0.01):
+        drawn = near_contact_segment(checker, rng, 0.05, 1.0)
+        if drawn is None:
             continue
-        d = rng.normal(size=g.size)
-        b = np.clip(a + rng.uniform(0.05, 1.0) * d / np.linalg.norm(d), g.lower, g.upper)
+        a, b = drawn
         qa, qb = checker.full(a).copy(), checker.full(b).copy()
         probes = int(np.ceil(np.linalg.norm(b - a) / 0.4))
         free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes)

@@ -7,6 +7,7 @@ import os
 import numpy as np
 import pinocchio as pin
 import pytest
+from sampling import near_contact_segment
 
 from bpfps.collision import kernel
 from bpfps.errors import ModelFileError, UnknownNameError
@@ -91,16 +92,14 @@ def _near_segments(scenario, group, segments, rng):
     the full model every 0.002 rad: returns (certified, refused)."""
     _start, _, fixed = scenario.endpoints(group, 0)
     checker = scenario.scene.checker(group, fixed=fixed)
-    g = checker.group
     recheck = PathRecheck(scenario.scene, group, fixed)
     certified = refused = tries = 0
     while certified < segments and tries < 2000 * segments:
         tries += 1
-        a = rng.uniform(g.lower, g.upper)
-        if not (checker.is_valid(a) and min(checker.clearances(a)) < 0.01):
+        drawn = near_contact_segment(checker, rng, 0.02, 0.4)
+        if drawn is None:
             continue
-        d = rng.normal(size=g.size)
-        b = np.clip(a + rng.uniform(0.02, 0.4) * d / np.linalg.norm(d), g.lower, g.upper)
+        a, b = drawn
         if checker.certify_segment(a, b).free:
             certified += 1
             assert recheck.path(np.stack([a, b]), 0.002).free, (a.tolist(), b.tolist())
