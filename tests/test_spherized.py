@@ -71,6 +71,55 @@ def test_a_class_is_every_pair_between_two_bodies_and_its_ball_contains_them(bin
                     assert far + geo.bd[prim, 2] <= radius + 1e-9
 
 
+@pytest.mark.parametrize(
+    "name, group", [("panda-spheres-bin", "panda_arm"), ("baxter-spheres-bookshelf", "both_arms")]
+)
+def test_a_class_bounded_run_by_run_is_below_its_pairs_and_exact_near_contact(name, group):
+    """Inside a class the pairs that share their first primitive form a run, bounded at
+    once by that primitive's ball against the other side's bound ball. A certified query's
+    class value (bounds above the coarse limit let through) is never above the smallest
+    distance of its pairs, and equals it at or below that limit; a state check stops at a
+    class that is in contact, and finds one whenever there is one."""
+    scenario = load_scenario(name)
+    _, _, fixed = scenario.endpoints(group, 0)
+    checker = scenario.scene.checker(group, fixed=fixed)
+    geo = checker.backend.geo
+    runs = 0
+    for c in range(geo.cls.shape[0]):
+        firsts = geo.pr[geo.cls[c, 2] : geo.cls[c, 3], 0]
+        assert np.all(np.diff(firsts) >= 0)  # sorted: a primitive's pairs are one run
+        runs += int(np.sum(np.diff(firsts) == 0))
+    assert runs > geo.pr.shape[0] / 2
+    moving = geo.bd[geo.cls[:, :2], 0] >= 0.0
+    obstacle = ~moving.all(axis=1)
+    assert not np.any(obstacle[1:] & ~obstacle[:-1])  # the obstacle classes come first
+    rot, pos = np.empty((geo.jt.shape[0], 3, 3)), np.empty((geo.jt.shape[0], 3))
+    world = np.empty((geo.bd.shape[0], kernel.WORLD_COLUMNS))
+    out = np.empty(geo.cls.shape[0])
+    every = np.empty(0, dtype=np.bool_)
+    rng = np.random.default_rng(4)
+    near = contact = 0
+    for _ in range(400):
+        q = checker.full(rng.uniform(checker.group.lower, checker.group.upper)).copy()
+        kernel.forward(geo.jt, q, rot, pos)
+        kernel.place_bodies(geo.bd, rot, pos, world)
+        pairs = (
+            np.array([kernel.body_distance(geo.bd, world, a, b) for a, b in geo.pr]) - geo.margin
+        )
+        exact = np.array([pairs[s:e].min() for s, e in geo.cls[:, 2:]])
+        kernel.class_distances(geo, world, every, out, -np.inf, 0, kernel.COARSE_M)
+        assert np.all(out <= exact + 1e-12)
+        close = out <= kernel.COARSE_M
+        np.testing.assert_allclose(out[close], exact[close], rtol=0, atol=1e-12)
+        hit = kernel.class_distances(geo, world, every, np.empty(0), 0.0, 0, 0.0)
+        assert (hit >= 0) == bool(np.any(exact <= 0.0))
+        if hit >= 0:
+            assert exact[hit] <= 0.0
+            contact += 1
+        near += bool(np.any((exact > 0.0) & (exact < 0.02)))
+    assert contact > 40 and near > 40, (contact, near)
+
+
 def test_kernel_state_checks_and_clearances_equal_coal_on_the_spherized_panda(bin_scenario):
     checker = bin_scenario.scene.checker("panda_arm")
     rng = np.random.default_rng(1)

@@ -320,6 +320,9 @@ class BoundedCoalBackend(CoalBackend, _KernelTables):
         exact_below: float = EXACT_BELOW_M,
     ) -> None:
         self._tables(model, bounds, pairs, margin, hierarchy=False)  # first: KernelUnsupported
+        if not np.array_equal(self.pair_rows, np.arange(pairs.size)):
+            # the Coal pairs, hulls and inner bodies below are indexed by the pair set's rows
+            raise RuntimeError("the bounded back-end needs its kernel pairs in pair set order")
         if inner is None:
             self.inner = np.zeros_like(self.bd)
             self.inner[:, 2] = -math.inf  # bodies of no extent at distance +inf

@@ -468,7 +468,9 @@ class KernelGeometry(NamedTuple):
         jt: (J, 18) joint rows (module docstring).
         bd: (B, 18) body rows: the primitives, then the bound balls of multi-primitive
             bodies (ordinary sphere rows on the same joint).
-        pr: (P, 2) int64 body rows of every checked primitive pair, grouped by class.
+        pr: (P, 2) int64 body rows of every checked primitive pair, grouped by class and,
+            within a class, by its first primitive (runs :func:`class_distances` bounds
+            at once).
         cls: (C, 4) int64 per class: [bound row a, bound row b, first pair, end pair].
         bound: (C, 2) int64 the bound rows alone (the pairs of the lever and rate code).
         coef: (C, nq) the static rate coefficients of each class (on its bound rows).
@@ -657,10 +659,12 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
     """:func:`pair_distances` over the classes of ``geo`` (see :class:`KernelGeometry`).
 
     A class's value is a lower bound on its smallest pair distance − margin: its bound
-    rows' when their balls already clear ``coarse`` (or, inside the class, a pair's ball
-    bound above ``coarse``), else the pairs' distances, stopping at the first pair at or
-    below ``stop``. The value is exact whenever it is at most ``coarse``. Returns the
-    first class at or below ``stop`` or not a number (fail closed), else −1.
+    rows' when their balls already clear ``coarse`` (or, inside the class, a bound above
+    ``coarse`` of a run of pairs that share their first primitive -- its ball against the
+    other side's bound ball -- or of one pair, their balls), else the pairs' distances,
+    stopping at the first pair at or below ``stop``. The value is exact whenever it is at
+    most ``coarse``. Returns the first class at or below ``stop`` or not a number (fail
+    closed), else −1.
     """
     bd, pr, cls, margin = geo.bd, geo.pr, geo.cls, geo.margin
     every = mask.shape[0] == 0
@@ -676,9 +680,25 @@ def class_distances(geo, world, mask, out, stop, first, coarse):  # pragma: no c
                     out[c] = gap
                 continue
         best = math.inf
+        group = -1  # the a-side primitive of the run of pairs being looked at
+        skip = False
         for p in range(start, end):
             a, b = pr[p, 0], pr[p, 1]
             if end - start > 1:
+                if a != group:
+                    # a run of pairs of one primitive (the tables sort a class by it):
+                    # its ball against the other side's bound ball bounds them all
+                    group = a
+                    skip = False
+                    if p + 1 < end and pr[p + 1, 0] == a:
+                        gap = ball_gap(bd, world, a, cls[c, 1]) - margin
+                        if gap >= best:
+                            skip = True
+                        elif gap > coarse:
+                            best = gap
+                            skip = True
+                if skip:
+                    continue
                 gap = ball_gap(bd, world, a, b) - margin
                 if gap >= best:
                     continue
@@ -1421,13 +1441,13 @@ def sweep_gap(bd, w_lo, w_hi, a, b, need):  # pragma: no cover - compiled
             - ra
             - rb
         )
-        if quick > need:
+        if finite_distance(quick) > need:  # an overflow is NaN: measured, and refused
             return quick
         gap = segment_segment(ax0, ay0, az0, ax1, ay1, az1, bx0, by0, bz0, bx1, by1, bz1)
         return finite_distance(gap - ra - rb)
     if bd[b, 1] != 0.0:  # a fixed box
         quick = point_box(mx, my, mz, bd, b) - half - ra
-        if quick > need:
+        if finite_distance(quick) > need:
             return quick
         return finite_distance(segment_box(ax0, ay0, az0, ax1, ay1, az1, bd, b) - ra)
     gap = segment_segment(
@@ -1467,8 +1487,20 @@ def _swept_class(
     start, end = geo.cls[c, 2], geo.cls[c, 3]
     if end - start == 1 and geo.pr[start, 0] == i and geo.pr[start, 1] == k:
         return False  # the class is its one pair: nothing finer to look at
+    group = -1  # a run of pairs sharing their first primitive (see class_distances)
+    skip = False
     for p in range(start, end):
-        if not sweep_gap(bd, w_lo, w_hi, geo.pr[p, 0], geo.pr[p, 1], need) > need:
+        a = geo.pr[p, 0]
+        if a != group:
+            group = a
+            skip = (
+                p + 1 < end
+                and geo.pr[p + 1, 0] == a
+                and sweep_gap(bd, w_lo, w_hi, a, k, need) > need
+            )
+        if skip:
+            continue
+        if not sweep_gap(bd, w_lo, w_hi, a, geo.pr[p, 1], need) > need:
             return False
     return True
 
@@ -1824,7 +1856,13 @@ def extend_segment(
     if certified:
         s, used = _advance(ctx, n_cls, least, max_queries, probes, max_steps, min_radius)
         return s, used, target, whole
+    # the far end first, as a contact check: most refused extensions end in contact, and a
+    # check that stops at the first contact costs a third of the march's first query (the
+    # spherized Baxter: 70 % of its extensions end there)
+    if _segment_probe(ctx, 1.0, np.empty(0, dtype=np.bool_)):
+        return 0.0, 1, target, whole
     free, used, _ = _certify(ctx, n_cls, least, max_queries, probes)
+    used += 1
     return (1.0 if free else 0.0), used, target, whole
 
 

@@ -195,9 +195,29 @@ def _tables(
         frozenset(j for j in model.supports[g.parentJoint] if j > 0) for g in balls.geometryObjects
     ]
     # classes: the pairs between two bodies, in the pair set's order of first appearance
+    # and within a class by the first primitive (stably): a run of pairs sharing it is
+    # bounded at once by its ball against the other body's (kernel.class_distances; the
+    # spherized Baxter's free state checks measure 198 balls instead of 771)
     order: dict[tuple[int, int], list[int]] = {}
-    for row, (i, k) in enumerate(np.asarray(pair_bodies).reshape(-1, 2).tolist()):
+    listed = np.asarray(pair_bodies).reshape(-1, 2).tolist()
+    for row, (i, k) in enumerate(listed):
         order.setdefault((body[i], body[k]), []).append(row)
+    for rows_of in order.values():
+        rows_of.sort(key=lambda row: listed[row][0])
+    # with the hierarchy, the classes against obstacles first and the bodies that move most
+    # first: a check that stops at the first contact meets it sooner (on the spherized
+    # Baxter's refused extensions, 29 classes looked at on average before the one in
+    # contact, from 125). Without it the pairs keep the pair set's order: the bounded
+    # back-end's Coal pairs and hulls are indexed by it.
+    moves = reach.sum(axis=1)
+
+    def urgency(item: tuple[tuple[int, int], list[int]]) -> tuple[bool, float]:
+        (bi, bk), _ = item
+        a, b = bound_of[bi], bound_of[bk]
+        return (bd[a, 0] >= 0.0 and bd[b, 0] >= 0.0, -(moves[a] + moves[b]))
+
+    if hierarchy:
+        order = dict(sorted(order.items(), key=urgency))
     pair_rows = np.array([r for rs in order.values() for r in rs], dtype=np.int64)
     pr = np.ascontiguousarray(np.asarray(pair_bodies, dtype=np.int64).reshape(-1, 2)[pair_rows])
     n_cls = len(order)
