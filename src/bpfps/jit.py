@@ -6,9 +6,10 @@ folder, ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bpfps/numba`` (defau
 ``~/.cache/bpfps/numba``), else ``<tmp>/bpfps-<uid>/numba``, so that every user compiles
 once and loads from then on.
 
-The first run on a cold cache compiles for about a minute (2 cores) before planning
-starts; the toolkit says so once, in one line on stderr. ``make install`` warms the cache
-of the installing user (``bpfps plan`` on the kernel and on bounded Coal).
+The first run on a cold cache compiles for about eleven minutes (2 cores: 650–690 s
+measured on 2026-12-24) before planning starts; the toolkit says so once, in one line on
+stderr. ``make install`` warms the cache of the installing user (``bpfps plan`` on the
+kernel and on bounded Coal).
 
 Every module that compiles with ``cache=True`` imports this one first.
 """
@@ -30,8 +31,9 @@ from bpfps.store import user_folder, writable
 _COMPILED = ("collision", "planner", "dualarm")
 #: The module whose cache index tells a warm cache from a cold one.
 _PROBE = Path(__file__).resolve().parent / "collision" / "kernel.py"
-#: About how long the kernels take to compile on this project's 2-core machines, s.
-COMPILE_ESTIMATE_S = 80
+#: About how long the kernels take to compile on this project's 2-core machines, s
+#: (``bpfps plan paper-table5`` on a cold cache: 650–690 s, 2026-12-24).
+COMPILE_ESTIMATE_S = 660
 
 
 def choose_cache_dir() -> Path:
@@ -63,8 +65,8 @@ def announce_cold_start() -> bool:
     if any(index.stat().st_mtime >= source_time for index in folder.glob(f"{_PROBE.stem}.*.nbi")):
         return False  # numba rewrites an index when it saves: older ones are stale
     print(
-        f"bpfps: compiling the collision kernels once (about {COMPILE_ESTIMATE_S} s on 2 "
-        f"cores); later runs load them from {folder}",
+        f"bpfps: compiling the collision kernels once (about {COMPILE_ESTIMATE_S // 60} min "
+        f"on 2 cores); later runs load them from {folder}",
         file=sys.stderr,
         flush=True,
     )
