@@ -16,3 +16,12 @@ def near_contact_segment(checker, rng, shortest: float, longest: float, within: 
     d = rng.normal(size=g.size)
     b = np.clip(a + rng.uniform(shortest, longest) * d / np.linalg.norm(d), g.lower, g.upper)
     return a, b
+
+
+def near_contact_segments(checker, rng, shortest: float, longest: float, draws: int):
+    """The segments of :func:`near_contact_segment` over at most ``draws`` draws (the
+    caller stops when it has enough)."""
+    for _ in range(draws):
+        drawn = near_contact_segment(checker, rng, shortest, longest)
+        if drawn is not None:
+            yield drawn

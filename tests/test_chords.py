@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 import pytest
-from sampling import near_contact_segment
+from sampling import near_contact_segments
 
 from bpfps.collision import kernel
 from bpfps.recheck import PathRecheck
@@ -111,13 +111,7 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
     rng = np.random.default_rng(8)
     swept = marched = refused = 0
     queries = np.zeros(2, dtype=np.int64)
-    tries = 0
-    while swept < NEAR_SEGMENTS and tries < 2000 * NEAR_SEGMENTS:
-        tries += 1
-        drawn = near_contact_segment(checker, rng, 0.05, 1.0)
-        if drawn is None:
-            continue
-        a, b = drawn
+    for a, b in near_contact_segments(checker, rng, 0.05, 1.0, 2000 * NEAR_SEGMENTS):
         qa, qb = checker.full(a).copy(), checker.full(b).copy()
         probes = int(np.ceil(np.linalg.norm(b - a) / 0.4))
         free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes)
@@ -128,6 +122,8 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
         if free:
             swept += 1
             assert recheck.path(np.stack([a, b]), 0.002).free, (a.tolist(), b.tolist())
+            if swept == NEAR_SEGMENTS:
+                break
         else:
             refused += 1
             assert not march_free, (a.tolist(), b.tolist())

@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pinocchio as pin
 import pytest
-from sampling import near_contact_segment
+from sampling import near_contact_segments
 
 from bpfps.collision import kernel
 from bpfps.errors import ModelFileError, UnknownNameError
@@ -142,16 +142,13 @@ def _near_segments(scenario, group, segments, rng):
     _start, _, fixed = scenario.endpoints(group, 0)
     checker = scenario.scene.checker(group, fixed=fixed)
     recheck = PathRecheck(scenario.scene, group, fixed)
-    certified = refused = tries = 0
-    while certified < segments and tries < 2000 * segments:
-        tries += 1
-        drawn = near_contact_segment(checker, rng, 0.02, 0.4)
-        if drawn is None:
-            continue
-        a, b = drawn
+    certified = refused = 0
+    for a, b in near_contact_segments(checker, rng, 0.02, 0.4, 2000 * segments):
         if checker.certify_segment(a, b).free:
             certified += 1
             assert recheck.path(np.stack([a, b]), 0.002).free, (a.tolist(), b.tolist())
+            if certified == segments:
+                break
         else:
             refused += 1
     return certified, refused
