@@ -26,9 +26,18 @@ def _modules(package: str):
     return sorted(files)
 
 
-#: The one exception to the layers: the kernel compiles the shortening stages, whose one
-#: source is the planner's (geometry-free) optimize module; planners still import no geometry.
-_ONE_SOURCE = {"collision/kernel_shorten.py": {"bpfps.planner.optimize"}}
+#: The exceptions to the layers: the kernel compiles the shortening stages, whose one
+#: source is the planner's (geometry-free) optimize module, and BPFPS-RRT's search on the
+#: planner's own compiled helpers (nearest node, parts B and C) and settings; planners
+#: still import no geometry.
+_ONE_SOURCE = {
+    "collision/kernel_shorten.py": {"bpfps.planner.optimize"},
+    "collision/kernel_grow.py": {
+        "bpfps.planner._arraytree",
+        "bpfps.planner._compiled",
+        "bpfps.planner.core",
+    },
+}
 
 
 @pytest.mark.parametrize(

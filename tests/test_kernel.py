@@ -404,6 +404,7 @@ def test_a_march_cache_older_than_a_source_it_inlines_is_dropped(tmp_path):
         "collision/kernel",
         "collision/frames",
         "collision/kernel_shorten",
+        "collision/kernel_grow",
         "collision/kernel_bounded",
         "dualarm/replay",
     ):
@@ -436,6 +437,13 @@ def test_a_compiled_module_is_stale_after_an_edit_of_any_source_its_code_contain
     }
     assert "planner/optimize.py" in kernel.callees_of("dualarm/replay.py")
     assert kernel.callees_of("collision/frames.py") >= {"collision/march.py"}
+    # the compiled search: the kernel's extensions, the planner's compiled helpers
+    assert kernel.callees_of("collision/kernel_grow.py") >= {
+        "collision/kernel.py",
+        "collision/march.py",
+        "planner/_arraytree.py",
+        "planner/_compiled.py",
+    }
 
 
 def test_an_install_that_cannot_be_written_caches_the_kernels_per_user(tmp_path):

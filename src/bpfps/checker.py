@@ -199,6 +199,11 @@ class GroupChecker:
             else None,
             check_states=self.check_states,
             lazy_resolution=self.lazy_resolution,
+            grow=self._grow
+            if hasattr(self.backend, "grow")
+            and self.fixed_valid
+            and (self._direct or self.backend.extends_groups)
+            else None,
         )
 
     # ------------------------------------------------------------------ set-up
@@ -421,6 +426,15 @@ class GroupChecker:
         (the group is not the whole model: the other joints stay at their fixed values)."""
         return self.motion.shorten(
             path, draws, patience, corner_rounds, deadline, partial, self._idx, self._q.copy()
+        )
+
+    def _grow(self, start, goals, lower, upper, gen, search, capacity):
+        """:meth:`CertifiedMotionValidator.grow` in this group's coordinates (the compiled
+        code places them in the configuration where the group is not the whole model)."""
+        if self._direct:
+            return self.motion.grow(start, goals, lower, upper, gen, search, capacity)
+        return self.motion.grow(
+            start, goals, lower, upper, gen, search, capacity, self._idx, self._q
         )
 
     def advance(self, a: np.ndarray, b: np.ndarray, forward: bool = True) -> float:

@@ -31,7 +31,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from bpfps.collision import kernel, kernel_bounded, kernel_shorten, march
+from bpfps.collision import kernel, kernel_bounded, kernel_grow, kernel_shorten, march
 from bpfps.collision.pairs import PairSet
 from bpfps.collision.tables import kernel_geometry
 
@@ -654,6 +654,7 @@ class KernelBackend(_KernelTables):
         self.shorten(
             zigzag, np.full((2, 4), 0.5), 1, 1, np.full((2, 6), 0.5), 1e-4, 4, 0.2, math.inf
         )
+        kernel_grow.warm_up(self.geo, self.model.nq)
         _WARM["kernel"] = True
 
     def is_collision_free(self, q: np.ndarray) -> bool:
@@ -804,6 +805,47 @@ class KernelBackend(_KernelTables):
             float(deadline),
             np.ascontiguousarray(columns, dtype=np.int64),
             writable(base),
+        )
+
+    def grow(
+        self,
+        certificate: tuple,
+        columns: np.ndarray | None,
+        base: np.ndarray | None,
+        search,
+        gen: np.random.Generator,
+        start: np.ndarray,
+        goals: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        capacity: int,
+    ) -> tuple:
+        """:func:`bpfps.collision.kernel_grow.grow`: BPFPS-RRT's two-tree search in one
+        compiled call (``certificate``: a motion validator's (fixed_valid, least,
+        max_queries, probe_resolution, max_steps, min_radius); ``search`` a
+        :class:`bpfps.planner.core.Search`; ``columns``, ``base`` as in :meth:`extend`)."""
+        if columns is None or base is None:
+            columns, base = _NO_COLUMNS, _NO_BASE
+        fixed_valid, least, max_queries, probe_resolution, max_steps, min_radius = certificate
+        return kernel_grow.grow(
+            self.geo,
+            kernel_grow.Certificate(
+                bool(fixed_valid),
+                float(least),
+                int(max_queries),
+                float(probe_resolution),
+                int(max_steps),
+                float(min_radius),
+                np.ascontiguousarray(columns, dtype=np.int64),
+                writable(base),
+            ),
+            search,
+            gen,
+            writable(start),
+            writable(np.atleast_2d(goals)),
+            writable(lower),
+            writable(upper),
+            int(capacity),
         )
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

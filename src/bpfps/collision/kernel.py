@@ -1230,6 +1230,12 @@ _CALLS = {
     "collision/frames.py": ("collision/kernel.py",),
     "collision/kernel.py": ("collision/march.py",),
     "collision/kernel_shorten.py": ("collision/kernel.py", "planner/optimize.py"),
+    "collision/kernel_grow.py": (
+        "collision/kernel.py",
+        "collision/kernel_shorten.py",
+        "planner/_arraytree.py",
+        "planner/_compiled.py",
+    ),
     "collision/kernel_bounded.py": ("collision/kernel.py", "collision/march.py"),
     "dualarm/replay.py": ("planner/optimize.py", "collision/kernel.py"),
 }

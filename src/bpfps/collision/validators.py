@@ -250,6 +250,49 @@ class CertifiedMotionValidator:
         self.counter.queries += int(used)
         return path
 
+    def grow(
+        self,
+        start: np.ndarray,
+        goals: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        gen: np.random.Generator,
+        search,
+        capacity: int,
+        columns: np.ndarray | None = None,
+        base: np.ndarray | None = None,
+    ) -> tuple:
+        """BPFPS-RRT's two-tree search in one compiled call (back-ends with a ``grow``: the
+        kernel), every extension made as :meth:`extend` makes it (``search``: a
+        :class:`bpfps.planner.core.Search`; ``columns``, ``base``: the trees are in a
+        group's coordinates, those columns of the configuration, the other joints at
+        ``base``'s values; empty: whole configurations). Its queries are counted here.
+
+        Returns:
+            ``Capabilities.grow``'s tuple (:mod:`bpfps.collision.kernel_grow`).
+        """
+        out = self.backend.grow(
+            (
+                self.fixed_valid,
+                self.min_clearance_m,
+                self.max_queries,
+                self.probe_resolution,
+                self.advance_steps,
+                self.advance_min_fraction,
+            ),
+            columns,
+            base,
+            search,
+            gen,
+            start,
+            goals,
+            lower,
+            upper,
+            capacity,
+        )
+        self.counter.queries += int(out[2])
+        return out[:2] + out[3:]
+
 
 #: A certified extension shorter than this share of its segment is not worth a node.
 MIN_PROGRESS = 1e-3

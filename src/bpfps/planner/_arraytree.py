@@ -73,6 +73,19 @@ class ArrayTree:
         self.n = 1
         self.pruned = 0
 
+    @classmethod
+    def of(cls, nodes: np.ndarray, parents: np.ndarray, n: int) -> ArrayTree:
+        """The tree of the first ``n`` rows of ``nodes`` and ``parents`` (a compiled
+        search's: every edge proven, no node careful)."""
+        tree = object.__new__(cls)
+        tree.nodes = nodes
+        tree.parents = parents
+        tree.proven = np.ones(nodes.shape[0], dtype=np.bool_)
+        tree.careful = np.zeros(nodes.shape[0], dtype=np.bool_)
+        tree.n = int(n)
+        tree.pruned = 0
+        return tree
+
     @property
     def root(self) -> np.ndarray:
         return self.nodes[0]

@@ -82,6 +82,17 @@ def bpfps_proposal(
     return step, dot, ng, target, nf, usable and moved
 
 
+@nb.njit(cache=True)
+def distance(a, b):  # pragma: no cover - compiled
+    """|a − b|, summed in order (a BLAS dot product may sum otherwise and round
+    differently: the compiled search, :mod:`bpfps.collision.kernel_grow`, sums so)."""
+    total = 0.0
+    for k in range(a.shape[0]):
+        d = a[k] - b[k]
+        total += d * d
+    return math.sqrt(total)
+
+
 def _warm() -> None:
     z = np.zeros(2)
     o = np.ones(2)
@@ -89,6 +100,7 @@ def _warm() -> None:
     ro.flags.writeable = False
     for q_rand in (o, ro):
         bpfps_proposal(z, q_rand, o, 2.0, 0.5, 0.1, True, True, 1.0, 1.5, z, 0.0, 0.0, z, o)
+    distance(z, o)
 
 
 _warm()

@@ -12,7 +12,7 @@ import enum
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -98,6 +98,65 @@ class BoxSpace:
         return arr
 
 
+class Search(NamedTuple):
+    """The settings of one two-tree search as a checker's compiled search reads them
+    (``Capabilities.grow``; BPFPS-RRT's options, :class:`bpfps.planner.options.BPFPSOptions`):
+    plain numbers, so compiled code takes them as they are.
+
+    Attributes:
+        delta: the step δ.
+        goal_probability: part A's Pa (< 0: part A off).
+        angle: part B on.
+        field: part C on.
+        field_for_uniform: part C on uniform samples too (``completeness`` not "uniform").
+        fallback: a refused field step is followed by a plain one (``completeness``
+            "fallback").
+        kr, kg: the random and goal gains.
+        fade: the repulsion's fade distance (no repulsion here: the field's own setting).
+        node_failures: heuristic steps a node may fail before its steps are plain (0: off).
+        stall_iterations, fallback_iterations: the stall fallback (0: off).
+        balance: the balance ratio (≤ 0: the trees in turn).
+        max_iterations: the iteration cap.
+        deadline: a ``time.perf_counter()`` value: the time cap.
+        certified: the step rule "certified" (as far as proven; else all or nothing).
+        adaptive: per-node step factors (``adaptive_step``), halved on a refusal down to
+            ``min_step_fraction``.
+        min_step_fraction: the least factor.
+        stuck_min, stuck_ratio, adapt_share: a tree is stuck when the other holds more
+            than ``stuck_min`` nodes and ``stuck_ratio`` times its own; then a share
+            ``adapt_share`` of its extensions take their node's factor.
+        connect_adapt_nodes: CONNECT takes its nodes' factors once the trees hold more.
+        draw_batch: rows of uniforms drawn at once.
+        balance_patience, balance_pause: the balance's patience and pause.
+    """
+
+    delta: float
+    goal_probability: float
+    angle: bool
+    field: bool
+    field_for_uniform: bool
+    fallback: bool
+    kr: float
+    kg: float
+    fade: float
+    node_failures: int
+    stall_iterations: int
+    fallback_iterations: int
+    balance: float
+    max_iterations: int
+    deadline: float
+    certified: bool
+    adaptive: bool
+    min_step_fraction: float
+    stuck_min: int
+    stuck_ratio: float
+    adapt_share: float
+    connect_adapt_nodes: int
+    draw_batch: int
+    balance_patience: int
+    balance_pause: int
+
+
 @dataclass(frozen=True)
 class Capabilities:
     """What a checker offers beyond :class:`ValidityChecker`'s methods, declared once
@@ -117,6 +176,12 @@ class Capabilities:
         subsegments_inherit: False where a part of a free motion is not itself free
             (space-time: a shorter edge is another motion in time); the shortening stages
             then check both parts.
+        grow: ``grow(start, goals, lower, upper, gen, search, capacity)``: BPFPS-RRT's
+            two-tree search in one compiled call (:class:`Search` its settings, ``gen`` the
+            run's generator), returning ``(status, iterations, j, i_b, side, nodes,
+            parents, count, nodes, parents, count)`` for the start and goal trees (status 0:
+            solved through node ``j`` of tree ``side`` and ``i_b`` of the other; 1: the
+            iteration cap; 2: the time cap); None: the planner's own loop.
     """
 
     extend: Callable | None = None
@@ -124,6 +189,7 @@ class Capabilities:
     check_states: Callable | None = None
     lazy_resolution: float | None = None
     subsegments_inherit: bool = True
+    grow: Callable | None = None
 
 
 @runtime_checkable

@@ -40,7 +40,7 @@ import numpy as np
 
 from bpfps.errors import OptionError
 from bpfps.planner._arraytree import ArrayTree
-from bpfps.planner._compiled import bpfps_proposal
+from bpfps.planner._compiled import bpfps_proposal, distance
 from bpfps.planner.core import (
     GOAL_SAMPLE_EVERY,
     MAX_GOALS,
@@ -48,6 +48,7 @@ from bpfps.planner.core import (
     PlanStatus,
     Problem,
     RngLike,
+    Search,
     make_rng,
 )
 from bpfps.planner.optimize import PARTIAL_CANDIDATES, shorten_path
@@ -758,6 +759,45 @@ def _plan_bidirectional(
     # state checks, a short one a node and more CONNECT targets)
     stuck_min = STUCK_MIN if lazy is None else LAZY_STUCK_MIN
     balance = _Balance(o.balance)
+    grow = checker.capabilities.grow
+    if (
+        grow is not None
+        and lazy is None
+        and recorder is None
+        and greedy
+        and not use_rep
+        and problem.goal_sampler is None
+        and problem.attraction is None
+    ):
+        # this loop, compiled on the checker's kernel, draw for draw (kernel_grow)
+        search = Search(  # each of the type its one compiled version takes
+            float(delta),
+            float(pa),
+            bool(use_b),
+            bool(use_c),
+            bool(field_for_uniform),
+            bool(fallback),
+            float(kr),
+            float(kg),
+            float(o.repulsion_fade),
+            int(o.node_failures),
+            int(o.stall_iterations),
+            int(o.fallback_iterations),
+            0.0 if o.balance is None else float(o.balance),
+            int(o.max_iterations),
+            float(run.deadline),
+            o.step_rule == "certified",
+            bool(o.adaptive_step),
+            float(o.min_step_fraction),
+            int(stuck_min),
+            float(STUCK_RATIO),
+            float(ADAPT_SHARE),
+            int(CONNECT_ADAPT_NODES),
+            int(_DRAW_BATCH),
+            int(BALANCE_PATIENCE),
+            int(BALANCE_PAUSE),
+        )
+        return _grown(run, grow, search, cap, o.optimize)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
@@ -906,13 +946,28 @@ def _plan_bidirectional(
                     PlanStatus.SOLVED, _joined(a, j, b, i_b, forward), trees, it, o.optimize
                 )
             if not reached:
-                dgap = b.nodes[i_b] - q_new
-                gap = math.sqrt(float(dgap @ dgap))
+                gap = distance(b.nodes[i_b], q_new)
         elif failures and (goal_sample or field_step):
             failures[side][i_near] += 1
         stall.update(gap, it, recorder)
         side = 1 - side
     return run.finish(status, None, trees, it, o.optimize)
+
+
+def _grown(run: _Run, grow: Callable, search: Search, capacity: int, optimize: bool) -> PlanResult:
+    """The two-tree search of :func:`_plan_bidirectional` in the checker's one compiled call
+    (``Capabilities.grow``), and its result as the loop's."""
+    space = run.problem.space
+    status, it, j, i_b, side, n0, p0, c0, n1, p1, c1 = grow(
+        run.problem.start, run.goals, space.lower, space.upper, run.gen, search, capacity
+    )
+    trees = [ArrayTree.of(n0, p0, c0), ArrayTree.of(n1, p1, c1)]
+    if status == 0:
+        a, b = trees[side], trees[1 - side]
+        path = _joined(a, j, b, i_b, side == 0)
+        return run.finish(PlanStatus.SOLVED, path, trees, it, optimize)
+    capped = PlanStatus.TIME_CAP if status == 2 else PlanStatus.ITERATION_CAP
+    return run.finish(capped, None, trees, it, optimize)
 
 
 def _fit(values: np.ndarray, rows: int, fill) -> np.ndarray:

@@ -1,0 +1,144 @@
+"""BPFPS-RRT's two-tree search compiled on the kernel (``collision.kernel_grow``).
+
+The compiled search is the Python loop's twin for the kernel's checkers: these tests hold
+the two side by side on the same problems and seeds (a recorder keeps a run in the Python
+loop, which compiled code cannot call) and ask for the same trees, path and query count.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from bpfps.errors import StaleCheckerError
+from bpfps.jointspace import RECHECK_RESOLUTION_RAD, arm_problem, default_options, plan_arm
+from bpfps.planner import PlanStatus
+from bpfps.planner.core import Problem
+from bpfps.planner.rrt import ExtensionTrace, plan_bpfps
+from bpfps.planner.staged import pinned_space
+from bpfps.recheck import PathRecheck
+from bpfps.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def scenarios():
+    return {
+        name: load_scenario(name)
+        for name in ("paper-table5", "panda-spheres-bin", "baxter-spheres-bookshelf")
+    }
+
+
+def _problem(scenario, k):
+    start, goal, fixed = scenario.endpoints(scenario.group, k if scenario.problems else None)
+    return arm_problem(scenario.scene, scenario.group, start, goal, fixed)
+
+
+def _left_arm_stage(problem, robot):
+    """The first stage of Baxter's staged plan: the left arm moves in the whole group's
+    space, the right one pinned at its start (the group's coordinates are not the model's
+    order, so the compiled code places them)."""
+    both = robot.group("both_arms").q_indices.tolist()
+    left = [both.index(i) for i in robot.group("left_arm").q_indices]
+    target = problem.start.copy()
+    target[left] = problem.goal[left]
+    space = pinned_space(problem.space, left, problem.start)
+    return Problem(space, problem.checker, problem.start, target)
+
+
+def _assert_twins(problem, options, seed):
+    caps = problem.checker.capabilities
+    grow, calls = caps.grow, []
+
+    def counted(*args):
+        calls.append(args)
+        return grow(*args)
+
+    object.__setattr__(caps, "grow", counted)  # the checker's own, counted
+    try:
+        compiled = plan_bpfps(problem, options, seed)
+        assert len(calls) == 1  # the whole search in one compiled call
+        python = plan_bpfps(problem, options, seed, recorder=ExtensionTrace())
+        assert len(calls) == 1  # a recorder keeps the Python loop
+    finally:
+        object.__setattr__(caps, "grow", grow)
+    assert compiled.status == python.status
+    assert compiled.iterations == python.iterations
+    assert compiled.collision_queries == python.collision_queries
+    np.testing.assert_array_equal(compiled.raw_path, python.raw_path)
+    np.testing.assert_array_equal(compiled.path, python.path)
+    for a, b in zip(compiled.trees, python.trees, strict=True):
+        np.testing.assert_array_equal(a.nodes, b.nodes)
+        np.testing.assert_array_equal(a.parents, b.parents)
+    return compiled
+
+
+VARIANTS = {
+    "defaults": {},
+    "certified steps": {"step_rule": "certified", "lazy_resolution": None},
+    "no balance, no failures, no stall": {
+        "balance": None,
+        "node_failures": 0,
+        "stall_iterations": 0,
+    },
+    "adaptive steps": {"adaptive_step": True},
+    "uniform completeness, no parts B": {"completeness": "uniform", "angle_selection": False},
+}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+@pytest.mark.parametrize("name", ["paper-table5", "panda-spheres-bin"])
+def test_the_compiled_search_is_the_python_loop_draw_for_draw(scenarios, name, variant):
+    scenario = scenarios[name]
+    options = default_options(joints=scenario.robot.group(scenario.group).size)
+    options = dataclasses.replace(options, **VARIANTS[variant])
+    for k in range(3):
+        problem = _problem(scenario, k)
+        assert problem.checker.capabilities.grow is not None
+        result = _assert_twins(problem, options, k)
+        assert result.success, (name, variant, k, result.status)
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_the_compiled_search_of_a_group_in_its_own_coordinates_is_the_python_loop(
+    scenarios, adaptive
+):
+    scenario = scenarios["baxter-spheres-bookshelf"]
+    options = dataclasses.replace(default_options(joints=14), adaptive_step=adaptive)
+    for k in (0, 2):
+        stage = _left_arm_stage(_problem(scenario, k), scenario.robot)
+        result = _assert_twins(stage, options, k)
+        assert result.success, (k, result.status)
+
+
+def test_a_compiled_search_keeps_its_caps_and_its_path_passes_the_recheck(scenarios):
+    scenario = scenarios["panda-spheres-bin"]
+    problem = _problem(scenario, 1)
+    options = default_options(joints=7)
+    capped = _assert_twins(problem, dataclasses.replace(options, max_iterations=1), 1)
+    assert capped.status == PlanStatus.ITERATION_CAP and capped.iterations == 1
+    assert len(capped.trees) == 2 and capped.trees[0].nodes.shape[1] == 7
+    timed = plan_bpfps(problem, dataclasses.replace(options, max_time_s=1e-9), 1)
+    assert timed.status == PlanStatus.TIME_CAP
+    start, goal, fixed = scenario.endpoints(scenario.group, 1)
+    plan = plan_arm(
+        scenario.scene, scenario.group, start, goal, options, 1, fixed, RECHECK_RESOLUTION_RAD
+    )
+    assert plan.success and plan.recheck.free
+    assert PathRecheck(scenario.scene, scenario.group, fixed).path(plan.result.path, 0.002).free
+
+
+def test_only_the_kernels_checkers_declare_a_compiled_search_and_a_stale_one_raises(scenarios):
+    scenario = scenarios["panda-spheres-bin"]
+    start, goal, fixed = scenario.endpoints(scenario.group, 0)
+    coal = arm_problem(scenario.scene, scenario.group, start, goal, fixed, backend="coal")
+    assert coal.checker.capabilities.grow is None
+    assert plan_bpfps(coal, default_options(joints=7), 0).success  # the Python loop
+    problem = arm_problem(scenario.scene, scenario.group, start, goal, fixed)
+    scenario.scene.add_box("crate", [2.0, 2.0, 0.5], [0.1, 0.1, 0.1])
+    try:
+        with pytest.raises(StaleCheckerError):
+            plan_bpfps(problem, default_options(joints=7), 0)
+    finally:
+        scenario.scene.remove_obstacle("crate")
