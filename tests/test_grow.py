@@ -16,7 +16,8 @@ from bpfps.errors import StaleCheckerError
 from bpfps.jointspace import RECHECK_RESOLUTION_RAD, arm_problem, default_options, plan_arm
 from bpfps.planner import PlanStatus
 from bpfps.planner.core import Problem
-from bpfps.planner.rrt import ExtensionTrace, plan_bpfps
+from bpfps.planner.options import RRTConnectOptions
+from bpfps.planner.rrt import ExtensionTrace, plan_bpfps, plan_rrt_connect
 from bpfps.planner.staged import pinned_space
 from bpfps.recheck import PathRecheck
 from bpfps.scenario import load_scenario
@@ -142,3 +143,31 @@ def test_only_the_kernels_checkers_declare_a_compiled_search_and_a_stale_one_rai
             plan_bpfps(problem, default_options(joints=7), 0)
     finally:
         scenario.scene.remove_obstacle("crate")
+
+
+@pytest.mark.parametrize("name", ["paper-table5", "panda-spheres-bin", "baxter-spheres-bookshelf"])
+def test_rrt_connect_runs_the_compiled_search_with_its_own_draws_and_the_same_result(
+    scenarios, name
+):
+    scenario = scenarios[name]
+    options = RRTConnectOptions(step_size=1.0, balance=2.0)
+    for k in range(3):
+        problem = _problem(scenario, k)
+        if name == "baxter-spheres-bookshelf":
+            problem = _left_arm_stage(problem, scenario.robot)
+        caps = problem.checker.capabilities
+        grow = caps.grow
+        compiled = plan_rrt_connect(problem, options, k)
+        object.__setattr__(caps, "grow", None)  # the Python loop
+        try:
+            python = plan_rrt_connect(problem, options, k)
+        finally:
+            object.__setattr__(caps, "grow", grow)
+        assert compiled.success, (name, k, compiled.status)
+        assert (compiled.iterations, compiled.collision_queries) == (
+            python.iterations,
+            python.collision_queries,
+        )
+        np.testing.assert_array_equal(compiled.path, python.path)
+        for a, b in zip(compiled.trees, python.trees, strict=True):
+            np.testing.assert_array_equal(a.nodes, b.nodes)

@@ -140,8 +140,9 @@ def test_every_returned_path_is_free_within_limits_and_between_the_asked_ends(
 
 def _record_certified(checker) -> list[tuple[np.ndarray, np.ndarray]]:
     """Wrap the checker's motion checks (as instance attributes and in its declared
-    capabilities, where the planners look them up) so that every motion they prove free is
-    kept; returns the growing list."""
+    capabilities, where the planners look them up: its extensions and its compiled search,
+    whose trees' edges it proved) so that every motion they prove free is kept; returns the
+    growing list."""
     seen: list[tuple[np.ndarray, np.ndarray]] = []
     extend, check_motion = checker.extend, checker.check_motion
 
@@ -157,8 +158,23 @@ def _record_certified(checker) -> list[tuple[np.ndarray, np.ndarray]]:
             seen.append((a.copy(), b.copy()))
         return ok
 
+    grow = checker.capabilities.grow
+
+    def recording_grow(*args):
+        # the compiled search proves every edge of its trees (node → parent)
+        out = grow(*args)
+        for nodes, parents, count in (out[5:8], out[8:11]):
+            for i in range(int(count)):
+                if parents[i] >= 0:
+                    seen.append((nodes[parents[i]].copy(), nodes[i].copy()))
+        return out
+
     checker.extend, checker.check_motion = recording_extend, recording_check
-    checker.capabilities = replace(checker.capabilities, extend=recording_extend)
+    checker.capabilities = replace(
+        checker.capabilities,
+        extend=recording_extend,
+        grow=None if grow is None else recording_grow,
+    )
     return seen
 
 

@@ -10,6 +10,10 @@ planner's own ``numpy.random.Generator``, in the same batches of rows), the bala
 trees, parts A-C, the completeness fallback, the stall fallback, the per-node failure count
 and the greedy CONNECT.
 
+With BPFPS-RRT's parts switched off and one uniform state drawn an iteration
+(``Search.single_draws``) it is RRT-Connect's loop (:func:`bpfps.planner.rrt.plan_rrt_connect`)
+too.
+
 It is the Python loop's twin for those cases, draw for draw: same seed, same trees, same
 path, same query count (``tests/test_grow.py`` holds the two side by side). The Python loop
 keeps what compiled code cannot call (a recorder, a goal sampler, a Cartesian field, a
@@ -181,14 +185,20 @@ def grow(geo, cert, o, gen, start, goals, lower, upper, capacity):  # pragma: no
         other = 1 - side
         forward = side == 0
         goal = nodes[1][it % roots].copy() if forward else nodes[0][0].copy()
-        if k_draw == o.draw_batch:
-            u = gen.random((o.draw_batch, dim + 1))
-            k_draw = 0
-        gamma = u[k_draw, 0]
         uniform = np.empty(dim)
-        for k in range(dim):
-            uniform[k] = lower[k] + u[k_draw, 1 + k] * extent[k]
-        k_draw += 1
+        if o.single_draws:  # RRT-Connect's: one state, no γ
+            row = gen.random(dim)
+            gamma = 1.0
+            for k in range(dim):
+                uniform[k] = lower[k] + row[k] * extent[k]
+        else:
+            if k_draw == o.draw_batch:
+                u = gen.random((o.draw_batch, dim + 1))
+                k_draw = 0
+            gamma = u[k_draw, 0]
+            for k in range(dim):
+                uniform[k] = lower[k] + u[k_draw, 1 + k] * extent[k]
+            k_draw += 1
         heuristics = left == 0
         goal_sample = heuristics and gamma < o.goal_probability
         q_rand = goal if goal_sample else uniform
@@ -301,7 +311,7 @@ def warm_up(geo, nq: int) -> None:
     q = np.zeros(nq)
     search = Search(
         *(0.5, 0.1, True, True, True, True, 1.0, 1.5, 0.0, 3, 20, 50, 2.0, 2, math.inf),
-        *(False, True, 0.05, 100, 5.0, 0.5, 30, 64, 200, 100),
+        *(False, True, 0.05, 100, 5.0, 0.5, 30, 64, 200, 100, False),
     )
     columns = np.empty(0, dtype=np.int64)
     certificate = Certificate(True, 1e-4, 4, 0.2, 2, 0.02, columns, np.empty(0))

@@ -128,6 +128,8 @@ class Search(NamedTuple):
         connect_adapt_nodes: CONNECT takes its nodes' factors once the trees hold more.
         draw_batch: rows of uniforms drawn at once.
         balance_patience, balance_pause: the balance's patience and pause.
+        single_draws: one uniform state drawn an iteration (``generator.random(dim)``, no
+            γ: RRT-Connect's), not rows of (γ, state) in batches.
     """
 
     delta: float
@@ -155,6 +157,7 @@ class Search(NamedTuple):
     draw_batch: int
     balance_patience: int
     balance_pause: int
+    single_draws: bool
 
 
 @dataclass(frozen=True)

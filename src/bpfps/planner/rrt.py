@@ -770,32 +770,21 @@ def _plan_bidirectional(
         and problem.attraction is None
     ):
         # this loop, compiled on the checker's kernel, draw for draw (kernel_grow)
-        search = Search(  # each of the type its one compiled version takes
-            float(delta),
-            float(pa),
-            bool(use_b),
-            bool(use_c),
-            bool(field_for_uniform),
-            bool(fallback),
-            float(kr),
-            float(kg),
-            float(o.repulsion_fade),
-            int(o.node_failures),
-            int(o.stall_iterations),
-            int(o.fallback_iterations),
-            0.0 if o.balance is None else float(o.balance),
-            int(o.max_iterations),
-            float(run.deadline),
-            o.step_rule == "certified",
-            bool(o.adaptive_step),
-            float(o.min_step_fraction),
-            int(stuck_min),
-            float(STUCK_RATIO),
-            float(ADAPT_SHARE),
-            int(CONNECT_ADAPT_NODES),
-            int(_DRAW_BATCH),
-            int(BALANCE_PATIENCE),
-            int(BALANCE_PAUSE),
+        search = _search(
+            o,
+            delta,
+            run.deadline,
+            pa=pa,
+            angle=use_b,
+            field=use_c,
+            field_for_uniform=field_for_uniform,
+            fallback=fallback,
+            kr=kr,
+            kg=kg,
+            fade=o.repulsion_fade,
+            node_failures=o.node_failures,
+            stall=(o.stall_iterations, o.fallback_iterations),
+            adaptive=(o.adaptive_step, o.min_step_fraction, stuck_min),
         )
         return _grown(run, grow, search, cap, o.optimize)
     status = PlanStatus.ITERATION_CAP
@@ -952,6 +941,56 @@ def _plan_bidirectional(
         stall.update(gap, it, recorder)
         side = 1 - side
     return run.finish(status, None, trees, it, o.optimize)
+
+
+def _search(
+    o,
+    delta: float,
+    deadline: float,
+    pa: float = -1.0,
+    angle: bool = False,
+    field: bool = False,
+    field_for_uniform: bool = False,
+    fallback: bool = False,
+    kr: float = 0.0,
+    kg: float = 0.0,
+    fade: float = 0.0,
+    node_failures: int = 0,
+    stall: tuple[int, int] = (0, 0),
+    adaptive: tuple[bool, float, int] = (False, 1.0, STUCK_MIN),
+    single_draws: bool = False,
+) -> Search:
+    """The :class:`~bpfps.planner.core.Search` of a run (``o``: its options, for the balance,
+    the iteration cap and the step rule), each value of the type its one compiled version
+    takes; the defaults are the parts switched off (RRT-Connect's search)."""
+    return Search(
+        float(delta),
+        float(pa),
+        bool(angle),
+        bool(field),
+        bool(field_for_uniform),
+        bool(fallback),
+        float(kr),
+        float(kg),
+        float(fade),
+        int(node_failures),
+        int(stall[0]),
+        int(stall[1]),
+        0.0 if o.balance is None else float(o.balance),
+        int(o.max_iterations),
+        float(deadline),
+        o.step_rule == "certified",
+        bool(adaptive[0]),
+        float(adaptive[1]),
+        int(adaptive[2]),
+        float(STUCK_RATIO),
+        float(ADAPT_SHARE),
+        int(CONNECT_ADAPT_NODES),
+        int(_DRAW_BATCH),
+        int(BALANCE_PATIENCE),
+        int(BALANCE_PAUSE),
+        bool(single_draws),
+    )
 
 
 def _grown(run: _Run, grow: Callable, search: Search, capacity: int, optimize: bool) -> PlanResult:
@@ -1119,6 +1158,12 @@ def plan_rrt_connect(
     trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
     delta = o.step_size
     balance = _Balance(o.balance)
+    grow = problem.checker.capabilities.grow
+    if grow is not None and lazy is None and problem.goal_sampler is None:
+        # this loop, compiled on the checker's kernel, draw for draw: BPFPS-RRT's search with
+        # its parts off and one uniform state drawn an iteration (kernel_grow)
+        search = _search(o, delta, run.deadline, single_draws=True)
+        return _grown(run, grow, search, cap, o.optimize)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
