@@ -124,6 +124,17 @@ class CertifiedMotionValidator:
         self.advance_steps = 8
         self.advance_min_fraction = 0.02
 
+    def _extension_settings(self) -> tuple[float, int, float, int, float]:
+        """What an extension's certificate takes: the least clearance, the query budget,
+        the probes' spacing, the advance's steps and its least fraction."""
+        return (
+            self.min_clearance_m,
+            self.max_queries,
+            self.probe_resolution,
+            self.advance_steps,
+            self.advance_min_fraction,
+        )
+
     def _probes(self, a: np.ndarray, b: np.ndarray) -> int:
         length = math.sqrt(float((b - a) @ (b - a)))
         return math.ceil(length / self.probe_resolution) if length > 0.0 else 0
@@ -190,17 +201,7 @@ class CertifiedMotionValidator:
         if extend is None:
             return _generic_extend(self, near, toward, length, forward, certified)
         s, used, target, whole = extend(
-            near,
-            toward,
-            length,
-            certified,
-            self.min_clearance_m,
-            self.max_queries,
-            self.probe_resolution,
-            self.advance_steps,
-            self.advance_min_fraction,
-            columns,
-            base,
+            near, toward, length, certified, *self._extension_settings(), columns, base
         )
         self.counter.queries += used
         if s < 0.0:
@@ -272,14 +273,7 @@ class CertifiedMotionValidator:
             ``Capabilities.grow``'s tuple (:mod:`bpfps.collision.kernel_grow`).
         """
         out = self.backend.grow(
-            (
-                self.fixed_valid,
-                self.min_clearance_m,
-                self.max_queries,
-                self.probe_resolution,
-                self.advance_steps,
-                self.advance_min_fraction,
-            ),
+            (self.fixed_valid, *self._extension_settings()),
             columns,
             base,
             search,
