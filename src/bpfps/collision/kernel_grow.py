@@ -1,9 +1,8 @@
 """BPFPS-RRT's two-tree search compiled on the kernel: every extension and CONNECT in one call.
 
 On a robot of many spheres (Baxter's 14 joints among shelves) a plan makes thousands of
-extensions, nine in ten refused at their far end. Compiled, a refused extension costs 4 µs;
-called from the Python loop it cost about 25 µs, most of it the loop's own work between
-calls and the kernel's tables pushed out of the cache by it (docs/profile.md). Here the loop
+extensions, nine in ten refused. Replayed back to back, a refused extension costs 4 µs;
+called from the Python loop it cost about 25 µs (docs/profile.md). Here the loop
 of :func:`bpfps.planner.rrt._plan_bidirectional` runs in compiled code for the cases the
 kernel's checkers meet at the defaults: both trees, their nearest nodes, the draws (the
 planner's own ``numpy.random.Generator``, in the same batches of rows), the balance of the
@@ -17,8 +16,8 @@ too.
 It is the Python loop's twin for those cases, draw for draw: same seed, same trees, same
 path, same query count (``tests/test_grow.py`` holds the two side by side). The Python loop
 keeps what compiled code cannot call (a recorder, a goal sampler, a Cartesian field, a
-clearance field) and what the kernel's checkers do not need (lazy trees, per-node steps, a
-non-greedy join); :func:`bpfps.planner.rrt._plan_bidirectional` says when the twin runs.
+clearance field) and what the kernel's checkers do not need (lazy trees, a non-greedy
+join); :func:`bpfps.planner.rrt._plan_bidirectional` says when the twin runs.
 
 Every extension is the kernel's own (:func:`bpfps.collision.kernel.extend_segment`, what
 :func:`~bpfps.collision.kernel.motion_from` runs for the Python loop), so every edge is
@@ -93,19 +92,19 @@ def _extend(geo, cert, certified, near, toward, length):  # pragma: no cover - c
         cert.max_steps,
         cert.min_radius,
     )
-    if columns.shape[0] > 0:  # and the target taken back in its coordinates
-        out = np.empty(columns.shape[0])
-        for k in range(columns.shape[0]):
-            out[k] = target[columns[k]]
-        target = out
     if s < 0.0:
         return near, False, True, used
     if s >= 1.0 and whole:
         return toward, True, True, used
+    if s < MIN_PROGRESS:  # refused (most extensions end here)
+        return near, False, False, used
+    if columns.shape[0] > 0:  # the steered target taken back in the group's coordinates
+        out = np.empty(columns.shape[0])
+        for k in range(columns.shape[0]):
+            out[k] = target[columns[k]]
+        target = out
     if s >= 1.0:
         return target, True, False, used
-    if s < MIN_PROGRESS:
-        return near, False, False, used
     out = np.empty(near.shape[0])
     for k in range(near.shape[0]):
         out[k] = near[k] + (target[k] - near[k]) * s

@@ -729,8 +729,6 @@ def _plan_bidirectional(
     lazy = _lazy(o.lazy_resolution, checker)
     extend = _Extend(checker, o.step_rule, lazy)
     cap = _capacity(o.max_iterations)
-    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
-    roots = list(range(len(run.goals)))  # the goal tree's roots
     delta = o.step_size
     conn = o.connect_distance if o.connect_distance is not None else delta
     conn2 = conn * conn
@@ -745,20 +743,9 @@ def _plan_bidirectional(
     use_rep = use_c and k_rep > 0.0
     if use_rep and problem.field is None:
         raise OptionError("repulsion_gain", k_rep, "0 for a problem without a clearance field")
-    # per-node repulsion vectors (weight applied), computed the first time a node is the
-    # nearest node of a field step (most nodes never are); NaN rows: not computed yet
-    reps: list[np.ndarray] = []
-    if use_rep:
-        reps = [np.full_like(t.nodes, np.nan) for t in trees]
-    no_rep = np.zeros(space.dim)
-    failures = [np.zeros(cap, dtype=np.int64) for _ in trees] if o.node_failures else []
-    stall = _Stall(o.stall_iterations, o.fallback_iterations)
-    # adaptive step: each node's share of δ (see _NodeSteps)
-    steps = [_NodeSteps(o.min_step_fraction, t.n) for t in trees] if o.adaptive_step else None
     # lazy trees: stuck later, and CONNECT at full steps (a refused lazy step costs a few
     # state checks, a short one a node and more CONNECT targets)
     stuck_min = STUCK_MIN if lazy is None else LAZY_STUCK_MIN
-    balance = _Balance(o.balance)
     grow = checker.capabilities.grow
     if (
         grow is not None
@@ -787,6 +774,19 @@ def _plan_bidirectional(
             adaptive=(o.adaptive_step, o.min_step_fraction, stuck_min),
         )
         return _grown(run, grow, search, cap, o.optimize)
+    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
+    roots = list(range(len(run.goals)))  # the goal tree's roots
+    # per-node repulsion vectors (weight applied), computed the first time a node is the
+    # nearest node of a field step (most nodes never are); NaN rows: not computed yet
+    reps: list[np.ndarray] = []
+    if use_rep:
+        reps = [np.full_like(t.nodes, np.nan) for t in trees]
+    no_rep = np.zeros(space.dim)
+    failures = [np.zeros(cap, dtype=np.int64) for _ in trees] if o.node_failures else []
+    stall = _Stall(o.stall_iterations, o.fallback_iterations)
+    # adaptive step: each node's share of δ (see _NodeSteps)
+    steps = [_NodeSteps(o.min_step_fraction, t.n) for t in trees] if o.adaptive_step else None
+    balance = _Balance(o.balance)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
@@ -1155,15 +1155,15 @@ def plan_rrt_connect(
     space = problem.space
     lower, extent, dim = space.lower, space.upper - space.lower, space.dim
     cap = _capacity(o.max_iterations)
-    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
     delta = o.step_size
-    balance = _Balance(o.balance)
     grow = problem.checker.capabilities.grow
     if grow is not None and lazy is None and problem.goal_sampler is None:
         # this loop, compiled on the checker's kernel, draw for draw: BPFPS-RRT's search with
         # its parts off and one uniform state drawn an iteration (kernel_grow)
         search = _search(o, delta, run.deadline, single_draws=True)
         return _grown(run, grow, search, cap, o.optimize)
+    trees = [ArrayTree(problem.start, cap), run.goal_tree(cap)]
+    balance = _Balance(o.balance)
     status = PlanStatus.ITERATION_CAP
     it = 0
     side = 0
