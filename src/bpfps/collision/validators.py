@@ -15,6 +15,7 @@ they make to one shared :class:`QueryCounter`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -393,12 +394,20 @@ def range_check(lower: np.ndarray, upper: np.ndarray) -> Callable[[np.ndarray], 
 
     The hottest test in planning, so it is generated once per checker with the bounds
     written in as exact float literals (``repr`` round-trips) and the comparisons unrolled:
-    about half the cost of a loop, a third of one numpy comparison.
+    about half the cost of a loop, a third of one numpy comparison. The function of a pair
+    of bounds is made once a process and shared (it holds nothing else): building it costs
+    ≈ 0.3 ms, and a dual-arm job makes a checker for every plan.
     """
+    return _range_check(tuple(float(lo) for lo in lower), tuple(float(hi) for hi in upper))
+
+
+@functools.lru_cache(maxsize=256)
+def _range_check(
+    lower: tuple[float, ...], upper: tuple[float, ...]
+) -> Callable[[np.ndarray], bool]:
     names = [f"x{i}" for i in range(len(lower))]
     tests = " and ".join(
-        f"{float(lo)!r} <= {x} <= {float(hi)!r}"
-        for lo, x, hi in zip(lower, names, upper, strict=True)
+        f"{lo!r} <= {x} <= {hi!r}" for lo, x, hi in zip(lower, names, upper, strict=True)
     )
     source = f"def in_range(q):\n    {', '.join(names)}, = q.tolist()\n    return {tests}\n"
     namespace: dict[str, object] = {}

@@ -25,6 +25,7 @@ parameterisation and validation.
 from __future__ import annotations
 
 import enum
+import functools
 import itertools
 import time
 from collections.abc import Mapping
@@ -70,11 +71,14 @@ class DualStatus(enum.Enum):
         return self is DualStatus.SOLVED
 
 
+@functools.cache
 def _main_defaults(joints: int | None = None) -> PlannerOptions:
-    # no corner cutting: every waypoint is a stop of the executed motion
+    # one frozen object a process (a job asks every time); no corner cutting: every
+    # waypoint is a stop of the executed motion
     return replace(default_options(joints=joints), corner_rounds=0)
 
 
+@functools.cache
 def _slave_defaults() -> PlannerOptions:
     # no potential field: it steers along straight (q, τ) lines, which a rest-to-rest edge
     # with acceleration limits cannot follow (measured: it failed most tight horizons);
@@ -278,8 +282,11 @@ def _plan_full(scene, full, o: DualArmOptions, gen, t_start: float, goal_set=Non
         everything = scene.checker("all")
         valid = [q for q in goal_set if everything.is_valid(q)]
         full = {**full, "goal": valid[0] if valid else goal_set[0], "goals": valid}
+    everything = scene.checker("all")
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
-        closest = scene.checker("all").closest(full[which])
+        if everything.is_valid(full[which]):  # the nearest pair only for the message
+            continue
+        closest = everything.closest(full[which])
         if closest.clearance_m <= 0.0:
             result.status = status
             result.message = in_collision(f"{which} of both arms", closest, scene.safety_margin_m)

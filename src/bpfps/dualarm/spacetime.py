@@ -92,8 +92,10 @@ class SpaceTimeChecker:
         self.other = robot.group(other)
         self.trajectory = trajectory
         n = self.group.size
-        self.vmax = np.broadcast_to(np.asarray(limits[0], float), (n,)).copy()
-        self.amax = np.broadcast_to(np.asarray(limits[1], float), (n,)).copy()
+        self.vmax = np.full(n, 0.0)
+        self.vmax[:] = np.asarray(limits[0], float)  # a scalar or one per joint
+        self.amax = np.full(n, 0.0)
+        self.amax[:] = np.asarray(limits[1], float)
         if not (np.all(self.vmax > 0) and np.all(self.amax > 0)):
             raise OptionError("limits", limits, "velocity and acceleration limits > 0")
         for name, value in (("horizon_s", horizon_s), ("time_scale", time_scale)):
@@ -119,12 +121,11 @@ class SpaceTimeChecker:
             ),
             lambda: _tables(scene, self.group, self.other, full, self.margin, backend != "coal"),
         )
-        self.model, self.geometry_model, self.mine, self.theirs, self.pairs, geo, unsupported = (
-            tables
-        )
+        (self.model, self.geometry_model, self.mine, self.theirs, self.pairs, geo, unsupported,
+         order) = tables  # fmt: skip
         self.counter = QueryCounter()
         self._in_range = range_check(self.group.lower, self.group.upper)
-        self._q = np.array(full[_model_order(robot, self.model)], dtype=np.float64)
+        self._q = np.array(full[order], dtype=np.float64)
         self._traj = (
             trajectory.t0,
             trajectory.dt,
@@ -403,7 +404,7 @@ def _tables(scene: Scene, group, other, full: np.ndarray, margin: float, compile
     """What a space-time checker of ``group`` against ``other`` needs that does not depend
     on the other arm's motion: (reduced model, its geometry, the group's and the other's
     configuration columns, the checked pairs, the kernel's geometry or None, why the kernel
-    does not cover the scene or "")."""
+    does not cover the scene or "", each reduced value's index in the full model)."""
     robot = scene.robot
     moving = set(group.joint_ids) | set(other.joint_ids)
     locked = [j for j in range(1, robot.model.njoints) if j not in moving]
@@ -451,4 +452,4 @@ def _tables(scene: Scene, group, other, full: np.ndarray, margin: float, compile
             ).geo
         except KernelUnsupported as exc:
             unsupported = str(exc)
-    return model, geometry_model, mine, theirs, pairs, geo, unsupported
+    return model, geometry_model, mine, theirs, pairs, geo, unsupported, _model_order(robot, model)

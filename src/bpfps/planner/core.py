@@ -247,6 +247,9 @@ class ClearanceField(Protocol):
         ...
 
 
+#: The members that make a checker a :class:`ClearanceField`.
+_FIELD_MEMBERS = ("clearance", "repulsion")
+
 #: Iterations between two calls of a problem's goal sampler.
 GOAL_SAMPLE_EVERY = 25
 #: The most goals a problem's goal sampler brings it to.
@@ -294,7 +297,9 @@ class Problem:
         rows = [self.space.check_state(g, f"goal {k + 1}") for k, g in enumerate(more)]
         value = np.array(rows).reshape(-1, self.space.dim)
         object.__setattr__(self, "more_goals", value)
-        if self.field is None and isinstance(self.checker, ClearanceField):
+        # ``isinstance(checker, ClearanceField)`` asked by hand: the same members, without
+        # the runtime protocol check's ≈ 0.1 ms (a dual-arm job makes a problem per round)
+        if self.field is None and all(hasattr(self.checker, m) for m in _FIELD_MEMBERS):
             object.__setattr__(self, "field", self.checker)
 
     @property
