@@ -28,7 +28,8 @@ from bpfps.scenario import load_scenario
 
 def record(name: str, problems: int):
     """The geometry and the recorded ``motion_from`` calls (their arguments after the
-    geometry's) of ``problems`` plans."""
+    geometry's) of ``problems`` plans, their searches in the Python loop (the compiled
+    search's extensions make no call to record; the loops' paths are the same)."""
     scenario = load_scenario(name)
     group = scenario.group
     count = len(scenario.problems)
@@ -47,7 +48,13 @@ def record(name: str, problems: int):
     try:
         for seed in range(problems):
             start, goal, fixed = scenario.endpoints(group, seed % count if count else None)
-            plan_arm(scenario.scene, group, start, goal, options, seed, fixed)
+            caps = scenario.scene.checker(group, fixed=fixed).capabilities
+            grow = caps.grow  # withheld: the Python loop's extensions are the ones recorded
+            object.__setattr__(caps, "grow", None)
+            try:
+                plan_arm(scenario.scene, group, start, goal, options, seed, fixed)
+            finally:
+                object.__setattr__(caps, "grow", grow)
     finally:
         K.motion_from = original
     return checker.backend.geo, calls

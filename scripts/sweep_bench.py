@@ -82,7 +82,8 @@ def whole_plans(name: str, n: int) -> None:
     """Median ``plan_arm`` times of ``n`` problems with each certificate, interleaved."""
     scenario = load_scenario(name)
     group, count = scenario.group, len(scenario.problems)
-    checker = scenario.scene.checker(group, fixed=scenario.endpoints(group, 0)[2])
+    fixed = scenario.endpoints(group, 0 if count else None)[2]
+    checker = scenario.scene.checker(group, fixed=fixed)
     swept = checker.backend.geo
     bd = swept.bd.copy()
     bd[int(np.flatnonzero(bd[:, 0] >= 0)[0]), 9] = 1e-300

@@ -305,6 +305,32 @@ def test_the_minimum_duration_on_plain_floats_is_the_trapezoids_bit_for_bit():
         assert got == expected or (np.isnan(got) and np.isnan(expected)), (d, vmax, amax)
 
 
+@pytest.mark.parametrize("timed_edges", [False, True])
+def test_a_trajectory_placed_at_one_time_is_where_its_vectorised_evaluation_puts_it(timed_edges):
+    """Trajectory.position of one time (the space-time checker places the other arm so for
+    every state) takes plain floats; it equals the vectorised evaluation bit for bit, before
+    the start, at every phase boundary, after the end and at NaN."""
+    from bpfps.trajectory import from_timed_edges, parameterize
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        waypoints = rng.uniform(-2.0, 2.0, (int(rng.integers(2, 7)), 6))
+        if timed_edges:
+            times = np.cumsum(np.r_[0.0, rng.uniform(6.0, 9.0, len(waypoints) - 1)])
+            trajectory = from_timed_edges(waypoints, times, np.ones(6), np.ones(6))
+        else:
+            trajectory = parameterize(waypoints, rng.uniform(0.5, 2, 6), rng.uniform(0.5, 3, 6))
+        ends = trajectory.t0 + trajectory.dt
+        times = np.r_[
+            -1.0, 0.0, trajectory.t0, ends, np.nextafter(ends, 0), trajectory.duration + 1.0,
+            rng.uniform(0.0, trajectory.duration, 200), np.nan,
+        ]  # fmt: skip
+        many = trajectory.position(times)
+        for t, expected in zip(times, many, strict=True):
+            got = trajectory.position(float(t))
+            assert np.array_equal(got, expected, equal_nan=True), t
+
+
 def test_a_space_time_checker_made_before_a_scene_change_refuses_to_answer():
     """An obstacle added after the checker was made is not in its tables: it must not call
     a state free that the new obstacle swallows. Like a scene's own checkers, every later

@@ -36,6 +36,7 @@ and the load-referenced back-EMF limits of Corke (Visual Control of Robots, 1996
 
 from __future__ import annotations
 
+import bisect
 import math
 import types
 from dataclasses import dataclass, field
@@ -177,7 +178,37 @@ class Trajectory:
         return q, qd, qdd
 
     def position(self, t):
+        if isinstance(t, float) and len(self.dt):
+            return self._position_at(t)
         return self._evaluate(t, False)[0]
+
+    def _position_at(self, t: float) -> np.ndarray:
+        """:meth:`position` at one time, on plain floats: the same operations in the same
+        order as :meth:`_evaluate` (a tenth of its time; a space-time checker places the
+        other arm this way for every state it checks)."""
+        t0, dt, s0, v0, u, line = self._phases()
+        if t < 0.0:
+            return self.waypoints[0].copy()
+        if t >= self.duration:
+            return self.waypoints[-1].copy()
+        i = min(max(bisect.bisect_right(t0, t) - 1, 0), len(t0) - 1)
+        tau = t - t0[i]
+        if tau < 0.0:
+            tau = 0.0
+        elif tau > dt[i]:
+            tau = dt[i]
+        s = s0[i] + v0[i] * tau + 0.5 * u[i] * tau * tau
+        k = line[i]
+        return self.line_start[k] + s * self.line_delta[k]
+
+    def _phases(self) -> tuple[list, list, list, list, list, list]:
+        """The phase arrays as lists (made once; the arrays are read-only by convention)."""
+        phases = self.__dict__.get("_phase_lists")
+        if phases is None:
+            arrays = (self.t0, self.dt, self.s0, self.v0, self.u, self.line_of_phase)
+            phases = tuple(np.asarray(a).tolist() for a in arrays)
+            object.__setattr__(self, "_phase_lists", phases)  # not a field: not compared
+        return phases
 
     def velocity(self, t):
         return self.state(t)[1]

@@ -37,7 +37,7 @@ from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
 from bpfps.planner import BoxSpace, Capabilities
 from bpfps.scene import Scene
-from bpfps.trajectory import Trajectory, minimum_duration, path_profile
+from bpfps.trajectory import Trajectory, path_profile
 
 #: The smallest clearance a certified space-time edge accepts as progress, m.
 MIN_CLEARANCE_M = 1e-4
@@ -98,6 +98,7 @@ class SpaceTimeChecker:
         self.amax[:] = np.asarray(limits[1], float)
         if not (np.all(self.vmax > 0) and np.all(self.amax > 0)):
             raise OptionError("limits", limits, "velocity and acceleration limits > 0")
+        self._limits = (self.vmax.tolist(), self.amax.tolist())  # for path_profile
         for name, value in (("horizon_s", horizon_s), ("time_scale", time_scale)):
             if not (isinstance(value, int | float) and 0 < value < math.inf):
                 raise OptionError(name, value, "a finite number > 0")
@@ -254,7 +255,7 @@ class SpaceTimeChecker:
             return None
         if not any(delta):
             return 0.0, 0.0, 0.0
-        _, acc, needed = path_profile(delta, self.vmax.tolist(), self.amax.tolist())
+        _, acc, needed = path_profile(delta, *self._limits)
         if window < needed:
             return None
         cruise = (acc * window - math.sqrt(max(acc * acc * window * window - 4.0 * acc, 0.0))) / 2
@@ -324,7 +325,8 @@ class SpaceTimeChecker:
         else:
             share = length / dist
             step = dq * share
-            needed = minimum_duration(step, self.vmax, self.amax)
+            delta = step.tolist()  # minimum_duration on the limits' lists
+            needed = path_profile(delta, *self._limits)[2] if any(delta) else 0.0
             t_share = t_near + share * (t_toward - t_near)
             t_new = max(t_near + needed, t_share) if forward else min(t_near - needed, t_share)
             if not 0.0 <= t_new <= self.horizon_s:
