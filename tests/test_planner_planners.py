@@ -300,3 +300,34 @@ def test_balance_is_none_or_a_ratio_above_one(bad) -> None:
     for cls in (BPFPSOptions, RRTConnectOptions):
         with pytest.raises(OptionError, match="balance"):
             cls(balance=bad)
+
+
+def test_a_problem_takes_its_checker_as_the_clearance_field_when_it_is_one() -> None:
+    """A checker with ``clearance`` and ``repulsion`` (a :class:`ClearanceField`) is the
+    problem's field unless one is given; one with ``clearance`` alone (the space-time
+    checker) is not."""
+    from bpfps.planner import BoxSpace, Problem
+
+    class Free:
+        def is_valid(self, q):
+            return True
+
+        def check_motion(self, a, b):
+            return True
+
+    class Clearance(Free):
+        def clearance(self, q):
+            return 1.0
+
+    class Field(Clearance):
+        def repulsion(self, q):
+            return np.zeros_like(q)
+
+    space = BoxSpace(np.zeros(2), np.ones(2))
+    ends = (np.full(2, 0.1), np.full(2, 0.9))
+    assert Problem(space, Free(), *ends).field is None
+    assert Problem(space, Clearance(), *ends).field is None
+    field = Field()
+    assert Problem(space, field, *ends).field is field
+    other = Field()
+    assert Problem(space, field, *ends, field=other).field is other
