@@ -1,9 +1,11 @@
 """What the shortening costs and buys: ``python scripts/shortening_variants.py SCENARIO
-[--group G] [--problems 30] [--stages]``.
+[--group G] [--problems 30] [--partials 10,7,3] [--stages]``.
 
 Plans each problem (seed = problem) with the defaults and with the shortening's stages
-switched off one at a time, interleaved in one process, and prints per variant the median
-time of the whole ``plan_arm`` call (ms) and of the path's joint length (rad). With
+switched off one at a time (with ``--partials``: with those numbers of partial-shortcut
+attempts instead), interleaved in one process (the order alternating), and prints per
+variant the median time of the whole ``plan_arm`` call (ms), of the path's joint length
+(rad), and the summed length of the paths both solved against the defaults'. With
 ``--stages``, the shortening of each problem's raw path is also run stage by stage in plain
 Python on the same kernel certificate (its own draws, seeded by the problem), and the
 certified queries each stage spends are printed, with how many the accepted partial
@@ -27,6 +29,7 @@ def main() -> None:
     ap.add_argument("scenario")
     ap.add_argument("--group", default=None)
     ap.add_argument("--problems", type=int, default=30)
+    ap.add_argument("--partials", default="", help="partial_attempts values, e.g. 10,7,3")
     ap.add_argument("--stages", action="store_true")
     args = ap.parse_args()
     scenario = load_scenario(args.scenario)
@@ -40,6 +43,11 @@ def main() -> None:
         "corner_rounds=0": replace(d, corner_rounds=0),
         "optimize=False": replace(d, optimize=False),
     }
+    if args.partials:
+        variants = {"the defaults": d} | {
+            f"partial_attempts={v}": replace(d, partial_attempts=int(v))
+            for v in args.partials.split(",")
+        }
 
     def endpoints(p: int):
         return scenario.endpoints(group, p % count if count else None)
@@ -50,15 +58,20 @@ def main() -> None:
     lengths = {k: [] for k in variants}
     for p in range(args.problems):
         start, goal, fixed = endpoints(p)
-        for name, options in variants.items():
-            plan = plan_arm(scenario.scene, group, start, goal, options, rng=p, fixed=fixed)
+        for name in list(variants) if p % 2 == 0 else list(reversed(variants)):
+            plan = plan_arm(scenario.scene, group, start, goal, variants[name], rng=p, fixed=fixed)
             times[name].append(plan.wall_time_s * 1e3)
-            if plan.result.success:
-                lengths[name].append(plan.result.path_length)
+            lengths[name].append(plan.result.path_length if plan.result.success else np.nan)
     print(f"{args.scenario}:{group}, {args.problems} problems")
-    print("| variant | ms | path rad |\n|---|---|---|")
+    print("| variant | ms | path rad | summed length |\n|---|---|---|---|")
+    base = np.array(lengths["the defaults"])
     for name in variants:
-        print(f"| {name} | {np.median(times[name]):.2f} | {np.median(lengths[name]):.2f} |")
+        ls = np.array(lengths[name])
+        both = np.isfinite(ls) & np.isfinite(base)
+        print(
+            f"| {name} | {np.median(times[name]):.2f} | {np.nanmedian(ls):.2f} | "
+            f"{ls[both].sum() / base[both].sum():.3f}× |"
+        )
     if args.stages:
         stage_queries(scenario, group, endpoints, d, args.problems)
 
