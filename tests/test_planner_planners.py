@@ -329,5 +329,8 @@ def test_a_problem_takes_its_checker_as_the_clearance_field_when_it_is_one() -> 
     assert Problem(space, Clearance(), *ends).field is None
     field = Field()
     assert Problem(space, field, *ends).field is field
+    blocked = Field()
+    blocked.repulsion = None  # a member set to None is not there (as for the protocol)
+    assert Problem(space, blocked, *ends).field is None
     other = Field()
     assert Problem(space, field, *ends, field=other).field is other

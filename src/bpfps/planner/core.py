@@ -297,9 +297,11 @@ class Problem:
         rows = [self.space.check_state(g, f"goal {k + 1}") for k, g in enumerate(more)]
         value = np.array(rows).reshape(-1, self.space.dim)
         object.__setattr__(self, "more_goals", value)
-        # ``isinstance(checker, ClearanceField)`` asked by hand: the same members, without
-        # the runtime protocol check's ≈ 0.1 ms (a dual-arm job makes a problem per round)
-        if self.field is None and all(hasattr(self.checker, m) for m in _FIELD_MEMBERS):
+        # ``isinstance(checker, ClearanceField)`` asked by hand (each member there and not
+        # None, as the runtime protocol check asks), without its ≈ 25 µs: a dual-arm job
+        # makes a problem per round
+        members = (getattr(self.checker, m, None) for m in _FIELD_MEMBERS)
+        if self.field is None and all(m is not None for m in members):
             object.__setattr__(self, "field", self.checker)
 
     @property
