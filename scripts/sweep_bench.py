@@ -3,9 +3,10 @@
 
 Records the segments the shortening certifies on ``--problems`` plans (their stages run in
 plain Python on the checker, each certification recorded) and the segments the search's
-extensions check (``kernel.motion_from``, steered as it steers them), then certifies each
-set with the swept certificate (``kernel.sweep_certify``) and with the march
-(``march.certify`` compiled on the kernel), interleaved in compiled loops in one process:
+extensions check (``kernel.motion_from`` in the Python loop, steered as it steers them),
+then certifies each set with the swept certificate (``kernel.sweep_certify``) and with the
+march (``march.certify`` compiled on the kernel), the extensions as ``extend_segment``
+checks them (the far end's contact check first), interleaved in compiled loops in one process:
 the verdicts, the queries, and the medians of five timed passes. With ``--plans N``, whole
 ``plan_arm`` calls at the defaults too (problem p with seed p, the two certificates in turn
 in one process): the march forced by giving one moving sphere a half length of 1e-300 m,
@@ -64,15 +65,23 @@ def shortening_segments(name: str, problems: int) -> tuple[np.ndarray, np.ndarra
 
 
 @nb.njit
-def _certify_all(geo, a, b, probes, swept, out):  # pragma: no cover - compiled
-    """Each segment certified; ``out[i]`` = (free, queries). Returns the queries in all."""
+def _certify_all(geo, a, b, probes, swept, far_first, out):  # pragma: no cover - compiled
+    """Each segment certified; ``out[i]`` = (free, queries). Returns the queries in all.
+    ``far_first``: as ``kernel.extend_segment`` checks an extension, the far end's contact
+    check first (one query), the certificate only where it finds none."""
     total = 0
+    nothing = np.empty(0, dtype=np.bool_)
     for i in range(a.shape[0]):
         ctx = K.segment_context(geo, a[i], b[i])
+        if far_first and K._segment_probe(ctx, 1.0, nothing):
+            out[i, 0], out[i, 1] = 0, 1
+            total += 1
+            continue
         if swept:
             free, used, _ = K.sweep_certify(ctx, 1e-4, 500, probes[i])
         else:
             free, used, _ = K._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes[i])
+        used += far_first
         out[i, 0], out[i, 1] = free, used
         total += used
     return total
@@ -129,12 +138,13 @@ def main() -> None:
         )
         out = np.zeros((2, a.shape[0], 2), dtype=np.int64)
         times = np.zeros((2, 5))
+        far_first = label == "search"  # as the extensions are checked
         for which in (0, 1):  # compiled first
-            _certify_all(geo, a[:1], b[:1], probes[:1], which == 0, out[which, :1])
+            _certify_all(geo, a[:1], b[:1], probes[:1], which == 0, far_first, out[which, :1])
         for rep in range(5):
-            for which in (0, 1):
+            for which in (0, 1) if rep % 2 == 0 else (1, 0):
                 t = time.perf_counter()
-                _certify_all(geo, a, b, probes, which == 0, out[which])
+                _certify_all(geo, a, b, probes, which == 0, far_first, out[which])
                 times[which, rep] = time.perf_counter() - t
         t_s, t_m = np.median(times, axis=1)
         print(
