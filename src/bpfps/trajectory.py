@@ -749,12 +749,19 @@ def minimum_duration(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> f
     :func:`_trapezoid` and :func:`_trapezoid_time` of one line, on plain floats (the same
     IEEE operations in the same order, so the same value, NaN included, in a tenth of the
     time: the space-time checker asks for it on every edge it checks)."""
-    d = np.asarray(delta, dtype=float)
-    if not np.any(d):
+    d = np.asarray(delta, dtype=float).tolist()
+    if not any(d):
         return 0.0
-    v = np.broadcast_to(np.asarray(vmax, float), d.shape).tolist()  # a limit for every joint
-    a = np.broadcast_to(np.asarray(amax, float), d.shape).tolist()
-    return path_profile(d.tolist(), v, a)[2]
+    return path_profile(d, _per_joint(vmax, len(d)), _per_joint(amax, len(d)))[2]
+
+
+def _per_joint(limits, n: int) -> list:
+    """A limit for every joint, as a list: ``limits`` as given when it holds one per joint
+    (the usual case, without the cost of a broadcast), else broadcast to ``n``."""
+    values = np.asarray(limits, dtype=float)
+    if values.shape != (n,):
+        values = np.broadcast_to(values, (n,))
+    return values.tolist()
 
 
 def path_profile(delta: list, vmax: list, amax: list) -> tuple[float, float, float]:

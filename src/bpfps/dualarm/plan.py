@@ -278,11 +278,10 @@ def _plan_full(scene, full, o: DualArmOptions, gen, t_start: float, goal_set=Non
     timings = {"setup": 0.0, "planning": 0.0, "parameterization": 0.0, "validation": 0.0}
     result = DualPlan(DualStatus.SOLVED, "", o.mode, timings_s=timings, options=o)
     _timed(result, "setup", _prepare, scene, full, o)
+    everything = scene.checker("all")
     if goal_set is not None:  # the valid ones, the first of them the goal
-        everything = scene.checker("all")
         valid = [q for q in goal_set if everything.is_valid(q)]
         full = {**full, "goal": valid[0] if valid else goal_set[0], "goals": valid}
-    everything = scene.checker("all")
     for which, status in (("start", DualStatus.INVALID_START), ("goal", DualStatus.INVALID_GOAL)):
         if everything.is_valid(full[which]):  # the nearest pair only for the message
             continue

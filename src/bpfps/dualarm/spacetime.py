@@ -37,7 +37,7 @@ from bpfps.collision.validators import QueryCounter, range_check
 from bpfps.errors import OptionError, StaleCheckerError, as_configuration
 from bpfps.planner import BoxSpace, Capabilities
 from bpfps.scene import Scene
-from bpfps.trajectory import Trajectory, path_profile
+from bpfps.trajectory import Trajectory, minimum_duration, path_profile
 
 #: The smallest clearance a certified space-time edge accepts as progress, m.
 MIN_CLEARANCE_M = 1e-4
@@ -92,10 +92,8 @@ class SpaceTimeChecker:
         self.other = robot.group(other)
         self.trajectory = trajectory
         n = self.group.size
-        self.vmax = np.full(n, 0.0)
-        self.vmax[:] = np.asarray(limits[0], float)  # a scalar or one per joint
-        self.amax = np.full(n, 0.0)
-        self.amax[:] = np.asarray(limits[1], float)
+        self.vmax = np.broadcast_to(np.asarray(limits[0], float), (n,)).copy()
+        self.amax = np.broadcast_to(np.asarray(limits[1], float), (n,)).copy()
         if not (np.all(self.vmax > 0) and np.all(self.amax > 0)):
             raise OptionError("limits", limits, "velocity and acceleration limits > 0")
         self._limits = (self.vmax.tolist(), self.amax.tolist())  # for path_profile
@@ -325,8 +323,7 @@ class SpaceTimeChecker:
         else:
             share = length / dist
             step = dq * share
-            delta = step.tolist()  # minimum_duration on the limits' lists
-            needed = path_profile(delta, *self._limits)[2] if any(delta) else 0.0
+            needed = minimum_duration(step, self.vmax, self.amax)
             t_share = t_near + share * (t_toward - t_near)
             t_new = max(t_near + needed, t_share) if forward else min(t_near - needed, t_share)
             if not 0.0 <= t_new <= self.horizon_s:
