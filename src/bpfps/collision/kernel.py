@@ -1512,6 +1512,52 @@ def _swept_class(
 
 
 @nb.njit(cache=True)
+def _swept_classes(
+    geo,
+    growth,
+    delta,
+    w_lo,
+    w_hi,
+    lev_lo,
+    lev_hi,
+    mask,
+    h,
+    least,
+    devs,
+    stamps,
+    piece,
+    d0,
+    d1,
+    out,
+):  # pragma: no cover - compiled
+    """``out[c]``: class ``c`` of ``mask`` is left open by its chords over the piece (not
+    :func:`_swept_class`, its clearance at the piece's ends the smaller of ``d0[c]`` and
+    ``d1[c]``); ``out`` may be ``mask``. Returns how many are open. The one place the sweep
+    tests chords: a function of its own, so that its code is compiled once (inlined at
+    each of the sweep's call sites, it made most of the kernel's cold compile)."""
+    n_open = 0
+    for c in range(mask.shape[0]):
+        out[c] = mask[c] and not _swept_class(
+            geo,
+            growth,
+            delta,
+            w_lo,
+            w_hi,
+            lev_lo,
+            lev_hi,
+            c,
+            h,
+            least,
+            devs,
+            stamps,
+            piece,
+            min(d0[c], d1[c]),
+        )
+        n_open += out[c]
+    return n_open
+
+
+@nb.njit(cache=True)
 def _grown(worlds, levs, ds, rs, where, refs):  # pragma: no cover - compiled
     """The sweep's slots, twice as many, the old ones copied."""
     n = where.shape[0]
@@ -1530,33 +1576,35 @@ def _grown(worlds, levs, ds, rs, where, refs):  # pragma: no cover - compiled
     return w, lv, d, r, at, rf
 
 
-@nb.njit(cache=True, inline="always")
-def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - compiled
-    """Measure the configuration at s of the segment for the classes of ``mask`` (their
-    clearance and proven radius, the bodies placed in ``world``, their levers in
-    ``lever``); False when one is at or below ``least``, or not a number."""
+# The sweep's steps, each compiled once as a function of its own (the sweep calls them at
+# several places: inlined at each, they made most of the kernel's cold compile).
+
+
+@nb.njit(cache=True)
+def _placed(ctx, s, world):  # pragma: no cover - compiled
+    """Place the bodies at s of the segment in ``world``."""
     a, b, q = ctx.a, ctx.b, ctx.q
     for k in range(q.shape[0]):
         q[k] = a[k] + s * (b[k] - a[k])
-    hit = _radii(
-        ctx.geo,
-        q,
-        ctx.rot,
-        ctx.pos,
-        world,
-        ctx.delta,
-        ctx.rates,
-        ctx.growth,
-        ctx.ready,
-        lever,
-        ctx.terms,
-        ctx.rows,
-        ctx.seen,
-        mask,
-        d,
-        r,
-    )
-    if hit >= 0:
+    forward(ctx.geo.jt, q, ctx.rot, ctx.pos)
+    place_bodies(ctx.geo.bd, ctx.rot, ctx.pos, world)
+
+
+@nb.njit(cache=True)
+def _levered(ctx, mask, world, lever):  # pragma: no cover - compiled
+    """The levers of the bound rows of the classes of ``mask`` into ``lever``, the bodies
+    as :func:`_placed` placed them (the segment's rates made ready first)."""
+    geo = ctx.geo
+    ensure_bounds(geo, ctx.delta, ctx.rates, ctx.growth, ctx.ready)
+    n = needed_rows(geo.bound, mask, ctx.seen, ctx.rows)
+    levers(geo.jt, geo.bd, geo.reach, ctx.rot, ctx.pos, world, ctx.delta, lever, ctx.rows, n)
+
+
+@nb.njit(cache=True)
+def _clear(ctx, mask, world, d, least):  # pragma: no cover - compiled
+    """The clearance ``d`` of the classes of ``mask`` as placed in ``world``; False when one
+    is at or below ``least``, or not a number (its class ends the measuring)."""
+    if class_distances(ctx.geo, world, mask, d, 0.0, 0, COARSE_M) >= 0:
         return False
     for c in range(d.shape[0]):
         if mask[c] and not d[c] > least:  # within reach of contact, or not a number
@@ -1565,18 +1613,27 @@ def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - co
 
 
 @nb.njit(cache=True, inline="always")
+def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - compiled
+    """Measure the configuration at s of the segment for the classes of ``mask`` (their
+    clearance and proven radius, the bodies placed in ``world``, their levers in
+    ``lever``); False when one is at or below ``least``, or not a number. The levers and
+    radii are taken only when every class is clear."""
+    _placed(ctx, s, world)
+    if not _clear(ctx, mask, world, d, least):
+        return False
+    _levered(ctx, mask, world, lever)
+    pair_radii(
+        ctx.geo.bound, ctx.delta, ctx.rates, ctx.geo.owner, ctx.growth, lever, ctx.terms, mask, d, r
+    )
+    return True
+
+
+@nb.njit(cache=True, inline="always")
 def _place(ctx, s, mask, world, lever):  # pragma: no cover - compiled
     """Place the bodies at s of the segment in ``world`` and take the levers of the bound
     rows of the classes of ``mask`` into ``lever`` (the segment's rates ready)."""
-    a, b, q = ctx.a, ctx.b, ctx.q
-    for k in range(q.shape[0]):
-        q[k] = a[k] + s * (b[k] - a[k])
-    geo = ctx.geo
-    forward(geo.jt, q, ctx.rot, ctx.pos)
-    place_bodies(geo.bd, ctx.rot, ctx.pos, world)
-    ensure_bounds(geo, ctx.delta, ctx.rates, ctx.growth, ctx.ready)
-    n = needed_rows(geo.bound, mask, ctx.seen, ctx.rows)
-    levers(geo.jt, geo.bd, geo.reach, ctx.rot, ctx.pos, world, ctx.delta, lever, ctx.rows, n)
+    _placed(ctx, s, world)
+    _levered(ctx, mask, world, lever)
 
 
 @nb.njit(cache=True, inline="always")
@@ -1584,13 +1641,11 @@ def _measure_placed(ctx, mask, world, lever, d, r, least):  # pragma: no cover -
     """The clearance and proven radius of the classes of ``mask`` with the bodies as placed
     by :func:`_place` (their levers too); False when one is at or below ``least``, or not a
     number."""
-    geo = ctx.geo
-    if class_distances(geo, world, mask, d, 0.0, 0, COARSE_M) >= 0:
+    if not _clear(ctx, mask, world, d, least):
         return False
-    for c in range(d.shape[0]):
-        if mask[c] and not d[c] > least:
-            return False
-    pair_radii(geo.bound, ctx.delta, ctx.rates, geo.owner, ctx.growth, lever, ctx.terms, mask, d, r)
+    pair_radii(
+        ctx.geo.bound, ctx.delta, ctx.rates, ctx.geo.owner, ctx.growth, lever, ctx.terms, mask, d, r
+    )
     return True
 
 
@@ -1616,7 +1671,6 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
     """
     geo = ctx.geo
     n_cls = geo.cls.shape[0]
-    a, b, q = ctx.a, ctx.b, ctx.q
     pending = np.ones(n_cls, dtype=np.bool_)
     d_end = np.empty(n_cls)
     r_end = np.empty(n_cls)
@@ -1670,20 +1724,16 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
             for k in range(1, level, 2):
                 if tried >= probe_count - 1:
                     break
-                s = k / level
-                for m in range(q.shape[0]):
-                    q[m] = a[m] + s * (b[m] - a[m])
                 tried += 1
                 used += 1
-                if _open_contact(geo, q, ctx.rot, ctx.pos, ctx.world, pending):
+                if _segment_probe(ctx, k / level, pending):
                     return False, used, 0.0
             level *= 2
     devs = np.empty(n_bodies)
     stamps = np.full(n_bodies, -1, dtype=np.int64)
     piece = 0
-    open_classes = 0
-    for c in range(n_cls):
-        pending[c] = pending[c] and not _swept_class(
+    if (
+        _swept_classes(
             geo,
             ctx.growth,
             ctx.delta,
@@ -1691,16 +1741,18 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
             worlds[1],
             levs[0],
             levs[1],
-            c,
+            pending,
             1.0,
             least,
             devs,
             stamps,
             piece,
-            min(ds[0, c], ds[1, c]),
+            ds[0],
+            ds[1],
+            pending,
         )
-        open_classes += pending[c]
-    if open_classes == 0:
+        == 0
+    ):
         return True, used, 0.0
     refs[0] = refs[1] = 1
     top = 0
@@ -1733,13 +1785,12 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
         refs[lo] -= 1
         refs[hi] -= 1
         measure = False
-        for c in range(n_cls):
-            upper[c] = lower[c] = False
         for side in range(2):
             p_lo, p_hi = (mid, hi) if side == 0 else (lo, mid)
+            outer = hi if side == 0 else lo  # the piece's end already measured
             piece += 1
-            for c in range(n_cls):
-                if mask[c] and not _swept_class(
+            if (
+                _swept_classes(
                     geo,
                     ctx.growth,
                     ctx.delta,
@@ -1747,19 +1798,19 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
                     worlds[p_hi],
                     levs[p_lo],
                     levs[p_hi],
-                    c,
+                    mask,
                     h,
                     least,
                     devs,
                     stamps,
                     piece,
-                    ds[hi if side == 0 else lo, c],
-                ):
-                    if side == 0:
-                        upper[c] = True
-                    else:
-                        lower[c] = True
-                    measure = True
+                    ds[outer],
+                    ds[outer],
+                    upper if side == 0 else lower,
+                )
+                > 0
+            ):
+                measure = True
         if measure:
             for c in range(n_cls):
                 pending[c] = upper[c] or lower[c]
