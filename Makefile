@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	# pyroboplan, a bench compare baseline: its release pins pin 4.0.0 and drake, so it is
 	# installed without its dependencies (its planning code runs on our pin 4.1)
 	$(BIN)/python -m pip install --quiet --no-deps pyroboplan==1.3.1
-	# compile the numba kernels once into their cache (about 11 min on 2 cores), so that no
+	# compile the numba kernels once into their cache (about 10 min on 2 cores), so that no
 	# later run pays for it: the kernel (PUMA) and bounded Coal (a mesh robot)
 	$(BIN)/bpfps plan paper-table5 --out $(VENV)/.compile > /dev/null
 	$(BIN)/bpfps plan ur5-crates --out $(VENV)/.compile > /dev/null

@@ -6,10 +6,10 @@ folder, ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bpfps/numba`` (defau
 ``~/.cache/bpfps/numba``), else ``<tmp>/bpfps-<uid>/numba``, so that every user compiles
 once and loads from then on.
 
-The first run on a cold cache compiles for about eleven minutes (2 cores: 650–690 s
-measured on 2026-12-24) before planning starts; the toolkit says so once, in one line on
-stderr. ``make install`` warms the cache of the installing user (``bpfps plan`` on the
-kernel and on bounded Coal).
+The first run on a cold cache compiles for about seven minutes (2 cores: 440 s measured
+on 2026-12-25, 650–690 s before the swept certificate's steps were compiled once each)
+before planning starts; the toolkit says so once, in one line on stderr. ``make install``
+warms the cache of the installing user (``bpfps plan`` on the kernel and on bounded Coal).
 
 Every module that compiles with ``cache=True`` imports this one first.
 """
@@ -32,8 +32,8 @@ _COMPILED = ("collision", "planner", "dualarm")
 #: The module whose cache index tells a warm cache from a cold one.
 _PROBE = Path(__file__).resolve().parent / "collision" / "kernel.py"
 #: About how long the kernels take to compile on this project's 2-core machines, s
-#: (``bpfps plan paper-table5`` on a cold cache: 650–690 s, 2026-12-24).
-COMPILE_ESTIMATE_S = 660
+#: (``bpfps plan paper-table5`` on a cold cache: 440 s, 2026-12-25).
+COMPILE_ESTIMATE_S = 440
 
 
 def choose_cache_dir() -> Path:

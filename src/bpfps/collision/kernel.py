@@ -1511,7 +1511,7 @@ def _swept_class(
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _swept_classes(
     geo,
     growth,
@@ -1731,63 +1731,52 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
             level *= 2
     devs = np.empty(n_bodies)
     stamps = np.full(n_bodies, -1, dtype=np.int64)
-    piece = 0
-    if (
-        _swept_classes(
-            geo,
-            ctx.growth,
-            ctx.delta,
-            worlds[0],
-            worlds[1],
-            levs[0],
-            levs[1],
-            pending,
-            1.0,
-            least,
-            devs,
-            stamps,
-            piece,
-            ds[0],
-            ds[1],
-            pending,
-        )
-        == 0
-    ):
-        return True, used, 0.0
+    piece = -1
     refs[0] = refs[1] = 1
     top = 0
     st_lo[0], st_hi[0], st_depth[0] = 0, 1, 0
-    masks[0, :] = pending
+    # the whole segment's chords first, then the pieces the halving makes, in one loop: the
+    # chords are tested at one place (inlined, their code is compiled once)
+    whole = True
+    mid, h, sides = 1, 1.0, 1
     while top >= 0:
-        lo, hi, depth = st_lo[top], st_hi[top], st_depth[top]
-        mask[:] = masks[top]
-        top -= 1
-        if depth >= SWEEP_DEPTH or used >= max_queries:
-            return False, used, 0.0
-        # the middle, measured for the piece's open classes
-        mid = -1
-        for m in range(slots):
-            if refs[m] == 0:
-                mid = m
-                break
-        if mid < 0:  # every slot holds a piece's end: twice as many (depth first holds
-            # at most SWEEP_DEPTH + 2 ends)
-            mid = slots
-            worlds, levs, ds, rs, where, refs = _grown(worlds, levs, ds, rs, where, refs)
-            slots = where.shape[0]
-        s = 0.5 * (where[lo] + where[hi])
-        used += 1
-        # the middle placed, with the levers of the piece's open classes; first the chords
-        # of the two halves, then the clearance and radii of the classes they leave open
-        _place(ctx, s, mask, worlds[mid], levs[mid])
-        where[mid] = s
-        h = 0.5 * (where[hi] - where[lo])
-        refs[lo] -= 1
-        refs[hi] -= 1
+        if not whole:
+            lo, hi, depth = st_lo[top], st_hi[top], st_depth[top]
+            mask[:] = masks[top]
+            top -= 1
+            if depth >= SWEEP_DEPTH or used >= max_queries:
+                return False, used, 0.0
+            # the middle, measured for the piece's open classes
+            mid = -1
+            for m in range(slots):
+                if refs[m] == 0:
+                    mid = m
+                    break
+            if mid < 0:  # every slot holds a piece's end: twice as many (depth first holds
+                # at most SWEEP_DEPTH + 2 ends)
+                mid = slots
+                worlds, levs, ds, rs, where, refs = _grown(worlds, levs, ds, rs, where, refs)
+                slots = where.shape[0]
+            s = 0.5 * (where[lo] + where[hi])
+            used += 1
+            # the middle placed, with the levers of the piece's open classes; first the
+            # chords of the two halves, then the clearance and radii of the classes they
+            # leave open
+            _place(ctx, s, mask, worlds[mid], levs[mid])
+            where[mid] = s
+            h = 0.5 * (where[hi] - where[lo])
+            refs[lo] -= 1
+            refs[hi] -= 1
+            sides = 2
         measure = False
-        for side in range(2):
-            p_lo, p_hi = (mid, hi) if side == 0 else (lo, mid)
-            outer = hi if side == 0 else lo  # the piece's end already measured
+        for side in range(sides):
+            if whole:  # the segment's two ends
+                p_lo, p_hi, end_a, end_b = 0, 1, 0, 1
+                inside, out = pending, pending
+            else:  # a half of the piece, and the piece's end already measured
+                p_lo, p_hi = (mid, hi) if side == 0 else (lo, mid)
+                end_a = end_b = hi if side == 0 else lo
+                inside, out = mask, (upper if side == 0 else lower)
             piece += 1
             if (
                 _swept_classes(
@@ -1798,19 +1787,25 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
                     worlds[p_hi],
                     levs[p_lo],
                     levs[p_hi],
-                    mask,
+                    inside,
                     h,
                     least,
                     devs,
                     stamps,
                     piece,
-                    ds[outer],
-                    ds[outer],
-                    upper if side == 0 else lower,
+                    ds[end_a],
+                    ds[end_b],
+                    out,
                 )
                 > 0
             ):
                 measure = True
+        if whole:
+            if not measure:
+                return True, used, 0.0
+            whole = False
+            masks[0, :] = pending
+            continue
         if measure:
             for c in range(n_cls):
                 pending[c] = upper[c] or lower[c]
