@@ -1532,9 +1532,10 @@ def _swept_classes(
 ):  # pragma: no cover - compiled
     """``out[c]``: class ``c`` of ``mask`` is left open by its chords over the piece (not
     :func:`_swept_class`, its clearance at the piece's ends the smaller of ``d0[c]`` and
-    ``d1[c]``); ``out`` may be ``mask``. Returns how many are open. The one place the sweep
-    tests chords: a function of its own, so that its code is compiled once (inlined at
-    each of the sweep's call sites, it made most of the kernel's cold compile)."""
+    ``d1[c]``); ``out`` may be ``mask``. Returns how many are open. :func:`sweep_certify`
+    calls it at one place only (inlined there: as a function of its own, the sweep ran
+    10-15 % slower; inlined at several places, it made most of the kernel's cold
+    compile)."""
     n_open = 0
     for c in range(mask.shape[0]):
         out[c] = mask[c] and not _swept_class(
