@@ -130,3 +130,28 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
     print(f"\nswept {swept}, marched {marched}, refused {refused}; queries {queries.tolist()}")
     assert swept == NEAR_SEGMENTS and refused > 0
     assert queries[0] < queries[1]
+
+
+def test_a_long_shortcut_in_contact_at_its_middle_is_refused_by_one_check(bin_scenario):
+    """Most refused shortcuts join two valid states and are in contact half way: the swept
+    certificate looks there first and refuses at one query, without measuring the ends;
+    a segment too short for probes is not looked at there first."""
+    group = "panda_arm"
+    _, _, fixed = bin_scenario.endpoints(group, 0)
+    checker = bin_scenario.scene.checker(group, fixed=fixed)
+    geo = checker.backend.geo
+    lower, upper = checker.group.lower, checker.group.upper
+    rng = np.random.default_rng(3)
+    found = 0
+    while found < 5:
+        a, b = rng.uniform(lower, upper), rng.uniform(lower, upper)
+        if not (checker.is_valid(a) and checker.is_valid(b)) or checker.is_valid(0.5 * (a + b)):
+            continue
+        found += 1
+        qa, qb = checker.full(a).copy(), checker.full(b).copy()
+        probes = int(np.ceil(np.linalg.norm(b - a) / 0.4))
+        assert probes > 1
+        assert kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes) == (False, 1)
+        # without probes the ends are measured first (two queries at least), then refused
+        free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, 1)
+        assert not free and used >= 2

@@ -1614,6 +1614,15 @@ def _clear(ctx, mask, world, d, least):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def _proven_radii(ctx, mask, lever, d, r):  # pragma: no cover - compiled
+    """The proven radius ``r`` of the classes of ``mask`` from their clearances ``d`` and
+    the levers ``lever`` (:func:`pair_radii` on the segment's rates)."""
+    pair_radii(
+        ctx.geo.bound, ctx.delta, ctx.rates, ctx.geo.owner, ctx.growth, lever, ctx.terms, mask, d, r
+    )
+
+
+@nb.njit(cache=True, inline="always")
 def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - compiled
     """Measure the configuration at s of the segment for the classes of ``mask`` (their
     clearance and proven radius, the bodies placed in ``world``, their levers in
@@ -1623,9 +1632,7 @@ def _measured(ctx, s, mask, world, lever, d, r, least):  # pragma: no cover - co
     if not _clear(ctx, mask, world, d, least):
         return False
     _levered(ctx, mask, world, lever)
-    pair_radii(
-        ctx.geo.bound, ctx.delta, ctx.rates, ctx.geo.owner, ctx.growth, lever, ctx.terms, mask, d, r
-    )
+    _proven_radii(ctx, mask, lever, d, r)
     return True
 
 
@@ -1644,9 +1651,7 @@ def _measure_placed(ctx, mask, world, lever, d, r, least):  # pragma: no cover -
     number."""
     if not _clear(ctx, mask, world, d, least):
         return False
-    pair_radii(
-        ctx.geo.bound, ctx.delta, ctx.rates, ctx.geo.owner, ctx.growth, lever, ctx.terms, mask, d, r
-    )
+    _proven_radii(ctx, mask, lever, d, r)
     return True
 
 
@@ -1654,15 +1659,17 @@ def _measure_placed(ctx, mask, world, lever, d, r, least):  # pragma: no cover -
 def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - compiled
     """Prove the straight motion of :class:`Segment` ``ctx`` free, or refuse, by halving.
 
-    The ends are measured first (clearance and proven radius of every class, as the march
-    measures them, see :func:`_radii`). A class is proven over a piece when the radii its
-    two ends prove cover it (the march's argument), or when its chords are clear
-    (:func:`_swept_class`): a body's points stray from their chords only by the square of
-    the piece's length (:func:`sweep_deviation`), so near an obstacle, where the radii
-    shrink with the clearance, a few halvings prove what the march needs dozens of steps
-    for. A piece with a class unproven is halved (the middle measured, every open class
-    of it), depth first, at most :data:`SWEEP_DEPTH` times. Before halving, up to
-    ``probe_count`` − 1 coarse probes look for a configuration in contact (as the march's).
+    A long segment (``probe_count`` > 1) is first checked for contact at its middle (most
+    refused shortcuts are in contact there); then the ends are measured (clearance and
+    proven radius of every class, as the march measures them, see :func:`_radii`). A class
+    is proven over a piece when the radii its two ends prove cover it (the march's
+    argument), or when its chords are clear (:func:`_swept_class`): a body's points stray
+    from their chords only by the square of the piece's length (:func:`sweep_deviation`),
+    so near an obstacle, where the radii shrink with the clearance, a few halvings prove
+    what the march needs dozens of steps for. A piece with a class unproven is halved (the
+    middle measured, every open class of it), depth first, at most :data:`SWEEP_DEPTH`
+    times. Before halving, the rest of ``probe_count`` − 1 coarse probes look for a
+    configuration in contact (as the march's).
     Refused: a clearance at or below ``least`` or not a number anywhere measured, a piece
     unproven at the depth limit, or ``max_queries`` spent. Fails closed throughout.
 
@@ -1675,11 +1682,19 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
     pending = np.ones(n_cls, dtype=np.bool_)
     d_end = np.empty(n_cls)
     r_end = np.empty(n_cls)
-    # the end first, in the context's own arrays: most refused motions end in contact,
-    # and need nothing more
+    used = 0
+    # a long segment's middle first, as a contact check (it stops at the first contact):
+    # most refused shortcuts join two valid states and are in contact there, and then
+    # neither end need be measured (docs/profile.md)
+    if probe_count > 1:
+        used += 1
+        if _segment_probe(ctx, 0.5, pending):
+            return False, used, 0.0
+    # then the end, in the context's own arrays: a refused motion that is not in contact
+    # at its middle often ends in contact
+    used += 1
     if not _measured(ctx, 1.0, pending, ctx.world, ctx.lever, d_end, r_end, least):
-        return False, 1, 0.0
-    used = 1
+        return False, used, 0.0
     # a piece's ends, in slots (grown as the halving deepens: most motions need three)
     slots = 3
     n_bodies = geo.bd.shape[0]
@@ -1718,9 +1733,9 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
         open_classes += pending[c]
     if open_classes == 0:
         return True, used, 0.0
-    if probe_count > 1:
-        level = 2
-        tried = 0
+    if probe_count > 2:  # the others (the middle was the first)
+        level = 4
+        tried = 1
         while tried < probe_count - 1 and level <= 4 * probe_count:
             for k in range(1, level, 2):
                 if tried >= probe_count - 1:
@@ -1739,7 +1754,7 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
     # the whole segment's chords first, then the pieces the halving makes, in one loop: the
     # chords are tested at one place (inlined, their code is compiled once)
     whole = True
-    mid, h, sides = 1, 1.0, 1
+    mid, h = 1, 1.0  # (set by each piece; numba types them here)
     while top >= 0:
         if not whole:
             lo, hi, depth = st_lo[top], st_hi[top], st_depth[top]
@@ -1768,9 +1783,8 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
             h = 0.5 * (where[hi] - where[lo])
             refs[lo] -= 1
             refs[hi] -= 1
-            sides = 2
         measure = False
-        for side in range(sides):
+        for side in range(1 if whole else 2):
             if whole:  # the segment's two ends
                 p_lo, p_hi, end_a, end_b = 0, 1, 0, 1
                 inside, out = pending, pending
