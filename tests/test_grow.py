@@ -171,3 +171,78 @@ def test_rrt_connect_runs_the_compiled_search_with_its_own_draws_and_the_same_re
         np.testing.assert_array_equal(compiled.path, python.path)
         for a, b in zip(compiled.trees, python.trees, strict=True):
             np.testing.assert_array_equal(a.nodes, b.nodes)
+
+
+def test_a_pinned_arms_still_classes_leave_its_search_only_when_that_is_the_same_answer(
+    scenarios,
+):
+    """A staged arm's search runs without the classes that cannot move in its box (the
+    pinned arm against the shelves, itself and the torso), and only when the start's
+    clearance of each of them is above the certificate's least: then the same trees and
+    queries as the Python loop on the whole geometry (above); else the whole geometry."""
+    scenario = scenarios["baxter-spheres-bookshelf"]
+    stage = _left_arm_stage(_problem(scenario, 0), scenario.robot)
+    checker, space = stage.checker, stage.space
+    backend = checker.backend
+    columns, base = checker._idx, checker._q
+    lower, upper = space.lower, space.upper
+    goals = stage.goal[None]
+    geo = backend.search_geometry(stage.start, goals, lower, upper, columns, base, 1e-4)
+    whole = backend.geo
+    assert 0 < geo.cls.shape[0] < whole.cls.shape[0]
+    # every class left out is one whose bodies no free joint moves
+    moving = columns[np.flatnonzero(lower < upper)]
+    moves = (whole.reach[:, moving] > 0).any(axis=1)
+    kept = {tuple(row) for row in geo.cls.tolist()}
+    for row in whole.cls.tolist():
+        assert (tuple(row) in kept) == bool(moves[row[0]] or moves[row[1]])
+    # a still class at or within the least clearance, or not a number: the whole geometry
+    full = base.copy()
+    full[columns] = stage.start
+    still = ~(moves[whole.cls[:, 0]] | moves[whole.cls[:, 1]])
+    measured = backend.kernel_clearances(full).copy()
+    assert (measured[still] > 1e-4).all()
+    for value in (1e-4, 0.0, -0.01, np.nan):
+        changed = measured.copy()
+        changed[np.flatnonzero(still)[-1]] = value
+        backend.kernel_clearances = lambda q, changed=changed: changed
+        try:
+            at = backend.search_geometry(stage.start, goals, lower, upper, columns, base, 1e-4)
+        finally:
+            del backend.kernel_clearances
+        assert at is whole, value
+    # a least above the coarse bounds' floor: the whole geometry
+    assert backend.search_geometry(stage.start, goals, lower, upper, columns, base, 0.1) is whole
+    # a start or goal off the pinned values, or nothing pinned: the whole geometry
+    off = stage.start.copy()
+    off[np.flatnonzero(lower == upper)[0]] += 1e-9
+    assert backend.search_geometry(off, goals, lower, upper, columns, base, 1e-4) is whole
+    assert (
+        backend.search_geometry(stage.start, off[None], lower, upper, columns, base, 1e-4) is whole
+    )
+    # the group's whole box: only the classes no joint moves at all are left out (Baxter's
+    # two spheres on its left shoulder's axis against the pedestal: a turn about the axis
+    # leaves them where they are); a search in whole configurations on the bin, which has
+    # none, keeps the whole geometry
+    box = checker.group
+    every = (whole.reach[:, columns] > 0).any(axis=1)
+    either = every[whole.cls[:, 0]] | every[whole.cls[:, 1]]
+    free_box = backend.search_geometry(
+        stage.start, goals, box.lower, box.upper, columns, base, 1e-4
+    )
+    assert free_box.cls.shape[0] == either.sum() < whole.cls.shape[0]
+    bin_problem = _problem(scenarios["panda-spheres-bin"], 0)
+    bin_backend = bin_problem.checker.backend
+    none = np.empty(0, dtype=np.int64)
+    assert (
+        bin_backend.search_geometry(
+            bin_problem.start,
+            bin_problem.goal[None],
+            bin_problem.space.lower,
+            bin_problem.space.upper,
+            none,
+            np.empty(0),
+            1e-4,
+        )
+        is bin_backend.geo
+    )

@@ -627,6 +627,8 @@ class KernelBackend(_KernelTables):
         self.margin = margin
         self.internal = self.class_internal
         self.cap = pairs.culled_clearance_m
+        #: The classes still in a search's box, and its geometry, by its moving columns.
+        self._search_geos: dict[bytes, tuple[np.ndarray, kernel.KernelGeometry | None]] = {}
         self._external_rows = np.flatnonzero(~self.internal)
         self._warm_up()
 
@@ -828,7 +830,7 @@ class KernelBackend(_KernelTables):
             columns, base = _NO_COLUMNS, _NO_BASE
         fixed_valid, least, max_queries, probe_resolution, max_steps, min_radius = certificate
         return kernel_grow.grow(
-            self.geo,
+            self.search_geometry(start, goals, lower, upper, columns, base, least),
             kernel_grow.Certificate(
                 bool(fixed_valid),
                 float(least),
@@ -847,6 +849,70 @@ class KernelBackend(_KernelTables):
             writable(upper),
             int(capacity),
         )
+
+    def search_geometry(
+        self,
+        start: np.ndarray,
+        goals: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        columns: np.ndarray,
+        base: np.ndarray,
+        least: float,
+    ) -> kernel.KernelGeometry:
+        """The geometry a search in the box ``lower``-``upper`` needs: without the classes
+        that cannot move in it, when that is the same answer.
+
+        A coordinate whose bounds are equal never moves in a search: every state it makes
+        is a sample of the box, a node, or a point between two of them, and each of those
+        keeps the coordinate's value exactly (``a + s·0 = a``). A staged arm's search pins
+        the other arm so (:func:`bpfps.planner.staged.pinned_space`), and a group's own
+        checker holds the joints outside it at ``base``. A class none of whose bodies moves
+        with a free coordinate then has one clearance at every state of the search, the
+        start's: when that is above ``least`` (and a number), no query of the search can
+        refuse on it and no proof needs it, and the search runs on the other classes
+        alone, with the same decisions and queries (``tests/test_grow.py``). Otherwise,
+        or when the start or a goal is not on the pinned values, the whole geometry.
+        """
+        geo = self.geo
+        pinned = lower == upper
+        if pinned.any():
+            value = lower[pinned]
+            if not (start[pinned] == value).all():
+                return geo
+            if not (np.atleast_2d(goals)[:, pinned] == value).all():
+                return geo
+        elif columns.size == 0:  # the whole configuration moves
+            return geo
+        if not least < kernel.COARSE_M:  # (a coarse bound is then no longer above it)
+            return geo
+        moving = np.flatnonzero(~pinned)
+        if columns.size:
+            moving = columns[moving]
+        key = moving.tobytes()
+        cached = self._search_geos.get(key)
+        if cached is None:
+            moves = (geo.reach[:, moving] > 0.0).any(axis=1)
+            still = ~(moves[geo.cls[:, 0]] | moves[geo.cls[:, 1]])
+            keep = np.flatnonzero(~still)
+            reduced = geo._replace(
+                cls=np.ascontiguousarray(geo.cls[keep]),
+                bound=np.ascontiguousarray(geo.bound[keep]),
+                coef=np.ascontiguousarray(geo.coef[keep]),
+                owner=np.ascontiguousarray(geo.owner[keep]),
+            )
+            cached = self._search_geos[key] = (still, reduced if keep.size < still.size else None)
+        still, reduced = cached
+        if reduced is None:
+            return geo
+        q = start
+        if columns.size:
+            q = np.array(base, dtype=np.float64)
+            q[columns] = start
+        clearance = self.kernel_clearances(q)[still]
+        if not (clearance > max(least, 0.0)).all():  # near contact, or not a number
+            return geo
+        return reduced
 
     def min_clearance_batch(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Smallest clearance at each configuration and the row (in ``pairs``) of its pair."""
