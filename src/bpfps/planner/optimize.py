@@ -320,10 +320,16 @@ def partials(ctx, pts, draws, patience, deadline):
             best = stretches[c]
             # its new waypoints first (a state check each, the first in contact ends it),
             # then its segments: the same decision, but most blocked candidates are refused
-            # by a waypoint before any segment is certified (docs/profile.md)
+            # by a waypoint before any segment is certified (docs/profile.md). The waypoint
+            # moved farthest off the path is looked at first: it is the likeliest in contact
             ok = True
-            for m in range(1, best.shape[0] - 1):
-                if not valid(ctx, best[m]):
+            i, j = spans[c, 0], spans[c, 1]
+            inner = best.shape[0] - 2
+            moved = np.empty(inner)
+            for m in range(inner):
+                moved[m] = np.abs(best[m + 1] - pts[i + 1 + m]).max()
+            for m in np.argsort(-moved, kind="mergesort"):
+                if not valid(ctx, best[m + 1]):
                     ok = False
                     break
             if ok:
@@ -331,7 +337,6 @@ def partials(ctx, pts, draws, patience, deadline):
                     if not free(ctx, best[m], best[m + 1]):
                         ok = False
                         break
-            i, j = spans[c, 0], spans[c, 1]
             if ok and (
                 inherits(ctx)
                 or (
