@@ -15,6 +15,7 @@ from bpfps.errors import (
     NonFiniteConfigurationError,
     OptionError,
     UnknownNameError,
+    within,
 )
 from bpfps.model import MAX_XML_BYTES, load_robot
 from bpfps.scenario import load_scenario
@@ -51,6 +52,44 @@ def test_group_check_raises_JointLimitError_if_outside_range_naming_arm_joint_va
     assert err.value == pytest.approx(np.radians(180.0))
     assert (err.lower, err.upper) == pytest.approx((np.radians(-110.0), np.radians(170.0)))
     assert "slave_joint4" in str(err) and "170" in str(err)
+
+
+@pytest.mark.parametrize(
+    ("value", "passes"),
+    [
+        ([0.0, 1.0, -1.0], True),  # a list, converted
+        ([1.0, 1.0, -1.0], True),  # a bound itself is in range
+        ([1.0 + 1e-12, 0.0, 0.0], False),
+        ([np.nan, 0.0, 0.0], False),
+        ([0.0, np.inf, 0.0], False),
+        ([0.0, 0.0, -np.inf], False),
+        ([0.0, 0.0], False),  # the wrong length
+        ([[0.0, 0.0, 0.0]], False),  # not 1-D
+        (["a", 0.0, 0.0], False),  # not numbers
+    ],
+)
+def test_within_passes_only_finite_vectors_in_range(value, passes):
+    lower, upper = -np.ones(3), np.ones(3)
+    out = within(value, 3, lower, upper)
+    assert (out is not None) == passes
+    if passes:
+        assert out.dtype == np.float64 and np.array_equal(out, np.asarray(value, dtype=float))
+    # infinite bounds do not let an infinity through
+    assert within([np.inf, 0.0, 0.0], 3, np.full(3, -np.inf), np.full(3, np.inf)) is None
+
+
+def test_group_check_returns_the_array_itself_and_raises_as_before_on_every_bad_value(dual_arm):
+    group = dual_arm.group("main")
+    q = np.zeros(6)
+    assert group.check(q) is q  # the fast path: no copy
+    bad = q.copy()
+    bad[3] = group.upper[3] + 1e-9
+    with pytest.raises(JointLimitError) as info:
+        group.check(bad)
+    assert info.value.joint == group.joints[3]
+    bad[3] = np.nan
+    with pytest.raises(NonFiniteConfigurationError):
+        group.check(bad)
 
 
 def test_robot_group_raises_UnknownNameError_if_group_is_unknown_listing_valid_names(dual_arm):

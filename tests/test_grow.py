@@ -246,3 +246,18 @@ def test_a_pinned_arms_still_classes_leave_its_search_only_when_that_is_the_same
         )
         is bin_backend.geo
     )
+
+
+def test_the_compiled_search_draws_the_generators_own_stream_and_leaves_it_going_on():
+    """The compiled search draws through the generator's C bit generator (its address, not
+    the object numba would unbox on every call): the floats ``gen.random`` gives, in order,
+    for every bit generator numpy has, and the generator goes on from there."""
+    import numba as nb
+
+    from bpfps.collision.kernel_grow import _uniforms, bit_generator
+
+    draw = nb.njit(lambda bitgen, rows, columns: _uniforms(bitgen, rows, columns))
+    for kind in (np.random.PCG64, np.random.PCG64DXSM, np.random.Philox, np.random.MT19937):
+        ours, theirs = np.random.Generator(kind(3)), np.random.Generator(kind(3))
+        assert np.array_equal(draw(bit_generator(ours), 4, 5), theirs.random((4, 5)))
+        assert np.array_equal(ours.random(3), theirs.random(3))

@@ -7,6 +7,7 @@ these. Planning *failure* is never an exception: it is reported in a ``PlanResul
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -138,6 +139,27 @@ class OptionError(BpfpsError, ValueError):
 
 class TrajectoryError(BpfpsError, ValueError):
     """A path cannot be timed: bad waypoints or limits, or the solver failed."""
+
+
+def within(q: object, size: int, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    """``q`` as a float64 vector when it is one of ``size`` finite values, each within its
+    bounds (inclusive); else None, and the caller's full check says what is wrong.
+
+    The fast path of a validation made on every call of a plan: plain floats compared one
+    by one cost ≈ 1.5 µs on a handful of joints, numpy's comparisons and reductions ≈ 6 µs.
+    A NaN fails every comparison, an infinity the finite test, so neither passes here.
+    """
+    if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (size,):
+        try:
+            q = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError):
+            return None
+        if q.shape != (size,):
+            return None
+    for v, lo, hi in zip(q.tolist(), lower.tolist(), upper.tolist(), strict=True):
+        if not (lo <= v <= hi and -math.inf < v < math.inf):
+            return None
+    return q
 
 
 def as_configuration(q: object, size: int, what: str = "configuration") -> np.ndarray:

@@ -31,6 +31,7 @@ Example::
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache, partial
@@ -278,9 +279,16 @@ def paper_planners(
 
 
 def joint_space(checker: GroupChecker) -> BoxSpace:
-    """The box of the checker's group joint ranges (rad), named by joint."""
-    group = checker.group
-    return BoxSpace(group.lower, group.upper, names=list(group.joints))
+    """The box of the checker's group joint ranges (rad), named by joint: one per checker
+    (its bounds are the group's own arrays, validated when the robot was loaded)."""
+    space = _SPACES.get(checker)
+    if space is None:
+        group = checker.group
+        space = _SPACES[checker] = BoxSpace(group.lower, group.upper, names=list(group.joints))
+    return space
+
+
+_SPACES: weakref.WeakKeyDictionary[GroupChecker, BoxSpace] = weakref.WeakKeyDictionary()
 
 
 def arm_problem(
@@ -323,7 +331,7 @@ def arm_problem(
 
 def _goal_rows(goal: object) -> list:
     """A goal (dof,) or a goal set (k, dof) as a list of rows (checked by the caller)."""
-    array = np.asarray(goal, dtype=object)
+    array = goal if isinstance(goal, np.ndarray) else np.asarray(goal, dtype=object)
     if array.ndim == 2 and array.shape[0] >= 1:
         return list(np.asarray(goal, dtype=np.float64))
     return [goal]

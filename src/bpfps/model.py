@@ -28,6 +28,7 @@ from bpfps.errors import (
     OptionError,
     UnknownNameError,
     as_configuration,
+    within,
 )
 from bpfps.files import NativeStderr, read_bytes
 from bpfps.urdf.generate import DUAL_ARM_NAME, SINGLE_ARM_NAME
@@ -109,6 +110,9 @@ class JointGroup:
             ConfigurationShapeError, NonFiniteConfigurationError: wrong shape or NaN/inf.
             JointLimitError: a joint outside its range (names arm, joint, value, range).
         """
+        fast = within(q, self.size, self.lower, self.upper)
+        if fast is not None:
+            return fast
         arr = as_configuration(q, self.size, f"{what} of group {self.name!r}")
         out = (arr < self.lower) | (arr > self.upper)
         if out.any():

@@ -829,26 +829,31 @@ class KernelBackend(_KernelTables):
         if columns is None or base is None:
             columns, base = _NO_COLUMNS, _NO_BASE
         fixed_valid, least, max_queries, probe_resolution, max_steps, min_radius = certificate
-        return kernel_grow.grow(
-            self.search_geometry(start, goals, lower, upper, columns, base, least),
-            kernel_grow.Certificate(
-                bool(fixed_valid),
-                float(least),
-                int(max_queries),
-                float(probe_resolution),
-                int(max_steps),
-                float(min_radius),
-                np.ascontiguousarray(columns, dtype=np.int64),
-                writable(base),
-            ),
-            search,
-            gen,
-            writable(start),
-            writable(np.atleast_2d(goals)),
-            writable(lower),
-            writable(upper),
-            int(capacity),
+        geo = self.search_geometry(start, goals, lower, upper, columns, base, least)
+        cert = kernel_grow.Certificate(
+            bool(fixed_valid),
+            float(least),
+            int(max_queries),
+            float(probe_resolution),
+            int(max_steps),
+            float(min_radius),
+            np.ascontiguousarray(columns, dtype=np.int64),
+            writable(base),
         )
+        start, goals = writable(start), writable(np.atleast_2d(goals))
+        lower, upper = writable(lower), writable(upper)
+        with gen.bit_generator.lock:  # the draws go on in ``gen`` as its own methods'
+            return kernel_grow.grow(
+                geo,
+                cert,
+                search,
+                kernel_grow.bit_generator(gen),
+                start,
+                goals,
+                lower,
+                upper,
+                int(capacity),
+            )
 
     def search_geometry(
         self,

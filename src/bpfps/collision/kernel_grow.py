@@ -26,6 +26,7 @@ certified exactly as there.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import warnings
 from typing import NamedTuple
@@ -43,11 +44,57 @@ from bpfps.planner.core import Search
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     import numba as nb
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
 
-__all__ = ["ITERATION_CAP", "SOLVED", "TIME_CAP", "Certificate", "grow", "warm_up"]
+__all__ = ["ITERATION_CAP", "SOLVED", "TIME_CAP", "Certificate", "bit_generator", "grow", "warm_up"]
 
 #: How :func:`grow` ended.
 SOLVED, ITERATION_CAP, TIME_CAP = 0, 1, 2
+
+_capsule_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+_capsule_pointer.restype = ctypes.c_void_p
+_capsule_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
+
+
+def bit_generator(gen: np.random.Generator) -> int:
+    """The address of ``gen``'s C bit generator (numpy's ``bitgen_t``, from its documented
+    ``capsule``), which :func:`grow` draws from as ``gen.random`` does: ``next_double``
+    called once a float, in order, so the stream goes on in ``gen`` after the call.
+
+    A generator passed to compiled code is typed and unboxed by numba on every call
+    (≈ 11 µs, ctypes objects made each time); an address is an integer. The caller keeps
+    ``gen`` alive and holds its lock for the call (:meth:`KernelBackend.grow`).
+    """
+    return _capsule_pointer(gen.bit_generator.capsule, b"BitGenerator")
+
+
+@intrinsic
+def _next_double(typingctx, bitgen):  # pragma: no cover - compiled
+    """``bitgen->next_double(bitgen->state)`` for the ``bitgen_t`` at address ``bitgen``:
+    ``{void *state; next_uint64; next_uint32; double (*next_double)(void *); next_raw}``
+    (numpy/random/bitgen.h), the call ``Generator.random`` makes for every float64."""
+
+    def codegen(context, builder, signature, args):
+        i8p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.DoubleType(), [i8p])
+        slots = builder.inttoptr(args[0], i8p.as_pointer())  # the struct as pointer slots
+        state = builder.load(slots)
+        fn = builder.load(builder.gep(slots, [ir.Constant(ir.IntType(32), 3)]))
+        return builder.call(builder.bitcast(fn, fnty.as_pointer()), [state])
+
+    return types.float64(types.int64), codegen
+
+
+@nb.njit(cache=True, inline="always")
+def _uniforms(bitgen, rows, columns):  # pragma: no cover - compiled
+    """``gen.random((rows, columns))`` of the generator at ``bitgen`` (C order)."""
+    out = np.empty((rows, columns))
+    for i in range(rows):
+        for k in range(columns):
+            out[i, k] = _next_double(bitgen)
+    return out
 
 
 class Certificate(NamedTuple):
@@ -136,12 +183,12 @@ def _add(nodes, parents, fails, factor, n, side, q, parent):  # pragma: no cover
 
 
 @nb.njit(cache=True)
-def grow(geo, cert, o, gen, start, goals, lower, upper, capacity):  # pragma: no cover
+def grow(geo, cert, o, bitgen, start, goals, lower, upper, capacity):  # pragma: no cover
     """``o``: the :class:`bpfps.planner.core.Search` settings. The loop of
     :func:`bpfps.planner.rrt._plan_bidirectional` (no recorder, goal sampler, Cartesian or
     clearance field or lazy trees; greedy CONNECT): the start tree rooted at ``start``, the
-    goal tree at every row of ``goals`` (all valid), uniforms drawn from ``gen`` in rows of
-    (γ, state) as the Python loop draws them.
+    goal tree at every row of ``goals`` (all valid), uniforms drawn from the generator at
+    ``bitgen`` (:func:`bit_generator`) in rows of (γ, state) as the Python loop draws them.
 
     Returns:
         (status, iterations, queries, j, i_b, side, start tree's nodes, parents, count,
@@ -186,13 +233,13 @@ def grow(geo, cert, o, gen, start, goals, lower, upper, capacity):  # pragma: no
         goal = nodes[1][it % roots].copy() if forward else nodes[0][0].copy()
         uniform = np.empty(dim)
         if o.single_draws:  # RRT-Connect's: one state, no γ
-            row = gen.random(dim)
+            row = _uniforms(bitgen, 1, dim)[0]
             gamma = 1.0
             for k in range(dim):
                 uniform[k] = lower[k] + row[k] * extent[k]
         else:
             if k_draw == o.draw_batch:
-                u = gen.random((o.draw_batch, dim + 1))
+                u = _uniforms(bitgen, o.draw_batch, dim + 1)
                 k_draw = 0
             gamma = u[k_draw, 0]
             for k in range(dim):
@@ -315,4 +362,4 @@ def warm_up(geo, nq: int) -> None:
     columns = np.empty(0, dtype=np.int64)
     certificate = Certificate(True, 1e-4, 4, 0.2, 2, 0.02, columns, np.empty(0))
     gen = np.random.default_rng(0)
-    grow(geo, certificate, search, gen, q, q[None] + 0.5, q - 1.0, q + 1.0, 4)
+    grow(geo, certificate, search, bit_generator(gen), q, q[None] + 0.5, q - 1.0, q + 1.0, 4)

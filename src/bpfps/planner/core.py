@@ -16,7 +16,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from bpfps.errors import OptionError, OutOfBoundsError, as_configuration
+from bpfps.errors import OptionError, OutOfBoundsError, as_configuration, within
 
 RngLike = np.random.Generator | int | None
 
@@ -88,6 +88,9 @@ class BoxSpace:
             ConfigurationShapeError, NonFiniteConfigurationError: wrong shape or NaN/inf.
             OutOfBoundsError: a coordinate outside the bounds (which one, value, bounds).
         """
+        fast = within(q, self.dim, self.lower, self.upper)
+        if fast is not None:
+            return fast
         arr = as_configuration(q, self.dim, what)
         out = (arr < self.lower) | (arr > self.upper)
         if out.any():
