@@ -132,13 +132,17 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
     assert queries[0] < queries[1]
 
 
-def test_a_long_shortcut_in_contact_at_its_middle_is_refused_by_one_check(bin_scenario):
-    """Most refused shortcuts join two valid states and are in contact half way: the swept
-    certificate looks there first and refuses at one query, without measuring the ends;
-    a segment too short for probes is not looked at there first."""
-    group = "panda_arm"
-    _, _, fixed = bin_scenario.endpoints(group, 0)
-    checker = bin_scenario.scene.checker(group, fixed=fixed)
+@pytest.mark.parametrize(
+    ("name", "group"), [("panda-spheres-bin", "panda_arm"), ("paper-table5", "main")]
+)
+def test_a_long_shortcut_in_contact_at_its_middle_is_refused_by_one_check(name, group):
+    """Most refused shortcuts join two valid states and are in contact half way: the
+    certificate looks there first and refuses at one query, without measuring the ends, on
+    a robot of spheres (the sweep) and of capsules (the march) alike; a segment too short
+    for probes is not looked at there first."""
+    scenario = load_scenario(name)
+    _, _, fixed = scenario.endpoints(group, 0 if scenario.problems else None)
+    checker = scenario.scene.checker(group, fixed=fixed)
     geo = checker.backend.geo
     lower, upper = checker.group.lower, checker.group.upper
     rng = np.random.default_rng(3)
@@ -155,3 +159,33 @@ def test_a_long_shortcut_in_contact_at_its_middle_is_refused_by_one_check(bin_sc
         # without probes the ends are measured first (two queries at least), then refused
         free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, 1)
         assert not free and used >= 2
+
+
+def test_the_capsule_certificate_decides_as_the_march_alone():
+    """On the PUMA (capsules: the march) the certificate's middle check changes what a
+    refusal costs, never a decision: random segments between valid states, long and short,
+    are proven exactly when the march alone proves them, and a refusal costs at most the
+    march's queries and the one check."""
+    scenario = load_scenario("paper-table5")
+    checker = scenario.scene.checker("main")
+    geo = checker.backend.geo
+    assert not kernel.sweeps(geo)
+    lower, upper = checker.group.lower, checker.group.upper
+    rng = np.random.default_rng(5)
+    seen = {True: 0, False: 0}
+    while min(seen.values()) < 40:
+        a = rng.uniform(lower, upper)
+        b = a + rng.uniform(-1.0, 1.0) * rng.uniform(0.0, 1.0, a.shape)
+        if not (np.all((b >= lower) & (b <= upper)) and checker.is_valid(a)):
+            continue
+        if not checker.is_valid(b):
+            continue
+        qa, qb = checker.full(a).copy(), checker.full(b).copy()
+        probes = int(np.ceil(np.linalg.norm(b - a) / 0.2))
+        free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes)
+        ctx = kernel.segment_context(geo, qa, qb)
+        march_free, march_used, _ = kernel._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes)
+        assert free == march_free, (a.tolist(), b.tolist())
+        seen[bool(free)] += 1
+        if not free and probes > 1:
+            assert used <= march_used + 1

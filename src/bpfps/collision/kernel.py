@@ -1861,12 +1861,25 @@ def sweeps(geo):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def certify_segment(geo, a, b, least, max_queries, probe_count):  # pragma: no cover
     """The certificate of the straight motion a → b, compiled: :func:`sweep_certify` on a
-    robot of spheres (:func:`sweeps`), else :func:`bpfps.collision.march.certify`."""
+    robot of spheres (:func:`sweeps`), else :func:`bpfps.collision.march.certify`, after a
+    contact check at the middle of a segment long enough for probes (``probe_count`` > 1),
+    as the sweep makes it: a shortcut joins two valid states, and a refused one is most
+    often in contact half way (on the PUMA 948 of 1,091 refused shortening segments,
+    docs/profile.md). A configuration in contact refuses what the march would refuse (it
+    accepts nothing within ``least`` of contact), so the decisions are the march's, for one
+    query instead of the two ends measured and the probes. The march is written once
+    (``march.py``) for the space-time edges and the extensions too, whose advance reports
+    how far it got; this check is the certificate's callers' alone."""
     ctx = segment_context(geo, a, b)
     if sweeps(geo):
         free, used, _ = sweep_certify(ctx, least, max_queries, probe_count)
-    else:
-        free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
+        return free, used
+    if probe_count > 1:
+        if _segment_probe(ctx, 0.5, np.empty(0, dtype=np.bool_)):
+            return False, 1
+        free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries - 1, probe_count)
+        return free, used + 1
+    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
     return free, used
 
 
