@@ -146,6 +146,39 @@ def _with_a_small_disk(argv: list[str], limit: int) -> str:
     return err
 
 
+def test_a_sigterm_inside_llvms_callbacks_is_taken_again_once_out_of_them():
+    """numba loads a kernel through LLVM, which calls back into Python by ctypes; an
+    exception raised in such a callback is dropped and LLVM crashes on what it left (a
+    segfault where exit 143 was due, seen at one moment of a plan's start). Inside
+    llvmlite's code the handler raises nothing and the signal comes again a moment later."""
+    import os
+    import threading
+
+    import llvmlite
+
+    from bpfps import cli
+
+    # a function whose code is llvmlite's, as its object cache's callbacks are
+    stand_in = os.path.join(os.path.dirname(llvmlite.__file__), "callback_stand_in.py")
+    space = {"sys": sys}
+    exec(compile("def callback(f):\n    return f(sys._getframe())\n", stand_in, "exec"), space)
+    assert space["callback"](cli._in_llvm_callback) is True
+    assert cli._in_llvm_callback(sys._getframe()) is False
+    again = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: again.set())
+    try:
+        # inside: no Terminated, the signal raised again (to the handler of that time)
+        space["callback"](lambda frame: cli._on_sigterm(signal.SIGTERM, frame))
+        deadline = time.monotonic() + 5.0
+        while not again.is_set() and time.monotonic() < deadline:
+            time.sleep(0.01)  # the main thread runs the handler between bytecodes
+        assert again.is_set()
+        with pytest.raises(cli.Terminated):  # outside: at once
+            cli._on_sigterm(signal.SIGTERM, sys._getframe())
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_a_full_disk_is_a_clear_error_and_nothing_half_written(tmp_path):
     out = tmp_path / "out"  # plan.json is about 340 kB
     err = _with_a_small_disk(["plan", "paper-table5", "--out", str(out)], 50_000)

@@ -549,8 +549,35 @@ class Terminated(BaseException):
     runs (staged files removed, child servers stopped) before the command exits 143."""
 
 
+#: How soon a SIGTERM that arrived inside LLVM's callbacks is taken again, s.
+SIGTERM_RETRY_S = 0.02
+
+
 def _on_sigterm(signum: int, frame: object) -> None:
+    """Raise :class:`Terminated`, except inside llvmlite's Python code: numba loading or
+    compiling a kernel, where LLVM calls back into Python through ctypes (its object
+    cache). An exception raised in such a callback is dropped ("Exception ignored on
+    calling ctypes callback function") and LLVM goes on with what the callback left: a
+    segfault, not exit 143. There the signal is raised again in a moment, once out."""
+    if _in_llvm_callback(frame):
+        timer = threading.Timer(SIGTERM_RETRY_S, signal.raise_signal, (signal.SIGTERM,))
+        timer.daemon = True
+        timer.start()
+        return
     raise Terminated()
+
+
+def _in_llvm_callback(frame) -> bool:
+    """True when a frame of the stack from ``frame`` up runs llvmlite's code."""
+    llvmlite = sys.modules.get("llvmlite")
+    if llvmlite is None or not getattr(llvmlite, "__file__", None):
+        return False
+    folder = os.path.dirname(llvmlite.__file__) + os.sep
+    while frame is not None:
+        if frame.f_code.co_filename.startswith(folder):
+            return True
+        frame = frame.f_back
+    return False
 
 
 def main(argv: list[str] | None = None) -> int:
