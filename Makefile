@@ -10,6 +10,9 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	# the sources' bytecode, written now: where PYTHONDONTWRITEBYTECODE is set, an editable
+	# install would compile every module again on every run (0.1-0.2 s of `bpfps plan`)
+	$(BIN)/python -m compileall -q src
 	# pyroboplan, a bench compare baseline: its release pins pin 4.0.0 and drake, so it is
 	# installed without its dependencies (its planning code runs on our pin 4.1)
 	$(BIN)/python -m pip install --quiet --no-deps pyroboplan==1.3.1

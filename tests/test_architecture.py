@@ -123,6 +123,10 @@ def _module_files(module: str) -> list[Path]:
     return [path.with_suffix(".py")] if path.with_suffix(".py").exists() else []
 
 
+#: The modules every module may import.
+LEAVES = ("deferred", "errors", "files", "jit", "progress", "store")
+
+
 def test_every_module_imports_only_what_the_architecture_table_allows():
     rules = _table()
     assert {"collision.kernel", "collision.tables", "planner", "dualarm", "checker"} <= set(rules)
@@ -133,7 +137,7 @@ def test_every_module_imports_only_what_the_architecture_table_allows():
         for path in _module_files(module):
             checked += 1
             for target in _targets(path):
-                if target in ("errors", "files", "jit", "progress", "store"):  # leaves: all may
+                if target in LEAVES:
                     continue
                 ok = (
                     target == module
@@ -192,6 +196,53 @@ def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split("\n")[:4] == ["[]", "True", "True", "module module True"], out.stdout
+
+
+def test_numba_starts_without_scipy_linalg_and_still_calls_blas():
+    """bpfps.jit defers the scipy.linalg that numba imports to look for BLAS (0.15-0.3 s of
+    every command): after it nothing of scipy.linalg is loaded, numba still believes BLAS is
+    there, and a compiled ``np.dot`` runs on the real BLAS (imported then)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "import bpfps.jit\n"
+        "print([m for m in sys.modules if m.startswith('scipy.linalg')])\n"
+        "import numba, numba.np.arraymath as am\n"
+        "print(am._HAVE_BLAS)\n"
+        "f = numba.njit(lambda a, b: np.dot(a, b))\n"
+        "a = np.arange(6.0).reshape(2, 3)\n"
+        "print(np.allclose(f(a, a.T), a @ a.T))\n"
+        "import scipy.linalg.cython_blas as blas\n"
+        "print(type(blas).__name__, hasattr(blas, '__pyx_capi__'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:4] == ["[]", "True", "True", "module True"], out.stdout
+
+
+def test_deferred_imports_leave_nothing_behind_and_resolve_on_use():
+    """A stand-in holds only while the block runs; a name taken from it imports the real
+    module when called; a module already imported is not stood in for."""
+    import sys
+
+    from bpfps.deferred import DeferredModule, deferred_imports
+
+    assert "json" in sys.modules or __import__("json")
+    name = "xml.dom.minidom"
+    was = sys.modules.pop(name, None)
+    try:
+        with deferred_imports({name: ("parseString",), "json": None}):
+            stand_in = sys.modules[name]
+            assert isinstance(stand_in, DeferredModule)
+            assert not isinstance(sys.modules["json"], DeferredModule)
+            parse = stand_in.parseString
+        assert sys.modules.get(name) is not stand_in
+        assert parse("<a><b/></a>").documentElement.tagName == "a"
+        assert not isinstance(sys.modules[name], DeferredModule)
+    finally:
+        if was is not None:
+            sys.modules[name] = was
 
 
 def test_toppra_is_told_once_which_solvers_are_installed():

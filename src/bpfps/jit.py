@@ -20,12 +20,21 @@ import sys
 import warnings
 from pathlib import Path
 
-with warnings.catch_warnings():
+from bpfps.deferred import deferred_imports
+from bpfps.store import user_folder, writable
+
+#: What numba imports at its own import and the kernels never use: the BLAS it looks for
+#: (``numba.np.arraymath`` imports ``scipy.linalg.cython_blas`` to learn whether ``np.dot``
+#: may call it; importing ``scipy.linalg`` takes 0.15-0.3 s, a tenth of ``bpfps plan``).
+#: Deferred to first use: a kernel that called BLAS would import the real module when
+#: compiled, and numba's helpers look its functions up in the real module when called.
+_NUMBA_DEFERRED = {"scipy.linalg": None, "scipy.linalg.cython_blas": None}
+
+with warnings.catch_warnings(), deferred_imports(_NUMBA_DEFERRED):
     warnings.simplefilter("ignore")
+    import numba.np.arraymath  # noqa: F401 (its BLAS check, while the stand-ins hold)
     from numba import config
     from numba.core.caching import UserProvidedCacheLocator
-
-from bpfps.store import user_folder, writable
 
 #: The packages whose modules numba compiles and caches.
 _COMPILED = ("collision", "planner", "dualarm")

@@ -38,12 +38,12 @@ from __future__ import annotations
 
 import bisect
 import math
-import types
 from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 
+from bpfps.deferred import deferred_imports
 from bpfps.errors import TrajectoryError
 
 __all__ = [
@@ -450,41 +450,6 @@ _TOPPRA_DEFERRED = {
 }
 
 
-class _Deferred:
-    """A name of a module not imported yet: the module is imported when the name is called
-    or an attribute of it is read, and the call or the read goes to the real object."""
-
-    def __init__(self, module: str, name: str | None) -> None:
-        self._module, self._name = module, name
-
-    def _real(self):
-        import importlib
-        import sys
-
-        if isinstance(sys.modules.get(self._module), _DeferredModule):
-            del sys.modules[self._module]  # still the stand-in: import the real one
-        module = importlib.import_module(self._module)
-        return module if self._name is None else getattr(module, self._name)
-
-    def __call__(self, *args, **kwargs):
-        return self._real()(*args, **kwargs)
-
-    def __getattr__(self, attribute: str):
-        if attribute.startswith("__"):  # the import system probing (__path__, ...)
-            raise AttributeError(attribute)
-        return getattr(self._real(), attribute)
-
-
-class _DeferredModule(_Deferred, types.ModuleType):
-    """The stand-in of a module while toppra imports (see :data:`_TOPPRA_DEFERRED`)."""
-
-    def __init__(self, module: str, names: tuple[str, ...] | None) -> None:
-        types.ModuleType.__init__(self, module)
-        _Deferred.__init__(self, module, None)
-        for name in names or ():
-            setattr(self, name, _Deferred(module, name))
-
-
 def load_toppra() -> None:
     """Import toppra now, so that callers who time their work (``plan_dual``) do not time
     the import (about 0.3 s the first time in a process). The splines and plots toppra
@@ -495,20 +460,8 @@ def load_toppra() -> None:
     import sys
 
     if "toppra.algorithm" not in sys.modules:
-        standing = {
-            name: _DeferredModule(name, names)
-            for name, names in _TOPPRA_DEFERRED.items()
-            if name not in sys.modules
-        }
-        if "matplotlib" in standing and "matplotlib.pyplot" in standing:
-            standing["matplotlib"].pyplot = standing["matplotlib.pyplot"]
-        sys.modules.update(standing)
-        try:
+        with deferred_imports(_TOPPRA_DEFERRED):
             import toppra.algorithm  # noqa: F401
-        finally:
-            for name, stand_in in standing.items():
-                if sys.modules.get(name) is stand_in:
-                    del sys.modules[name]
     if _CLASSES is None:
         _CLASSES = _toppra_classes()
         _solvers_found_once()
