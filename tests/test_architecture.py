@@ -175,9 +175,9 @@ def test_import_bpfps_gives_the_starting_names_lazily():
 
 
 def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
-    """load_toppra defers scipy.interpolate and matplotlib.pyplot (about 0.9 s) and leaves
-    no stand-in behind: later imports get the real modules, and toppra's own splines still
-    work through the deferred names."""
+    """load_toppra defers scipy.interpolate, scipy.sparse and matplotlib.pyplot (about 1 s)
+    and leaves no stand-in behind: later imports get the real modules, and toppra's own
+    splines still work through the deferred names."""
     import subprocess
     import sys
 
@@ -185,17 +185,21 @@ def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
         "import sys, numpy as np\n"
         "from bpfps.trajectory import load_toppra, parameterize\n"
         "load_toppra()\n"
-        "print(sorted(m for m in ('scipy.interpolate', 'matplotlib.pyplot') if m in sys.modules))\n"
+        "heavy = ('scipy.interpolate', 'scipy.sparse', 'matplotlib.pyplot')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
         "t = parameterize(np.array([[0.0, 0.0], [1.0, 0.5]]), np.ones(2), np.ones(2))\n"
         "print(round(t.duration, 6) > 0)\n"
         "import toppra\n"
         "path = toppra.SplineInterpolator(np.linspace(0, 1, 4), np.arange(8.0).reshape(4, 2))\n"
         "print(np.allclose(path(1.0), [6.0, 7.0]))\n"
-        "import matplotlib.pyplot as plt, scipy.interpolate as si\n"
+        "import matplotlib.pyplot as plt, scipy.interpolate as si, scipy.sparse as sp\n"
         "print(type(plt).__name__, type(si).__name__, hasattr(plt, 'figure'))\n"
+        "print(type(sp).__name__, sp.csc_matrix(np.eye(2)).nnz)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split("\n")[:4] == ["[]", "True", "True", "module module True"], out.stdout
+    assert out.stdout.split("\n")[:5] == ["[]", "True", "True", "module module True", "module 2"], (
+        out.stdout
+    )
 
 
 def test_numba_starts_without_scipy_linalg_and_still_calls_blas():

@@ -440,11 +440,13 @@ def _grid_for_line(n_grid: int, extra) -> np.ndarray:
     return np.array(out)
 
 
-#: What toppra imports at its own import for splines and plots this module never uses
-#: (scipy.interpolate: about 0.5 s; matplotlib.pyplot: about 0.4 s): module → the names it
-#: takes from it (None: the module itself). :func:`load_toppra` defers them to first use.
+#: What toppra imports at its own import for splines, plots and solvers this module never
+#: uses (scipy.interpolate: about 0.5 s; matplotlib.pyplot: about 0.4 s; scipy.sparse, for
+#: its ECOS wrapper: 0.15 s): module → the names it takes from it (None: the module itself).
+#: :func:`load_toppra` defers them to first use.
 _TOPPRA_DEFERRED = {
     "scipy.interpolate": ("UnivariateSpline", "CubicSpline", "PPoly", "BPoly"),
+    "scipy.sparse": None,
     "matplotlib": None,
     "matplotlib.pyplot": None,
 }
