@@ -77,10 +77,15 @@ def _certify_all(geo, a, b, probes, swept, far_first, out):  # pragma: no cover 
             out[i, 0], out[i, 1] = 0, 1
             total += 1
             continue
-        if swept:
-            free, used, _ = K.sweep_certify(ctx, 1e-4, 500, probes[i])
+        if swept:  # as kernel.certify_segment calls it: the middle checked first
+            middle = 1 if probes[i] > 1 else 0
+            if middle and K._segment_probe(ctx, 0.5, nothing):
+                free, used = False, 0
+            else:
+                free, used, _ = K.sweep_certify(ctx, 1e-4, 500 - middle, probes[i])
+            used += middle
         else:
-            free, used, _ = K._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes[i])
+            free, used, _ = K._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes[i], 2)
         used += far_first
         out[i, 0], out[i, 1] = free, used
         total += used

@@ -116,7 +116,7 @@ def test_swept_segments_near_contact_are_free_and_it_proves_what_the_march_prove
         probes = int(np.ceil(np.linalg.norm(b - a) / 0.4))
         free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes)
         ctx = kernel.segment_context(geo, qa, qb)
-        march_free, march_used, _ = kernel._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes)
+        march_free, march_used, _ = kernel._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes, 2)
         queries += (used, march_used)
         marched += march_free
         if free:
@@ -163,9 +163,10 @@ def test_a_long_shortcut_in_contact_at_its_middle_is_refused_by_one_check(name, 
 
 def test_the_capsule_certificate_decides_as_the_march_alone():
     """On the PUMA (capsules: the march) the certificate's middle check changes what a
-    refusal costs, never a decision: random segments between valid states, long and short,
-    are proven exactly when the march alone proves them, and a refusal costs at most the
-    march's queries and the one check."""
+    motion costs, never a decision: random segments between valid states, long and short,
+    are proven exactly when the march alone proves them; any costs at most the march's
+    queries and the one check, and a free one whose march probes costs no more than the
+    march alone (its probes start at the quarters: the middle is not checked twice)."""
     scenario = load_scenario("paper-table5")
     checker = scenario.scene.checker("main")
     geo = checker.backend.geo
@@ -173,6 +174,7 @@ def test_the_capsule_certificate_decides_as_the_march_alone():
     lower, upper = checker.group.lower, checker.group.upper
     rng = np.random.default_rng(5)
     seen = {True: 0, False: 0}
+    no_dearer = 0  # free long segments at the march's own cost
     while min(seen.values()) < 40:
         a = rng.uniform(lower, upper)
         b = a + rng.uniform(-1.0, 1.0) * rng.uniform(0.0, 1.0, a.shape)
@@ -184,8 +186,9 @@ def test_the_capsule_certificate_decides_as_the_march_alone():
         probes = int(np.ceil(np.linalg.norm(b - a) / 0.2))
         free, used = kernel.certify_segment(geo, qa, qb, 1e-4, 500, probes)
         ctx = kernel.segment_context(geo, qa, qb)
-        march_free, march_used, _ = kernel._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes)
+        march_free, march_used, _ = kernel._certify(ctx, geo.cls.shape[0], 1e-4, 500, probes, 2)
         assert free == march_free, (a.tolist(), b.tolist())
         seen[bool(free)] += 1
-        if not free and probes > 1:
-            assert used <= march_used + 1
+        assert used <= march_used + (probes > 1), (a.tolist(), b.tolist())
+        no_dearer += bool(free) and probes > 1 and used <= march_used
+    assert no_dearer > 0

@@ -233,7 +233,7 @@ class CoalBackend:
     ) -> tuple[bool, int]:
         """:func:`bpfps.collision.march.certify` of a → b, one class per reach row."""
         free, used, _ = march.certify(
-            _CoalSegment(self, a, b), self.n_classes, least, max_queries, probe_count
+            _CoalSegment(self, a, b), self.n_classes, least, max_queries, probe_count, 2
         )
         return free, used
 

@@ -1659,9 +1659,10 @@ def _measure_placed(ctx, mask, world, lever, d, r, least):  # pragma: no cover -
 def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - compiled
     """Prove the straight motion of :class:`Segment` ``ctx`` free, or refuse, by halving.
 
-    A long segment (``probe_count`` > 1) is first checked for contact at its middle (most
-    refused shortcuts are in contact there); then the ends are measured (clearance and
-    proven radius of every class, as the march measures them, see :func:`_radii`). A class
+    A long segment (``probe_count`` > 1) has been checked for contact at its middle by the
+    caller (:func:`certify_segment`; most refused shortcuts are in contact there). The ends
+    are measured (clearance and proven radius of every class, as the march measures them,
+    see :func:`_radii`). A class
     is proven over a piece when the radii its two ends prove cover it (the march's
     argument), or when its chords are clear (:func:`_swept_class`): a body's points stray
     from their chords only by the square of the piece's length (:func:`sweep_deviation`),
@@ -1682,17 +1683,10 @@ def sweep_certify(ctx, least, max_queries, probe_count):  # pragma: no cover - c
     pending = np.ones(n_cls, dtype=np.bool_)
     d_end = np.empty(n_cls)
     r_end = np.empty(n_cls)
-    used = 0
-    # a long segment's middle first, as a contact check (it stops at the first contact):
-    # most refused shortcuts join two valid states and are in contact there, and then
-    # neither end need be measured (docs/profile.md)
-    if probe_count > 1:
-        used += 1
-        if _segment_probe(ctx, 0.5, pending):
-            return False, used, 0.0
-    # then the end, in the context's own arrays: a refused motion that is not in contact
-    # at its middle often ends in contact
-    used += 1
+    # the end first, in the context's own arrays (a long segment's middle has been checked
+    # for contact by the caller, :func:`certify_segment`): a refused motion that is not in
+    # contact at its middle often ends in contact
+    used = 1
     if not _measured(ctx, 1.0, pending, ctx.world, ctx.lever, d_end, r_end, least):
         return False, used, 0.0
     # a piece's ends, in slots (grown as the halving deepens: most motions need three)
@@ -1861,26 +1855,28 @@ def sweeps(geo):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def certify_segment(geo, a, b, least, max_queries, probe_count):  # pragma: no cover
     """The certificate of the straight motion a → b, compiled: :func:`sweep_certify` on a
-    robot of spheres (:func:`sweeps`), else :func:`bpfps.collision.march.certify`, after a
-    contact check at the middle of a segment long enough for probes (``probe_count`` > 1),
-    as the sweep makes it: a shortcut joins two valid states, and a refused one is most
-    often in contact half way (on the PUMA 948 of 1,091 refused shortening segments,
+    robot of spheres (:func:`sweeps`), else :func:`bpfps.collision.march.certify`, both
+    after one contact check at the middle of a segment long enough for probes
+    (``probe_count`` > 1; it is the first of them, and the march's own probes then start at
+    the quarters): a shortcut joins two valid states, and a refused one is most often in
+    contact half way (on the PUMA 948 of 1,091 refused shortening segments,
     docs/profile.md). A configuration in contact refuses what the march would refuse (it
     accepts nothing within ``least`` of contact), so the decisions are the march's, for one
     query instead of the two ends measured and the probes. The march is written once
     (``march.py``) for the space-time edges and the extensions too, whose advance reports
     how far it got; this check is the certificate's callers' alone."""
     ctx = segment_context(geo, a, b)
+    middle = 1 if probe_count > 1 else 0  # the queries of the middle's check
+    if middle and _segment_probe(ctx, 0.5, np.empty(0, dtype=np.bool_)):
+        return False, 1
     if sweeps(geo):
-        free, used, _ = sweep_certify(ctx, least, max_queries, probe_count)
-        return free, used
-    if probe_count > 1:
-        if _segment_probe(ctx, 0.5, np.empty(0, dtype=np.bool_)):
-            return False, 1
-        free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries - 1, probe_count)
-        return free, used + 1
-    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
-    return free, used
+        free, used, _ = sweep_certify(ctx, least, max_queries - middle, probe_count)
+    else:  # the march's coarse probes from the quarters on when the middle is checked
+        first_level = 4 if middle else 2
+        free, used, _ = _certify(
+            ctx, geo.cls.shape[0], least, max_queries - middle, probe_count, first_level
+        )
+    return free, used + middle
 
 
 @nb.njit(cache=True)
@@ -1941,7 +1937,7 @@ def extend_segment(
     # spherized Baxter: 70 % of its extensions end there)
     if _segment_probe(ctx, 1.0, np.empty(0, dtype=np.bool_)):
         return 0.0, 1, target, whole
-    free, used, _ = _certify(ctx, n_cls, least, max_queries, probes)
+    free, used, _ = _certify(ctx, n_cls, least, max_queries, probes, 2)
     used += 1
     return (1.0 if free else 0.0), used, target, whole
 
@@ -2094,7 +2090,7 @@ def certify_spacetime(
     other arm (``theirs``) follows its trajectory ``traj`` (the arrays of a
     :class:`bpfps.trajectory.Trajectory`)."""
     ctx = _spacetime_context(geo, mine, theirs, qa, qb, ta, tb, acc, cruise, ramp, traj)
-    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count)
+    free, used, _ = _certify(ctx, geo.cls.shape[0], least, max_queries, probe_count, 2)
     return free, used
 
 

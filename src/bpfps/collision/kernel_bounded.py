@@ -373,7 +373,7 @@ def certify_bounded(
     """:func:`bpfps.collision.march.certify` of a → b on bounding bodies, Coal near contact
     (``geo`` has one class per pair)."""
     ctx = _bounded_context(geo, a, b, token, below, least, inner, hulls)
-    free, used, _ = kernel._certify(ctx, geo.pr.shape[0], least, max_queries, probe_count)
+    free, used, _ = kernel._certify(ctx, geo.pr.shape[0], least, max_queries, probe_count, 2)
     return free, used
 
 

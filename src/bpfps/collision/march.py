@@ -58,7 +58,7 @@ def probe(ctx, s, mask):
 
 
 @register_jitable
-def certify(ctx, n_cls, least, max_queries, probe_count):
+def certify(ctx, n_cls, least, max_queries, probe_count, first_level):
     """Prove the whole segment s ∈ [0, 1] free, or refuse.
 
     Args:
@@ -67,7 +67,10 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
         least: the smallest clearance (m) accepted as progress.
         max_queries: query budget; the segment is refused when it runs out.
         probe_count: the number of coarse collision probes run when the segment is long
-            compared with what its ends prove (0: none).
+            compared with what its ends prove (0: none), the caller's included.
+        first_level: the coarse probes are at odd multiples of 1/level, level 2, 4, 8, ...
+            from this one on: 2 (the middle first), or 4 when the caller has checked the
+            middle for contact itself (it counts as one of the ``probe_count``).
 
     Returns:
         (free, queries used, s_valid): ``s_valid`` is the largest s the march queried from
@@ -112,8 +115,8 @@ def certify(ctx, n_cls, least, max_queries, probe_count):
     front_lo, front_hi = _fronts(lo, hi, mask)
     # a long way to prove: look for a configuration in collision at coarse points first
     if probe_count > 1 and (front_hi - front_lo) > 8.0 * min(r_lo, r_hi):
-        level = 2
-        tried = 0
+        level = first_level
+        tried = first_level // 2 - 1  # the probes of the levels before, the caller's
         while tried < probe_count - 1 and level <= 4 * probe_count:
             for k in range(1, level, 2):
                 t = k / level
@@ -205,7 +208,7 @@ def advance(ctx, n_cls, least, max_queries, probe_count, max_steps, min_radius):
     Returns:
         (s reached, queries used).
     """
-    free, used, s_valid = certify(ctx, n_cls, least, max_queries, probe_count)
+    free, used, s_valid = certify(ctx, n_cls, least, max_queries, probe_count, 2)
     if free:
         return 1.0, used
     if s_valid > 0.0:

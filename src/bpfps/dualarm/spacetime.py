@@ -291,7 +291,7 @@ class SpaceTimeChecker:
             )
         else:
             ctx = _CoalSpaceTime(self, a, b, ta, tb, acc, cruise, ramp)
-            free, used, _ = march.certify(ctx, 2, MIN_CLEARANCE_M, MAX_QUERIES, probes)
+            free, used, _ = march.certify(ctx, 2, MIN_CLEARANCE_M, MAX_QUERIES, probes, 2)
         self.counter.queries += int(used)
         return bool(free), int(used)
 
