@@ -205,7 +205,8 @@ def test_toppra_loads_without_the_splines_and_plots_it_imports_for_itself():
 def test_numba_starts_without_scipy_linalg_and_still_calls_blas():
     """bpfps.jit defers the scipy.linalg that numba imports to look for BLAS (0.15-0.3 s of
     every command): after it nothing of scipy.linalg is loaded, numba still believes BLAS is
-    there, and a compiled ``np.dot`` runs on the real BLAS (imported then)."""
+    there, and a compiled ``np.dot``, ``@`` and ``np.linalg.solve`` (the IK descent's) run on
+    the real BLAS and LAPACK (imported then)."""
     import subprocess
     import sys
 
@@ -215,9 +216,9 @@ def test_numba_starts_without_scipy_linalg_and_still_calls_blas():
         "print([m for m in sys.modules if m.startswith('scipy.linalg')])\n"
         "import numba, numba.np.arraymath as am\n"
         "print(am._HAVE_BLAS)\n"
-        "f = numba.njit(lambda a, b: np.dot(a, b))\n"
-        "a = np.arange(6.0).reshape(2, 3)\n"
-        "print(np.allclose(f(a, a.T), a @ a.T))\n"
+        "f = numba.njit(lambda a, b: np.linalg.solve(a @ a.T + np.eye(2), np.dot(a, b)))\n"
+        "a, b = np.arange(6.0).reshape(2, 3), np.ones(3)\n"
+        "print(np.allclose(f(a, b), np.linalg.solve(a @ a.T + np.eye(2), a @ b)))\n"
         "import scipy.linalg.cython_blas as blas\n"
         "print(type(blas).__name__, hasattr(blas, '__pyx_capi__'))\n"
     )

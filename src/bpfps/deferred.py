@@ -1,4 +1,4 @@
-"""Imports a library makes at its own import for things this toolkit never uses, deferred.
+"""Imports a library makes at its own import for things a job seldom or never uses, deferred.
 
 :func:`deferred_imports` puts stand-ins for some modules into ``sys.modules`` while a block
 runs (typically one ``import``), and takes the ones still in place out afterwards, so that

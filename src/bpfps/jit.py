@@ -23,11 +23,12 @@ from pathlib import Path
 from bpfps.deferred import deferred_imports
 from bpfps.store import user_folder, writable
 
-#: What numba imports at its own import and the kernels never use: the BLAS it looks for
+#: What numba imports at its own import only to look: the BLAS it checks for
 #: (``numba.np.arraymath`` imports ``scipy.linalg.cython_blas`` to learn whether ``np.dot``
-#: may call it; importing ``scipy.linalg`` takes 0.15-0.3 s, a tenth of ``bpfps plan``).
-#: Deferred to first use: a kernel that called BLAS would import the real module when
-#: compiled, and numba's helpers look its functions up in the real module when called.
+#: may call it; importing ``scipy.linalg`` takes 0.15-0.3 s, a tenth of ``bpfps plan``,
+#: whose kernels call no BLAS). Deferred to first use: the compiled IK descent's ``@`` and
+#: ``np.linalg.solve`` (``collision.frames``) import the real modules when compiled, and
+#: numba's helpers look BLAS's and LAPACK's functions up in them when first called.
 _NUMBA_DEFERRED = {"scipy.linalg": None, "scipy.linalg.cython_blas": None}
 
 with warnings.catch_warnings(), deferred_imports(_NUMBA_DEFERRED):
