@@ -874,3 +874,45 @@ def test_a_rail_robots_far_obstacles_are_culled_by_the_capsule_its_rail_sweeps(t
         for (a, b), bound in zip(pairs, bounds, strict=True):
             k = index[(min(a, b), max(a, b))]
             assert pin.computeDistance(gm, gd, k).min_distance >= bound - 1e-9
+
+
+@pytest.mark.parametrize("name", ["panda-shelf", "baxter-shelf"])
+def test_a_new_scene_reuses_the_robots_bounding_bodies_and_they_are_the_fitted_ones(name):
+    """The bounded back-end's bounding bodies of the robot's own bodies are fitted once per
+    robot and taken as they are in every scene (with an object in hand and an obstacle
+    added): body for body, the same shapes and placements as fitting them again; a body
+    that differs from the robot's (here its placement) is fitted again, not taken."""
+    import coal
+
+    from bpfps.collision.bounds import bounding_geometry, robot_bounding_geometry
+    from bpfps.scene import Box
+
+    scenario = load_scenario(name)
+    scene = scenario.scene
+    robot = scene.robot
+    frame = robot.model.frames[robot.model.nframes - 1].name
+    scene.attach("held", Box([0.0, 0.0, 0.05], [0.04, 0.04, 0.1]), frame)
+    scene.add_box("new-crate", [0.4, -0.6, 0.3], [0.2, 0.3, 0.25])
+    gm = scene.geometry_model
+    cached = robot_bounding_geometry(robot.checker_cache, robot.collision_model)
+    assert robot_bounding_geometry(robot.checker_cache, robot.collision_model) is cached
+    reused, fresh = bounding_geometry(gm, cached), bounding_geometry(gm)
+    assert reused.ngeoms == fresh.ngeoms == gm.ngeoms > robot.collision_model.ngeoms
+
+    def described(gobj):
+        shape = gobj.geometry
+        sizes = [getattr(shape, n) for n in ("radius", "halfLength") if hasattr(shape, n)]
+        if isinstance(shape, coal.Box):
+            sizes += list(np.asarray(shape.halfSide))
+        return (gobj.name, type(shape).__name__, sizes, gobj.placement.homogeneous.tolist())
+
+    for a, b in zip(reused.geometryObjects, fresh.geometryObjects, strict=True):
+        assert described(a) == described(b)
+    moving = next(
+        i for i, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint > 0
+    )
+    moved = gm.copy()
+    moved.geometryObjects[moving].placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.3]))
+    again = bounding_geometry(moved, cached).geometryObjects[moving]
+    refit = bounding_geometry(moved).geometryObjects[moving]
+    assert described(again) == described(refit) != described(reused.geometryObjects[moving])

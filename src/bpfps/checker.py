@@ -29,7 +29,12 @@ import numpy as np
 import pinocchio as pin
 
 from bpfps.collision.backends import BoundedCoalBackend, CoalBackend, KernelBackend
-from bpfps.collision.bounds import bounding_geometry, hull_points, inner_geometry
+from bpfps.collision.bounds import (
+    bounding_geometry,
+    hull_points,
+    inner_geometry,
+    robot_bounding_geometry,
+)
 from bpfps.collision.kernel import KernelUnsupported
 from bpfps.collision.pairs import PairSet, classify_pairs, range_cull_cached
 from bpfps.collision.validators import (
@@ -210,7 +215,7 @@ class GroupChecker:
     def _backend(self, backend: Backend):
         """The hot path's back-end: the kernel, else bounded Coal, else Coal (``"auto"``)."""
         if backend == "coal":
-            return self.coal
+            return self._coal_hot()
         if backend in ("auto", "kernel"):
             try:
                 return KernelBackend(
@@ -226,7 +231,11 @@ class GroupChecker:
                         "backend", backend, f"the kernel does not cover {exc}"
                     ) from None
         try:
-            bounds = bounding_geometry(self.geometry_model)
+            robot = self.scene.robot  # its own bodies fitted once per robot
+            bounds = bounding_geometry(
+                self.geometry_model,
+                robot_bounding_geometry(robot.checker_cache, robot.collision_model),
+            )
             inner = inner_geometry(self.geometry_model)
             hulls = hull_points(self.geometry_model)
             return BoundedCoalBackend(
@@ -237,6 +246,11 @@ class GroupChecker:
                 raise OptionError(
                     "backend", backend, f"the kernel cannot bound this scene: {exc}"
                 ) from None
+        return self._coal_hot()
+
+    def _coal_hot(self) -> CoalBackend:
+        """Coal as the hot path's back-end, its work sets built now (set-up, not planning)."""
+        self.coal.prepare()
         return self.coal
 
     def _range_culled(self, classified: PairSet, fixed: np.ndarray) -> PairSet:

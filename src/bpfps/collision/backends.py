@@ -108,26 +108,55 @@ class CoalBackend:
         self.pairs = pairs
         self.margin = margin
         self.data = model.createData()
-        self.geometry_data = geometry_model.createData()
-        self._external = geometry_model.createData()
-        self._internal = geometry_model.createData()
-        self._collide = geometry_model.createData()
-        for gd in (self.geometry_data, self._external, self._internal, self._collide):
-            gd.deactivateAllCollisionPairs()
-        for k, internal in zip(pairs.indices.tolist(), pairs.internal.tolist(), strict=True):
-            self.geometry_data.activateCollisionPair(k)
-            self._collide.activateCollisionPair(k)
-            self._collide.collisionRequests[k].security_margin = margin
-            (self._internal if internal else self._external).activateCollisionPair(k)
+        self._coal_data: tuple[pin.GeometryData, ...] | None = None
         self._has_external = bool((~pairs.internal).any())
         self._has_internal = bool(pairs.internal.any())
-        self._results = self.geometry_data.distanceResults
         self.external_reach = pairs.external_reach
         self.internal_reach = pairs.internal_reach
         self.cap = pairs.culled_clearance_m
         self._classes(pairs)
-        for gd in (self.geometry_data, self._external, self._internal, self._collide):
-            _history_free(gd, pairs.indices.tolist())
+
+    def prepare(self) -> tuple[pin.GeometryData, ...]:
+        """Coal's work sets (every pair, the external ones, the internal ones, the collision
+        call's with the margin), built on first use: the kernel and bounded back-ends
+        answer planning queries without them, and a scene of many pairs would pay for
+        them at every new checker (Baxter's meshes: 679 pairs, four sets, ≈ 25 ms)."""
+        if self._coal_data is None:
+            gm, pairs = self.geometry_model, self.pairs
+            every, external, internal, collide = (gm.createData() for _ in range(4))
+            for gd in (every, external, internal, collide):
+                gd.deactivateAllCollisionPairs()
+            indices = pairs.indices.tolist()
+            for k, inner in zip(indices, pairs.internal.tolist(), strict=True):
+                every.activateCollisionPair(k)
+                collide.activateCollisionPair(k)
+                collide.collisionRequests[k].security_margin = self.margin
+                (internal if inner else external).activateCollisionPair(k)
+            for gd in (every, external, internal, collide):
+                _history_free(gd, indices)
+            self._coal_data = (every, external, internal, collide)
+        return self._coal_data
+
+    @property
+    def geometry_data(self) -> pin.GeometryData:
+        """Coal's work set with every checked pair active."""
+        return self.prepare()[0]
+
+    @property
+    def _external(self) -> pin.GeometryData:
+        return self.prepare()[1]
+
+    @property
+    def _internal(self) -> pin.GeometryData:
+        return self.prepare()[2]
+
+    @property
+    def _collide(self) -> pin.GeometryData:
+        return self.prepare()[3]
+
+    @property
+    def _results(self):
+        return self.prepare()[0].distanceResults
 
     def _classes(self, pairs: PairSet) -> None:
         """The march's classes: pairs with the same side and the same reach row share one

@@ -162,17 +162,64 @@ def _elements(shape, points: np.ndarray) -> tuple[np.ndarray, Callable]:
     return faces, hull_depth
 
 
-def bounding_geometry(collision: pin.GeometryModel) -> pin.GeometryModel:
+def bounding_geometry(
+    collision: pin.GeometryModel, robot: tuple[pin.GeometryModel, list] | None = None
+) -> pin.GeometryModel:
     """Bodies the compiled kernel measures, each containing the body it stands for: as
     :func:`bounding_capsules`, but fixed spheres and capsules stay as they are (obstacles
     too). Its distances are lower bounds on the real ones (the Coal back-end's accelerator).
+
+    ``robot``: :func:`robot_bounding_geometry` of the robot whose bodies ``collision``
+    begins with (a scene's geometry model: the robot's bodies, then objects in hand and
+    obstacles). A body fitted there is taken as it is where the body at the same index
+    here is the same (:func:`body_key`: name, joint, frame, placement, scale and shape);
+    every other body is fitted here.
 
     Raises:
         OptionError: a body whose extent is not finite (a plane, a half-space).
     """
     import coal
 
-    return _bounded(collision, (coal.Capsule, coal.Sphere), (coal.Box, coal.Capsule, coal.Sphere))
+    keep = ((coal.Capsule, coal.Sphere), (coal.Box, coal.Capsule, coal.Sphere))
+    return _bounded(collision, *keep, fitted=robot)
+
+
+def robot_bounding_geometry(
+    cache: dict, collision: pin.GeometryModel
+) -> tuple[pin.GeometryModel, list]:
+    """(:func:`bounding_geometry` of a robot's own collision model, the :func:`body_key`
+    of each of its bodies), computed once per robot-side ``cache``
+    (:attr:`bpfps.model.RobotModel.checker_cache`)."""
+    key = ("bounding geometry", collision.ngeoms)
+    if key not in cache:
+        cache[key] = (
+            bounding_geometry(collision),
+            [body_key(g) for g in collision.geometryObjects],
+        )
+    return cache[key]
+
+
+def body_key(gobj) -> tuple:
+    """What a body's bounding body depends on: its name, joint, frame, placement, scale,
+    shape type and shape (a primitive's sizes, a mesh's file and vertex or point count)."""
+    shape = gobj.geometry
+    sizes = tuple(
+        float(getattr(shape, name)) for name in ("radius", "halfLength") if hasattr(shape, name)
+    )
+    if hasattr(shape, "halfSide"):
+        sizes += tuple(np.asarray(shape.halfSide, dtype=float).tolist())
+    vertices = tuple(int(getattr(shape, name, -1)) for name in ("num_vertices", "num_points"))
+    return (
+        gobj.name,
+        int(gobj.parentJoint),
+        int(gobj.parentFrame),
+        np.asarray(gobj.placement.homogeneous, dtype=float).tobytes(),
+        np.asarray(gobj.meshScale, dtype=float).tobytes(),
+        type(shape).__name__,
+        sizes,
+        str(getattr(gobj, "meshPath", "")),
+        vertices,
+    )
 
 
 def inner_geometry(collision: pin.GeometryModel) -> tuple[pin.GeometryModel, np.ndarray]:
@@ -366,12 +413,24 @@ def _deep_point(normals: np.ndarray, offsets: np.ndarray, start: np.ndarray) -> 
     return best
 
 
-def _bounded(collision: pin.GeometryModel, moving_keep: tuple, fixed_keep: tuple):
+def _bounded(
+    collision: pin.GeometryModel,
+    moving_keep: tuple,
+    fixed_keep: tuple,
+    fitted: tuple[pin.GeometryModel, list] | None = None,
+):
     import coal
 
     out = pin.GeometryModel()
-    for gobj in collision.geometryObjects:
+    done, keys = (fitted[0].geometryObjects, fitted[1]) if fitted is not None else ([], [])
+    for i, gobj in enumerate(collision.geometryObjects):
         copy = gobj.copy()
+        if i < len(keys) and keys[i] == body_key(gobj):
+            copy.geometry = done[i].geometry  # fitted to the same body before
+            copy.placement = done[i].placement
+            copy.meshScale = done[i].meshScale
+            out.addGeometryObject(copy)
+            continue
         fixed = gobj.parentJoint == 0
         if not isinstance(gobj.geometry, fixed_keep if fixed else moving_keep):
             points = shape_points(gobj.geometry)
