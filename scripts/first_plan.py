@@ -37,7 +37,8 @@ CHILD = (
     "    t = time.perf_counter()\n"
     "    plan_arm(sc.scene, group, a, b, options, 0, fixed)\n"
     "    walls.append(time.perf_counter() - t)\n"
-    "print(t1 - t0, t3 - t2, walls[0], sorted(walls[1:])[3])\n"
+    "rest = sorted(walls[1:])\n"
+    "print(t1 - t0, t3 - t2, walls[0], 0.5 * (rest[2] + rest[3]))\n"
 )
 
 
