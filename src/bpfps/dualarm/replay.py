@@ -474,11 +474,14 @@ def _bounded_replay_tables(scene: Scene):
     """(tables of the scene's pairs on bounding bodies, per table row the pair's rate per
     joint, the largest rate per joint, the rows of pairs no joint moves): what every mesh
     replay of this scene state shares (:meth:`Scene.memo`)."""
-    from bpfps.collision.bounds import bounding_geometry
+    from bpfps.collision.bounds import bounding_geometry, robot_bounding_geometry
 
     robot = scene.robot
     gm = scene.geometry_model
-    bounds = bounding_geometry(gm)
+    # the robot's own bodies as the checkers have them: fitted once per robot
+    bounds = bounding_geometry(
+        gm, robot_bounding_geometry(robot.checker_cache, robot.collision_model)
+    )
     pair_bodies = scene.pair_bodies
     tables = scene_geometry(
         robot.model, bounds, scene.safety_margin_m, robot.collision_model.ngeoms, pair_bodies
